@@ -1,0 +1,145 @@
+//! Illumination maps: the I(θ,Φ) of the paper, stored as an image of linear RGB factors.
+
+use glam::{DVec2, DVec3, Vec2, Vec3};
+
+/// A linear-RGB image that modulates a light's intensity by direction.
+///
+/// Texel values are dimensionless factors (1 = the light's full intensity), stored row by row from the top-left
+/// corner. A light maps each direction to `uv` in [0, 1]² ([`crate::Light::map_uv`]); this type samples the image
+/// bilinearly at `uv`, with texel centres at `(i + ½)/width`, clamped to the edge inside the unit square and zero
+/// outside it. The GPU passes sample the same way.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IlluminationMap {
+    width: u32,
+    height: u32,
+    texels: Vec<[f32; 3]>,
+    monochrome: bool,
+}
+
+impl IlluminationMap {
+    /// A map from texels in row-major order. Fails when the size is zero or does not match `texels`, or when a
+    /// texel is negative or not finite.
+    pub fn new(width: u32, height: u32, texels: Vec<[f32; 3]>) -> Result<Self, crate::ModelError> {
+        if width == 0 || height == 0 || texels.len() as u64 != u64::from(width) * u64::from(height) {
+            return Err(crate::ModelError::BadMap {
+                reason: format!("{width}x{height} map with {} texels", texels.len()),
+            });
+        }
+        if let Some(bad) = texels.iter().flatten().find(|v| !(v.is_finite() && **v >= 0.0)) {
+            return Err(crate::ModelError::BadMap { reason: format!("texel value {bad} is not a finite value >= 0") });
+        }
+        let monochrome = texels.iter().all(|[r, g, b]| r == g && g == b);
+        Ok(Self { width, height, texels, monochrome })
+    }
+
+    /// A 1×1 map of one value: the same as no map at all, scaled by `value`.
+    pub fn uniform(value: f32) -> Self {
+        Self::from_fn(1, 1, |_| [value; 3])
+    }
+
+    /// A map whose texel at centre `uv` is `f(uv)`. Non-finite or negative values become 0.
+    pub fn from_fn(width: u32, height: u32, mut f: impl FnMut(Vec2) -> [f32; 3]) -> Self {
+        let (width, height) = (width.max(1), height.max(1));
+        let mut texels = Vec::with_capacity(width as usize * height as usize);
+        for y in 0..height {
+            for x in 0..width {
+                let uv = Vec2::new((x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32);
+                texels.push(f(uv).map(|v| if v.is_finite() { v.max(0.0) } else { 0.0 }));
+            }
+        }
+        let monochrome = texels.iter().all(|[r, g, b]| r == g && g == b);
+        Self { width, height, texels, monochrome }
+    }
+
+    /// Width in texels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in texels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The texels, row by row from the top-left.
+    pub fn texels(&self) -> &[[f32; 3]] {
+        &self.texels
+    }
+
+    /// Whether every texel is grey (r = g = b), so one channel describes the map.
+    pub fn is_monochrome(&self) -> bool {
+        self.monochrome
+    }
+
+    /// Whether every texel holds the same value, so a renderer may skip the map fetch.
+    pub fn is_constant(&self) -> bool {
+        self.texels.iter().all(|t| *t == self.texels[0])
+    }
+
+    /// The largest channel value of any texel.
+    pub fn max_value(&self) -> f32 {
+        self.texels.iter().flatten().fold(0.0f32, |m, v| m.max(*v))
+    }
+
+    /// The texel at (x, y), clamped to the image.
+    pub fn texel(&self, x: i64, y: i64) -> [f32; 3] {
+        let x = x.clamp(0, i64::from(self.width) - 1) as usize;
+        let y = y.clamp(0, i64::from(self.height) - 1) as usize;
+        self.texels[y * self.width as usize + x]
+    }
+
+    /// Bilinear sample at `uv`; zero outside [0, 1]².
+    pub fn sample(&self, uv: Vec2) -> Vec3 {
+        self.sample_f64(uv.as_dvec2()).as_vec3()
+    }
+
+    /// [`IlluminationMap::sample`] in f64.
+    pub fn sample_f64(&self, uv: DVec2) -> DVec3 {
+        if !(uv.x >= 0.0 && uv.x <= 1.0 && uv.y >= 0.0 && uv.y <= 1.0) {
+            return DVec3::ZERO;
+        }
+        let x = uv.x * f64::from(self.width) - 0.5;
+        let y = uv.y * f64::from(self.height) - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        let t = |dx: i64, dy: i64| DVec3::from(self.texel(x0 + dx, y0 + dy).map(f64::from));
+        let top = t(0, 0).lerp(t(1, 0), fx);
+        let bottom = t(0, 1).lerp(t(1, 1), fx);
+        top.lerp(bottom, fy)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bilinear_interpolates_between_texel_centres() {
+        let map = IlluminationMap::new(2, 1, vec![[0.0; 3], [1.0; 3]]).unwrap();
+        assert_eq!(map.sample(Vec2::new(0.25, 0.5)).x, 0.0);
+        assert_eq!(map.sample(Vec2::new(0.75, 0.5)).x, 1.0);
+        assert!((map.sample(Vec2::new(0.5, 0.5)).x - 0.5).abs() < 1e-6);
+        // Clamped to the edge inside the square, zero outside it.
+        assert_eq!(map.sample(Vec2::new(0.99, 0.5)).x, 1.0);
+        assert_eq!(map.sample(Vec2::new(1.01, 0.5)).x, 0.0);
+        assert_eq!(map.sample(Vec2::new(f32::NAN, 0.5)).x, 0.0);
+    }
+
+    #[test]
+    fn rejects_bad_sizes_and_values() {
+        assert!(IlluminationMap::new(0, 1, vec![]).is_err());
+        assert!(IlluminationMap::new(2, 2, vec![[1.0; 3]; 3]).is_err());
+        assert!(IlluminationMap::new(1, 1, vec![[f32::NAN, 0.0, 0.0]]).is_err());
+        assert!(IlluminationMap::new(1, 1, vec![[-1.0, 0.0, 0.0]]).is_err());
+    }
+
+    #[test]
+    fn flags_monochrome_and_constant_maps() {
+        let grey = IlluminationMap::from_fn(4, 4, |uv| [uv.x; 3]);
+        assert!(grey.is_monochrome() && !grey.is_constant());
+        let red = IlluminationMap::from_fn(2, 2, |_| [1.0, 0.0, 0.0]);
+        assert!(!red.is_monochrome() && red.is_constant());
+        assert_eq!(IlluminationMap::uniform(2.0).max_value(), 2.0);
+    }
+}
