@@ -1,0 +1,219 @@
+//! Shared GPU plumbing for shafts: device selection with clear errors, GPU errors as values, texture readback,
+//! pass timers, and WGSL validation.
+//!
+//! ```no_run
+//! let gpu = shafts_gpu::GpuContext::headless()?;
+//! println!("rendering on {}", gpu.adapter_summary());
+//! let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+//!     label: Some("example"),
+//!     size: wgpu::Extent3d { width: 4, height: 4, depth_or_array_layers: 1 },
+//!     mip_level_count: 1,
+//!     sample_count: 1,
+//!     dimension: wgpu::TextureDimension::D2,
+//!     format: wgpu::TextureFormat::Rgba32Float,
+//!     usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+//!     view_formats: &[],
+//! });
+//! let pixels = shafts_gpu::read_rgba32f(&gpu.device, &gpu.queue, &texture)?;
+//! assert_eq!(pixels.len(), 16);
+//! # Ok::<(), shafts_gpu::GpuError>(())
+//! ```
+//!
+//! (The example is `no_run` because a doctest cannot rely on an adapter; `tests/` exercise the same code on one.)
+//!
+//! The renderer never creates a device of its own when it is handed one: the editor passes eframe's, so the editor
+//! and the renderer share one device. [`GpuContext::headless`] is for tools and tests.
+
+mod mesh;
+mod readback;
+mod timer;
+mod wgsl;
+
+pub use mesh::{GpuMesh, MeshVertex};
+pub use readback::{read_depth32, read_rgba8, read_rgba32f};
+pub use timer::{PassTimer, PassTiming};
+pub use wgsl::{compose_wgsl, validate_wgsl};
+
+use std::fmt;
+
+/// The Debian package that provides a software Vulkan adapter (Mesa's lavapipe).
+pub const SOFTWARE_ADAPTER_PACKAGE: &str = "mesa-vulkan-drivers";
+
+/// Errors from the GPU: none of them panics.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GpuError {
+    /// No adapter could be found.
+    #[error(
+        "no GPU adapter found (tried {backends}). On a machine without a GPU install Mesa's software Vulkan driver, \
+         lavapipe: `apt-get install {SOFTWARE_ADAPTER_PACKAGE}`"
+    )]
+    NoAdapter {
+        /// The backends that were tried.
+        backends: String,
+    },
+    /// The adapter refused to create a device.
+    #[error("the adapter {adapter} could not create a device: {source}")]
+    RequestDevice {
+        /// The adapter's name and backend.
+        adapter: String,
+        /// The cause.
+        source: wgpu::RequestDeviceError,
+    },
+    /// The GPU ran out of memory.
+    #[error("the GPU ran out of memory during {during}: {description}")]
+    OutOfMemory {
+        /// What was being done.
+        during: String,
+        /// The driver's description.
+        description: String,
+    },
+    /// wgpu rejected a command: a resource over the device's limits, or a bug.
+    #[error("the GPU rejected {during}: {description}")]
+    Validation {
+        /// What was being done.
+        during: String,
+        /// wgpu's description.
+        description: String,
+    },
+    /// A request exceeds a device limit, found before any GPU call.
+    #[error("{what} of {requested} exceeds this device's limit of {limit}")]
+    OverLimit {
+        /// What was requested.
+        what: &'static str,
+        /// The requested size.
+        requested: u64,
+        /// The device's limit.
+        limit: u64,
+    },
+    /// Reading a buffer back failed.
+    #[error("reading back from the GPU failed: {0}")]
+    Readback(String),
+}
+
+/// An adapter, device and queue.
+#[derive(Clone)]
+pub struct GpuContext {
+    /// The adapter's description.
+    pub info: wgpu::AdapterInfo,
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+}
+
+impl fmt::Debug for GpuContext {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("GpuContext").field("adapter", &self.adapter_summary()).finish_non_exhaustive()
+    }
+}
+
+impl GpuContext {
+    /// Optional features the renderer uses when the adapter has them: GPU timestamps and blendable f32 targets.
+    pub const OPTIONAL_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY
+        .union(wgpu::Features::FLOAT32_BLENDABLE)
+        .union(wgpu::Features::FLOAT32_FILTERABLE);
+
+    /// A device on the best adapter available, with no window: a hardware GPU if there is one, otherwise a
+    /// software adapter such as lavapipe. Set `WGPU_BACKEND` (e.g. `vulkan`) or `WGPU_ADAPTER_NAME` to choose.
+    pub fn headless() -> Result<Self, GpuError> {
+        pollster::block_on(Self::headless_async())
+    }
+
+    async fn headless_async() -> Result<Self, GpuError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
+        desc.flags = wgpu::InstanceFlags::from_build_config().with_env();
+        let backends = format!("{:?}", desc.backends);
+        let instance = wgpu::Instance::new(desc);
+        let adapter = match wgpu::util::initialize_adapter_from_env(&instance, None).await {
+            Ok(adapter) => adapter,
+            Err(_) => {
+                let mut options = wgpu::RequestAdapterOptions {
+                    power_preference: wgpu::PowerPreference::HighPerformance,
+                    force_fallback_adapter: false,
+                    compatible_surface: None,
+                    apply_limit_buckets: false,
+                };
+                match instance.request_adapter(&options).await {
+                    Ok(adapter) => adapter,
+                    Err(_) => {
+                        options.force_fallback_adapter = true;
+                        instance.request_adapter(&options).await.map_err(|_| GpuError::NoAdapter { backends })?
+                    }
+                }
+            }
+        };
+        Self::from_adapter(&adapter).await
+    }
+
+    /// A device on `adapter`, with the limits the adapter offers and the [`Self::OPTIONAL_FEATURES`] it supports.
+    pub async fn from_adapter(adapter: &wgpu::Adapter) -> Result<Self, GpuError> {
+        let info = adapter.get_info();
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("shafts"),
+                required_features: adapter.features() & Self::OPTIONAL_FEATURES,
+                required_limits: adapter.limits(),
+                ..Default::default()
+            })
+            .await
+            .map_err(|source| GpuError::RequestDevice {
+                adapter: format!("{} ({:?})", info.name, info.backend),
+                source,
+            })?;
+        Ok(Self { info, device, queue })
+    }
+
+    /// A context around a device made by someone else (the editor's eframe device).
+    pub fn from_parts(info: wgpu::AdapterInfo, device: wgpu::Device, queue: wgpu::Queue) -> Self {
+        Self { info, device, queue }
+    }
+
+    /// "name (backend, device type)", for logs and benchmark tables.
+    pub fn adapter_summary(&self) -> String {
+        format!(
+            "{} ({:?}, {:?}, driver {})",
+            self.info.name, self.info.backend, self.info.device_type, self.info.driver_info
+        )
+    }
+
+    /// Whether the device has GPU timestamp queries.
+    pub fn has_timestamps(&self) -> bool {
+        self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
+    }
+
+    /// Runs `f`, turning any validation or out-of-memory error it causes on the device into a [`GpuError`].
+    pub fn capture<T>(&self, during: &str, f: impl FnOnce() -> T) -> Result<T, GpuError> {
+        capture(&self.device, during, f)
+    }
+
+    /// Checks a 2D texture size against the device's limits.
+    pub fn check_texture_size(&self, width: u32, height: u32) -> Result<(), GpuError> {
+        let limit = self.device.limits().max_texture_dimension_2d;
+        for requested in [width, height] {
+            if requested > limit {
+                return Err(GpuError::OverLimit {
+                    what: "a texture dimension",
+                    requested: u64::from(requested),
+                    limit: u64::from(limit),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs `f` inside error scopes on `device` and returns the first out-of-memory or validation error as a value.
+pub fn capture<T>(device: &wgpu::Device, during: &str, f: impl FnOnce() -> T) -> Result<T, GpuError> {
+    let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let value = f();
+    let validation = pollster::block_on(validation.pop());
+    let oom = pollster::block_on(oom.pop());
+    match (oom, validation) {
+        (Some(e), _) => Err(GpuError::OutOfMemory { during: during.to_owned(), description: e.to_string() }),
+        (None, Some(e)) => Err(GpuError::Validation { during: during.to_owned(), description: e.to_string() }),
+        (None, None) => Ok(value),
+    }
+}

@@ -1,0 +1,84 @@
+//! Meshes on the GPU, shared by the passes that draw scene geometry (surfaces, shadow maps).
+
+use glam::{Mat4, Vec3};
+use wgpu::util::DeviceExt;
+
+/// One vertex of a scene mesh, in the mesh's own space. 32 bytes: position at 0, normal at 12, uv at 24.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct MeshVertex {
+    /// Position, metres.
+    pub position: [f32; 3],
+    /// Unit normal.
+    pub normal: [f32; 3],
+    /// Texture coordinates.
+    pub uv: [f32; 2],
+}
+
+impl MeshVertex {
+    /// The vertex layout: locations 0 (position), 1 (normal), 2 (uv).
+    pub const LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<MeshVertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2],
+    };
+}
+
+/// A mesh uploaded to the GPU, with its bounds in its own space.
+#[derive(Debug)]
+pub struct GpuMesh {
+    /// The vertices.
+    pub vertices: wgpu::Buffer,
+    /// u32 triangle indices.
+    pub indices: wgpu::Buffer,
+    /// How many indices.
+    pub index_count: u32,
+    /// Centre of the bounding sphere, mesh space.
+    pub bounds_center: Vec3,
+    /// Radius of the bounding sphere, mesh space.
+    pub bounds_radius: f32,
+}
+
+impl GpuMesh {
+    /// Uploads `vertices` and `indices`.
+    pub fn new(device: &wgpu::Device, label: &str, vertices: &[MeshVertex], indices: &[u32]) -> Self {
+        let (min, max) = vertices.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), v| {
+            let p = Vec3::from(v.position);
+            (lo.min(p), hi.max(p))
+        });
+        let bounds_center = if vertices.is_empty() { Vec3::ZERO } else { 0.5 * (min + max) };
+        let bounds_radius =
+            vertices.iter().map(|v| (Vec3::from(v.position) - bounds_center).length()).fold(0.0f32, f32::max);
+        Self {
+            vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(if vertices.is_empty() { &[MeshVertex::ZERO] } else { vertices }),
+                usage: wgpu::BufferUsages::VERTEX,
+            }),
+            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(if indices.is_empty() { &[0u32] } else { indices }),
+                usage: wgpu::BufferUsages::INDEX,
+            }),
+            index_count: indices.len() as u32,
+            bounds_center,
+            bounds_radius,
+        }
+    }
+
+    /// The bounding sphere (centre, radius) in world space under `transform`.
+    pub fn world_bounds(&self, transform: &Mat4) -> (Vec3, f32) {
+        let center = transform.transform_point3(self.bounds_center);
+        let scale = transform
+            .x_axis
+            .truncate()
+            .length()
+            .max(transform.y_axis.truncate().length())
+            .max(transform.z_axis.truncate().length());
+        (center, self.bounds_radius * scale)
+    }
+}
+
+impl MeshVertex {
+    const ZERO: Self = Self { position: [0.0; 3], normal: [0.0; 3], uv: [0.0; 2] };
+}

@@ -1,0 +1,81 @@
+//! Copying textures back to the CPU.
+
+use crate::GpuError;
+
+/// Reads an `Rgba32Float` texture's first mip level as RGBA pixels, row by row from the top.
+pub fn read_rgba32f(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+) -> Result<Vec<[f32; 4]>, GpuError> {
+    let bytes = read_texture(device, queue, texture, 16, wgpu::TextureAspect::All)?;
+    Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&bytes).to_vec())
+}
+
+/// Reads an 8-bit RGBA texture (`Rgba8Unorm` or `Rgba8UnormSrgb`), as stored.
+pub fn read_rgba8(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+) -> Result<Vec<[u8; 4]>, GpuError> {
+    let bytes = read_texture(device, queue, texture, 4, wgpu::TextureAspect::All)?;
+    Ok(bytemuck::cast_slice::<u8, [u8; 4]>(&bytes).to_vec())
+}
+
+/// Reads a `Depth32Float` texture (layer 0).
+pub fn read_depth32(device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::Texture) -> Result<Vec<f32>, GpuError> {
+    let bytes = read_texture(device, queue, texture, 4, wgpu::TextureAspect::DepthOnly)?;
+    Ok(bytemuck::cast_slice::<u8, f32>(&bytes).to_vec())
+}
+
+fn read_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    texel_bytes: u32,
+    aspect: wgpu::TextureAspect,
+) -> Result<Vec<u8>, GpuError> {
+    let (width, height) = (texture.width(), texture.height());
+    let row = width * texel_bytes;
+    let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let buffer = crate::capture(device, "allocating a readback buffer", || {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(padded) * u64::from(height),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        })
+    })?;
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+    crate::capture(device, "copying a texture for readback", || {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        );
+    })?;
+    queue.submit([encoder.finish()]);
+    let slice = buffer.slice(..);
+    let (sender, receiver) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |result| {
+        let _ = sender.send(result);
+    });
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Readback(e.to_string()))?;
+    receiver.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
+    let mapped = slice.get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
+    let mut out = Vec::with_capacity((row * height) as usize);
+    for y in 0..height as usize {
+        let start = y * padded as usize;
+        out.extend_from_slice(&mapped[start..start + row as usize]);
+    }
+    drop(mapped);
+    buffer.unmap();
+    Ok(out)
+}

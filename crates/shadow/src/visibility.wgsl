@@ -1,0 +1,62 @@
+// Visibility H from a shadow map, for any pass that includes this file. It expects its bindings in group 2.
+//
+// A spot light's map has one layer, a point light's six (cube faces +X, −X, +Y, −Y, +Z, −Z). Points outside a
+// map's frustum, or with no map at all (nothing in the light's volume casts a shadow), are lit.
+
+struct ShadowData {
+    view_proj: array<mat4x4<f32>, 6>,
+    // xyz: light position; w: 0 no map, 1 spot (one layer), 2 point (six layers).
+    light: vec4<f32>,
+    // x: 1 / resolution; y: PCF radius in texels (0 = one hardware-filtered tap); zw: unused.
+    params: vec4<f32>,
+}
+
+@group(2) @binding(0) var<uniform> shadow: ShadowData;
+@group(2) @binding(1) var shadow_map: texture_depth_2d_array;
+@group(2) @binding(2) var shadow_sampler: sampler_comparison;
+
+fn shadow_cube_face(d: vec3<f32>) -> u32 {
+    let a = abs(d);
+    if a.x >= a.y && a.x >= a.z {
+        return select(1u, 0u, d.x > 0.0);
+    }
+    if a.y >= a.z {
+        return select(3u, 2u, d.y > 0.0);
+    }
+    return select(5u, 4u, d.z > 0.0);
+}
+
+fn shadow_visibility(world: vec3<f32>) -> f32 {
+    if shadow.light.w == 0.0 {
+        return 1.0;
+    }
+    var layer = 0u;
+    if shadow.light.w == 2.0 {
+        layer = shadow_cube_face(world - shadow.light.xyz);
+    }
+    let clip = shadow.view_proj[layer] * vec4<f32>(world, 1.0);
+    if clip.w <= 0.0 {
+        return 1.0;
+    }
+    let ndc = clip.xyz / clip.w;
+    let uv = vec2<f32>(0.5 + 0.5 * ndc.x, 0.5 - 0.5 * ndc.y);
+    if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || ndc.z < 0.0 {
+        return 1.0;
+    }
+    // Beyond the far plane a point is behind every caster in its direction: compare just inside it.
+    let depth = min(ndc.z, 0.999999);
+    let radius = i32(shadow.params.y);
+    if radius <= 0 {
+        return textureSampleCompareLevel(shadow_map, shadow_sampler, uv, layer, depth);
+    }
+    var lit = 0.0;
+    var taps = 0.0;
+    for (var y = -radius; y <= radius; y++) {
+        for (var x = -radius; x <= radius; x++) {
+            let offset = vec2<f32>(f32(x), f32(y)) * shadow.params.x;
+            lit += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + offset, layer, depth);
+            taps += 1.0;
+        }
+    }
+    return lit / taps;
+}

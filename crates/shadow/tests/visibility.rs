@@ -1,0 +1,207 @@
+//! Shadow-map visibility on a real adapter (lavapipe in CI) against exact visibility from a sphere, for a spot and
+//! a point light; and the skip/reuse decisions.
+
+use glam::{Mat4, Vec3};
+use shafts_gpu::{GpuContext, GpuMesh, MeshVertex};
+use shafts_model::{Light, PointLight, SphereOccluder, SpotLight, Visibility};
+use shafts_shadow::{ShadowCaster, ShadowMap, ShadowPass, ShadowSettings, VISIBILITY_WGSL};
+use wgpu::util::DeviceExt;
+
+fn gpu() -> GpuContext {
+    GpuContext::headless().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"))
+}
+
+fn uv_sphere(device: &wgpu::Device, radius: f32) -> GpuMesh {
+    let (rings, segments) = (32u32, 64u32);
+    let mut vertices = Vec::new();
+    for r in 0..=rings {
+        let theta = std::f32::consts::PI * r as f32 / rings as f32;
+        for s in 0..=segments {
+            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
+            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+            vertices.push(MeshVertex { position: (n * radius).to_array(), normal: n.to_array(), uv: [0.0; 2] });
+        }
+    }
+    let mut indices = Vec::new();
+    for r in 0..rings {
+        for s in 0..segments {
+            let a = r * (segments + 1) + s;
+            let b = a + segments + 1;
+            indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
+        }
+    }
+    GpuMesh::new(device, "sphere", &vertices, &indices)
+}
+
+const PROBE: &str = r#"
+@group(0) @binding(0) var<storage, read> points: array<vec4<f32>>;
+@group(0) @binding(1) var<storage, read_write> results: array<f32>;
+
+@compute @workgroup_size(64)
+fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x < arrayLength(&points) {
+        results[id.x] = shadow_visibility(points[id.x].xyz);
+    }
+}
+"#;
+
+/// Evaluates `shadow_visibility` at `points` on the GPU.
+fn probe(gpu: &GpuContext, pass: &ShadowPass, map: &ShadowMap, points: &[Vec3]) -> Vec<f32> {
+    let device = &gpu.device;
+    let source = shafts_gpu::compose_wgsl(&[VISIBILITY_WGSL, PROBE]);
+    shafts_gpu::validate_wgsl(&source).unwrap();
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("probe"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let layout0 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: None,
+        entries: &[0, 1].map(|binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: binding == 0 },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: None,
+        layout: Some(&device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: None,
+            bind_group_layouts: &[Some(&layout0), None, Some(pass.lookup_layout())],
+            immediate_size: 0,
+        })),
+        module: &module,
+        entry_point: Some("probe"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let data: Vec<[f32; 4]> = points.iter().map(|p| [p.x, p.y, p.z, 1.0]).collect();
+    let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: None,
+        contents: bytemuck::cast_slice(&data),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    let size = 4 * points.len() as u64;
+    let output = device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let read = device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let group0 = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &layout0,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: input.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: output.as_entire_binding() },
+        ],
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut cpass = encoder.begin_compute_pass(&Default::default());
+        cpass.set_pipeline(&pipeline);
+        cpass.set_bind_group(0, &group0, &[]);
+        cpass.set_bind_group(2, map.bind_group(), &[]);
+        cpass.dispatch_workgroups((points.len() as u32).div_ceil(64), 1, 1);
+    }
+    encoder.copy_buffer_to_buffer(&output, 0, &read, 0, size);
+    gpu.queue.submit([encoder.finish()]);
+    read.slice(..).map_async(wgpu::MapMode::Read, |_| {});
+    device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    bytemuck::cast_slice::<u8, f32>(&read.slice(..).get_mapped_range().unwrap()).to_vec()
+}
+
+fn test_points() -> Vec<Vec3> {
+    let mut points = Vec::new();
+    for i in 0..40 {
+        for j in 0..40 {
+            for y in [0.0f32, 1.0, 2.2] {
+                points.push(Vec3::new(i as f32 * 0.1 - 2.0, y, j as f32 * 0.1 - 2.0));
+            }
+        }
+    }
+    points
+}
+
+fn check(light: Light, settings: ShadowSettings, min_agreement: f64) {
+    let gpu = gpu();
+    let pass = ShadowPass::new(&gpu.device);
+    let sphere = uv_sphere(&gpu.device, 0.5);
+    let center = Vec3::new(0.0, 2.5, 0.0);
+    let casters = [ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(center), id: 7 }];
+    let mut map = pass.create_map(&gpu.device, &light, settings);
+    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters);
+    assert!(plan.render && plan.draws >= 1, "{plan:?}");
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    pass.record(&mut encoder, &map, &casters, &plan, None);
+    gpu.queue.submit([encoder.finish()]);
+
+    let exact = SphereOccluder { light: light.position().as_dvec3(), center: center.as_dvec3(), radius: 0.5 };
+    let points = test_points();
+    let got = probe(&gpu, &pass, &map, &points);
+    let mut agree = 0usize;
+    let mut shadowed = 0usize;
+    for (p, h) in points.iter().zip(&got) {
+        assert!(h.is_finite() && (0.0..=1.0).contains(h));
+        let lit = exact.is_lit(p.as_dvec3());
+        shadowed += usize::from(!lit);
+        // PCF softens a texel or two at the edge: count a match when the filtered value is on the right side.
+        if (lit && *h > 0.5) || (!lit && *h < 0.5) {
+            agree += 1;
+        }
+    }
+    let fraction = agree as f64 / points.len() as f64;
+    assert!(shadowed > 50, "the test should cover the shadow ({shadowed} points)");
+    assert!(fraction >= min_agreement, "{fraction} of points agree with exact visibility");
+}
+
+#[test]
+fn spot_shadow_matches_exact_visibility() {
+    let light = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 30f32.to_radians()));
+    check(light, ShadowSettings { resolution: 512, ..Default::default() }, 0.995);
+}
+
+#[test]
+fn point_shadow_matches_exact_visibility() {
+    let light = Light::Point(PointLight { position: Vec3::new(0.3, 5.0, -0.2), ..PointLight::default() });
+    check(light, ShadowSettings { resolution: 256, ..Default::default() }, 0.99);
+}
+
+#[test]
+fn maps_are_skipped_without_casters_and_reused_while_still() {
+    let gpu = gpu();
+    let pass = ShadowPass::new(&gpu.device);
+    let sphere = uv_sphere(&gpu.device, 0.5);
+    let light = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 0.3));
+    let mut map = pass.create_map(&gpu.device, &light, ShadowSettings { resolution: 64, ..Default::default() });
+    let outside = [ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(Vec3::new(6.0, 1.0, 0.0)), id: 1 }];
+    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &outside);
+    assert!(plan.no_casters && !plan.render);
+    let inside = [ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(Vec3::new(0.0, 2.0, 0.0)), id: 1 }];
+    assert!(pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &inside).render);
+    let again = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &inside);
+    assert!(again.reused && !again.render);
+    let moved = [ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(Vec3::new(0.1, 2.0, 0.0)), id: 1 }];
+    assert!(pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &moved).render);
+    let mut turned = light;
+    if let Light::Spot(s) = &mut turned {
+        s.orientation = shafts_model::light::orientation_towards(Vec3::new(0.1, -1.0, 0.0));
+    }
+    assert!(pass.prepare(&gpu.device, &gpu.queue, &mut map, &turned, &moved).render);
+}
+
+#[test]
+fn shaders_validate() {
+    shafts_gpu::validate_wgsl(include_str!("../src/depth.wgsl")).unwrap();
+    shafts_gpu::validate_wgsl(&shafts_gpu::compose_wgsl(&[VISIBILITY_WGSL, PROBE])).unwrap();
+}
