@@ -1,0 +1,176 @@
+// The shading model of shafts-model, ported line for line: phase functions, spot falloff, map projections, the
+// range window, I(θ,Φ), I_p (eq. 4) and ξ (eq. 7). Passes include it before their own code.
+//
+// Group 0 holds the frame (camera, medium); group 1 the light and its illumination map.
+
+struct Frame {
+    view_proj: mat4x4<f32>,
+    inv_view_proj: mat4x4<f32>,
+    // xyz: camera position; w: exposure (a linear factor applied before writing HDR targets).
+    camera: vec4<f32>,
+    // x: σ_t; y: σ_s; z: phase kind (0 Nishita, 1 isotropic, 2 Henyey–Greenstein); w: K or g.
+    medium: vec4<f32>,
+    // x, y: target size in pixels; z: near; w: far.
+    viewport: vec4<f32>,
+    // x: ray-march steps; y: jitter (0 or 1); z: frame index; w: ambient factor for surfaces.
+    march: vec4<f32>,
+}
+
+struct Light {
+    // xyz: position; w: kind (0 spot, 1 point).
+    position: vec4<f32>,
+    // Rows of the world-to-light rotation (the inverse of the light's orientation); w unused.
+    to_local_x: vec4<f32>,
+    to_local_y: vec4<f32>,
+    to_local_z: vec4<f32>,
+    // rgb: intensity × colour, candela; w: volumetric multiplier.
+    emission: vec4<f32>,
+    // x: 1 − cos(inner); y: 1 − cos(outer); z: tan(outer); w: 1 when a map is bound.
+    cone: vec4<f32>,
+    // x: range (0 = none); y: radius²; z: 1 when the light casts volumetric shadows; w: bounding distance.
+    extra: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(1) @binding(0) var<uniform> light: Light;
+@group(1) @binding(1) var light_map: texture_2d<f32>;
+
+// The shader variant without an illumination map never fetches one (a uniform map is folded into the emission).
+override USE_MAP: bool = true;
+
+const PI: f32 = 3.14159265358979;
+const MIN_DISTANCE_SQUARED: f32 = 1e-12;
+
+// F(α) from cos α, clamped (shafts_model::Phase::eval).
+fn phase(cos_alpha: f32) -> f32 {
+    let c = clamp(cos_alpha, -1.0, 1.0);
+    let kind = frame.medium.z;
+    let p = frame.medium.w;
+    if kind == 0.0 {
+        let x = max((1.0 + c) * 0.5, 0.0);
+        let x2 = x * x;
+        let x4 = x2 * x2;
+        return p * (1.0 + 9.0 * x4 * x4);
+    }
+    if kind == 1.0 {
+        return 1.0 / (4.0 * PI);
+    }
+    let g2 = p * p;
+    let denom = max(1.0 + g2 - 2.0 * p * c, 1.1920929e-7);
+    return (1.0 - g2) / (4.0 * PI * denom * sqrt(denom));
+}
+
+fn to_light_local(d: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(light.to_local_x.xyz, d), dot(light.to_local_y.xyz, d), dot(light.to_local_z.xyz, d));
+}
+
+// glTF's spot falloff on 1 − cos θ (shafts_model::light::spot_falloff); 1 for point lights.
+fn angular_factor(local: vec3<f32>) -> f32 {
+    if light.position.w != 0.0 {
+        return 1.0;
+    }
+    let lateral = local.x * local.x + local.y * local.y;
+    let len = sqrt(lateral + local.z * local.z);
+    let forward = -local.z;
+    if !(forward > 0.0) {
+        return 0.0;
+    }
+    let omc = lateral / (len * (len + forward));
+    let omc_inner = light.cone.x;
+    let omc_outer = light.cone.y;
+    if omc >= omc_outer {
+        return 0.0;
+    }
+    if omc <= omc_inner {
+        return 1.0;
+    }
+    let s = (omc_outer - omc) / (omc_outer - omc_inner);
+    return s * s;
+}
+
+// Map coordinates (shafts_model::Light::map_uv): projective for spots, latitude–longitude for points.
+// Returns uv in xy and 1 in z when defined, 0 in z behind a spot.
+fn map_uv(local: vec3<f32>) -> vec3<f32> {
+    if light.position.w == 0.0 {
+        let forward = -local.z;
+        if !(forward > 0.0) {
+            return vec3<f32>(0.0);
+        }
+        let scale = 0.5 / (forward * light.cone.z);
+        return vec3<f32>(0.5 + local.x * scale, 0.5 - local.y * scale, 1.0);
+    }
+    let theta = atan2(sqrt(local.x * local.x + local.y * local.y), -local.z);
+    let phi = atan2(local.y, local.x);
+    return vec3<f32>((phi + PI) / (2.0 * PI), theta / PI, 1.0);
+}
+
+// Bilinear sample with texel centres at (i + ½)/size, clamped to the edge inside [0, 1]², zero outside
+// (shafts_model::IlluminationMap::sample). Four loads, so no filtering feature is needed and the weights are exact.
+fn sample_map(uv: vec2<f32>) -> vec3<f32> {
+    if !(uv.x >= 0.0 && uv.x <= 1.0 && uv.y >= 0.0 && uv.y <= 1.0) {
+        return vec3<f32>(0.0);
+    }
+    let size = vec2<i32>(textureDimensions(light_map));
+    let p = uv * vec2<f32>(size) - 0.5;
+    let p0 = floor(p);
+    let f = p - p0;
+    let i0 = vec2<i32>(p0);
+    let hi = size - 1;
+    let a = textureLoad(light_map, clamp(i0, vec2<i32>(0), hi), 0).rgb;
+    let b = textureLoad(light_map, clamp(i0 + vec2<i32>(1, 0), vec2<i32>(0), hi), 0).rgb;
+    let c = textureLoad(light_map, clamp(i0 + vec2<i32>(0, 1), vec2<i32>(0), hi), 0).rgb;
+    let d = textureLoad(light_map, clamp(i0 + vec2<i32>(1, 1), vec2<i32>(0), hi), 0).rgb;
+    return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
+}
+
+// I(θ,Φ) towards a world direction (unit): emission × falloff × map (shafts_model::Light::intensity_towards).
+fn intensity_towards(towards: vec3<f32>) -> vec3<f32> {
+    let local = to_light_local(towards);
+    let factor = angular_factor(local);
+    if factor <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    var modulation = vec3<f32>(1.0);
+    if USE_MAP {
+        let uv = map_uv(local);
+        modulation = select(vec3<f32>(0.0), sample_map(uv.xy), uv.z != 0.0);
+    }
+    return light.emission.rgb * factor * modulation;
+}
+
+// glTF's range window clamp(1 − (r/range)⁴, 0, 1)².
+fn range_window(r: f32) -> f32 {
+    if light.extra.x <= 0.0 {
+        return 1.0;
+    }
+    let x = r / light.extra.x;
+    let x2 = x * x;
+    let w = clamp(1.0 - x2 * x2, 0.0, 1.0);
+    return w * w;
+}
+
+// ξ (eq. 7) without Δt: σ_s F(α) e^{−σ(t + r)} w(r) / (r² + ε²) at `point` (shafts_model::sample_weight).
+fn sample_weight_density(point: vec3<f32>) -> f32 {
+    let to_point = point - light.position.xyz;
+    let to_camera = frame.camera.xyz - point;
+    let r2 = dot(to_point, to_point);
+    let t2 = dot(to_camera, to_camera);
+    let r = sqrt(r2);
+    let t = sqrt(t2);
+    var cos_alpha = 1.0;
+    if r > 0.0 && t > 0.0 {
+        cos_alpha = dot(to_point, to_camera) / (r * t);
+    }
+    return frame.medium.y * phase(cos_alpha) * exp(-frame.medium.x * (t + r)) * range_window(r)
+        / max(r2 + light.extra.y, MIN_DISTANCE_SQUARED);
+}
+
+// The unit direction from the light to `point`, or the light's axis at the light itself.
+fn direction_from_light(point: vec3<f32>) -> vec3<f32> {
+    let d = point - light.position.xyz;
+    let len = length(d);
+    if len > 0.0 {
+        return d / len;
+    }
+    return vec3<f32>(-light.to_local_z.x, -light.to_local_z.y, -light.to_local_z.z);
+}

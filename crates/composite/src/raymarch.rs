@@ -1,0 +1,134 @@
+//! The `raymarch` method: a per-pixel ray march with N steps and optional jitter, the baseline every speed and
+//! error figure is compared with.
+
+use crate::targets::FrameTargets;
+use crate::uniforms::{FrameBinding, LightBinding, SharedLayouts};
+use shafts_shadow::{ShadowMap, ShadowPass};
+
+const SHADER: &str = include_str!("raymarch.wgsl");
+
+/// The WGSL of the pass, as compiled.
+pub fn source() -> String {
+    shafts_gpu::compose_wgsl(&[crate::MODEL_WGSL, shafts_shadow::VISIBILITY_WGSL, crate::FULLSCREEN_WGSL, SHADER])
+}
+
+/// Adds each light's ray-marched in-scattering into [`FrameTargets::scatter`].
+#[derive(Debug)]
+pub struct RaymarchPass {
+    pipelines: [wgpu::RenderPipeline; 2],
+    depth_layout: wgpu::BindGroupLayout,
+}
+
+impl RaymarchPass {
+    /// The pipelines (with and without a map) for `hdr` targets.
+    pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, shadow: &ShadowPass, hdr: wgpu::TextureFormat) -> Self {
+        let depth_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("scene depth"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Depth,
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("raymarch"),
+            source: wgpu::ShaderSource::Wgsl(source().into()),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("raymarch"),
+            bind_group_layouts: &[
+                Some(&layouts.frame),
+                Some(&layouts.light),
+                Some(shadow.lookup_layout()),
+                Some(&depth_layout),
+            ],
+            immediate_size: 0,
+        });
+        let pipelines = [false, true].map(|use_map| {
+            let constants = [("USE_MAP", f64::from(u8::from(use_map)))];
+            let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("raymarch"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_fullscreen"),
+                    compilation_options: options.clone(),
+                    buffers: &[],
+                },
+                primitive: Default::default(),
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_raymarch"),
+                    compilation_options: options,
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: hdr,
+                        blend: Some(crate::ADDITIVE),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        });
+        Self { pipelines, depth_layout }
+    }
+
+    /// The bind group that gives the pass the scene depth of `targets`.
+    pub fn depth_bind_group(&self, device: &wgpu::Device, targets: &FrameTargets) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("scene depth"),
+            layout: &self.depth_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&targets.depth.view),
+            }],
+        })
+    }
+
+    /// Records one full-screen draw per light, added into the scatter target. `clear` clears it first.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &FrameTargets,
+        depth: &wgpu::BindGroup,
+        frame: &FrameBinding,
+        lights: &[(&LightBinding, &ShadowMap)],
+        clear: bool,
+        timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) -> u32 {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("raymarch"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &targets.scatter.view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: if clear { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load },
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: timestamps,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &frame.bind_group, &[]);
+        pass.set_bind_group(3, depth, &[]);
+        for (light, shadow) in lights {
+            pass.set_pipeline(&self.pipelines[usize::from(light.has_map())]);
+            pass.set_bind_group(1, &light.bind_group, &[]);
+            pass.set_bind_group(2, shadow.bind_group(), &[]);
+            pass.draw(0..3, 0..1);
+        }
+        lights.len() as u32
+    }
+}

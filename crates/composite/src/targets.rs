@@ -1,0 +1,90 @@
+//! The render targets of one frame.
+
+/// The HDR format the scattering and surface passes write: `Rgba32Float` where the device can blend it (exact
+/// enough to compare with CPU sums), `Rgba16Float` otherwise. Either way the passes apply the exposure first, so
+/// that values stay inside f16 range.
+pub fn hdr_format(device: &wgpu::Device) -> wgpu::TextureFormat {
+    if device.features().contains(wgpu::Features::FLOAT32_BLENDABLE) {
+        wgpu::TextureFormat::Rgba32Float
+    } else {
+        wgpu::TextureFormat::Rgba16Float
+    }
+}
+
+/// The scene depth format.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The display format of headless output (sRGB-encoded by the hardware on write).
+pub const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+/// One texture and its default view.
+#[derive(Debug)]
+pub struct Target {
+    /// The texture.
+    pub texture: wgpu::Texture,
+    /// Its view.
+    pub view: wgpu::TextureView,
+}
+
+impl Target {
+    /// A `width`×`height` 2D target of `format`, readable back and bindable.
+    pub fn new(device: &wgpu::Device, label: &str, width: u32, height: u32, format: wgpu::TextureFormat) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        Self { texture, view }
+    }
+
+    /// Bytes of GPU memory held.
+    pub fn memory_bytes(&self) -> u64 {
+        let bytes_per_texel = self.texture.format().block_copy_size(Some(wgpu::TextureAspect::All)).unwrap_or(4);
+        u64::from(self.texture.width()) * u64::from(self.texture.height()) * u64::from(bytes_per_texel)
+    }
+}
+
+/// The targets of one frame: lit surfaces (I_o β(T)), in-scattering (I_s), scene depth, and the display image.
+#[derive(Debug)]
+pub struct FrameTargets {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Surfaces, exposed, HDR.
+    pub surface: Target,
+    /// In-scattering, exposed, HDR.
+    pub scatter: Target,
+    /// Scene depth.
+    pub depth: Target,
+    /// Tone-mapped, sRGB-encoded display image.
+    pub display: Target,
+}
+
+impl FrameTargets {
+    /// Allocates the targets.
+    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
+        let hdr = hdr_format(device);
+        Self {
+            width,
+            height,
+            surface: Target::new(device, "surface", width, height, hdr),
+            scatter: Target::new(device, "scatter", width, height, hdr),
+            depth: Target::new(device, "depth", width, height, DEPTH_FORMAT),
+            display: Target::new(device, "display", width, height, DISPLAY_FORMAT),
+        }
+    }
+
+    /// Bytes of GPU memory held.
+    pub fn memory_bytes(&self) -> u64 {
+        [&self.surface, &self.scatter, &self.depth, &self.display].iter().map(|t| t.memory_bytes()).sum()
+    }
+}

@@ -1,0 +1,46 @@
+// Output: surfaces + in-scattering (already exposed), optional bloom, ACES filmic tone curve (Narkowicz's fit),
+// and sRGB encoding when the target format does not do it.
+
+struct TonemapParams {
+    // x: bloom strength (0 = off); y: 1 / bloom levels; z: 1 to encode sRGB in the shader; w: 1 for no tone curve.
+    settings: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> params: TonemapParams;
+@group(0) @binding(1) var surface_color: texture_2d<f32>;
+@group(0) @binding(2) var scatter_color: texture_2d<f32>;
+@group(0) @binding(3) var bloom_color: texture_2d<f32>;
+@group(0) @binding(4) var linear_sampler: sampler;
+
+fn aces(x: vec3<f32>) -> vec3<f32> {
+    let a = 2.51;
+    let b = 0.03;
+    let c = 2.43;
+    let d = 0.59;
+    let e = 0.14;
+    return clamp((x * (a * x + b)) / (x * (c * x + d) + e), vec3<f32>(0.0), vec3<f32>(1.0));
+}
+
+fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
+    let lo = c * 12.92;
+    let hi = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return select(hi, lo, c <= vec3<f32>(0.0031308));
+}
+
+@fragment
+fn fs_tonemap(in: FullscreenOut) -> @location(0) vec4<f32> {
+    let pixel = vec2<i32>(in.clip.xy);
+    var hdr = textureLoad(surface_color, pixel, 0).rgb + textureLoad(scatter_color, pixel, 0).rgb;
+    if params.settings.x > 0.0 {
+        let bloom = textureSampleLevel(bloom_color, linear_sampler, in.uv, 0.0).rgb * params.settings.y;
+        hdr = mix(hdr, bloom, params.settings.x);
+    }
+    var mapped = aces(max(hdr, vec3<f32>(0.0)));
+    if params.settings.w != 0.0 {
+        mapped = clamp(hdr, vec3<f32>(0.0), vec3<f32>(1.0));
+    }
+    if params.settings.z != 0.0 {
+        mapped = srgb_encode(mapped);
+    }
+    return vec4<f32>(mapped, 1.0);
+}

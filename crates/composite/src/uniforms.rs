@@ -1,0 +1,312 @@
+//! The uniform blocks shared by every pass (`Frame` and `Light` in `model.wgsl`), and the bind groups that hold
+//! them.
+
+use glam::{Mat4, Vec3};
+use shafts_model::{Light, Medium, Phase};
+use wgpu::util::DeviceExt;
+
+/// The camera of one frame, as the passes see it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameCamera {
+    /// World-to-view transform (right-handed, looking down −Z).
+    pub view: Mat4,
+    /// View-to-clip projection, WebGPU depth 0..1.
+    pub projection: Mat4,
+    /// Camera position, world space.
+    pub position: Vec3,
+    /// Near plane distance.
+    pub near: f32,
+    /// Far plane distance.
+    pub far: f32,
+}
+
+/// Per-frame values that are not the camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameParams {
+    /// The medium.
+    pub medium: Medium,
+    /// The phase function.
+    pub phase: Phase,
+    /// Linear exposure factor applied before writing HDR targets, so that values stay inside f16 range.
+    pub exposure: f32,
+    /// Ray-march steps (the `raymarch` method).
+    pub march_steps: u32,
+    /// Whether the ray march jitters its start per pixel and frame.
+    pub march_jitter: bool,
+    /// Frame counter, for the jitter.
+    pub frame_index: u32,
+    /// Ambient light on surfaces, as a fraction of their base colour.
+    pub ambient: f32,
+}
+
+impl Default for FrameParams {
+    fn default() -> Self {
+        Self {
+            medium: Medium::default(),
+            phase: Phase::default(),
+            exposure: 1.0,
+            march_steps: 64,
+            march_jitter: false,
+            frame_index: 0,
+            ambient: 0.0,
+        }
+    }
+}
+
+/// `Frame` in `model.wgsl`: 192 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FrameUniform {
+    view_proj: [f32; 16],
+    inv_view_proj: [f32; 16],
+    camera: [f32; 4],
+    medium: [f32; 4],
+    viewport: [f32; 4],
+    march: [f32; 4],
+}
+
+impl FrameUniform {
+    /// The block for `camera` and `params` on a `width`×`height` target.
+    pub fn new(camera: &FrameCamera, params: &FrameParams, width: u32, height: u32) -> Self {
+        let view_proj = camera.projection * camera.view;
+        let (kind, parameter) = match params.phase {
+            Phase::Nishita { k } => (0.0, k),
+            Phase::Isotropic => (1.0, 0.0),
+            Phase::HenyeyGreenstein { g } => (2.0, g),
+        };
+        Self {
+            view_proj: view_proj.to_cols_array(),
+            inv_view_proj: view_proj.inverse().to_cols_array(),
+            camera: [camera.position.x, camera.position.y, camera.position.z, params.exposure],
+            medium: [params.medium.extinction, params.medium.scattering, kind, parameter],
+            viewport: [width as f32, height as f32, camera.near, camera.far],
+            march: [
+                params.march_steps.max(1) as f32,
+                f32::from(u8::from(params.march_jitter)),
+                params.frame_index as f32,
+                params.ambient,
+            ],
+        }
+    }
+}
+
+/// How a light takes part in a frame, beyond the model's description of it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightParams {
+    /// Multiplier on the light's in-scattered contribution only.
+    pub volumetric_multiplier: f32,
+    /// Whether the light's shadow map cuts shadow volumes into its beam.
+    pub volumetric_shadows: bool,
+    /// Distance beyond which the light contributes nothing (its range or intensity cut-off); 0 for unbounded.
+    pub bound: f32,
+    /// Ambient fraction added by this light's surface pass (the renderer gives it to the first light only).
+    pub ambient: f32,
+}
+
+impl Default for LightParams {
+    fn default() -> Self {
+        Self { volumetric_multiplier: 1.0, volumetric_shadows: true, bound: 0.0, ambient: 0.0 }
+    }
+}
+
+/// `Light` in `model.wgsl`: 112 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LightUniform {
+    position: [f32; 4],
+    to_local_x: [f32; 4],
+    to_local_y: [f32; 4],
+    to_local_z: [f32; 4],
+    emission: [f32; 4],
+    cone: [f32; 4],
+    extra: [f32; 4],
+}
+
+impl LightUniform {
+    /// The block for `light`, with a map bound or not.
+    pub fn new(light: &Light, params: &LightParams, has_map: bool) -> Self {
+        let p = light.position();
+        let to_local = glam::Mat3::from_quat(light.orientation().inverse());
+        let row = |i: usize, w: f32| {
+            let r = to_local.row(i);
+            [r.x, r.y, r.z, w]
+        };
+        let e = light.emission();
+        let (omc_inner, omc_outer, tan_outer) = match light {
+            Light::Spot(s) => (
+                2.0 * (0.5 * s.inner_angle).sin().powi(2),
+                2.0 * (0.5 * s.outer_angle).sin().powi(2),
+                s.outer_angle.tan(),
+            ),
+            Light::Point(_) => (0.0, 2.0, 0.0),
+        };
+        let kind = match light {
+            Light::Spot(_) => 0.0,
+            Light::Point(_) => 1.0,
+        };
+        Self {
+            position: [p.x, p.y, p.z, kind],
+            to_local_x: row(0, params.ambient),
+            to_local_y: row(1, 0.0),
+            to_local_z: row(2, 0.0),
+            emission: [e.x, e.y, e.z, params.volumetric_multiplier],
+            cone: [omc_inner, omc_outer, tan_outer, f32::from(u8::from(has_map))],
+            extra: [
+                light.range().unwrap_or(0.0),
+                light.radius() * light.radius(),
+                f32::from(u8::from(params.volumetric_shadows)),
+                params.bound,
+            ],
+        }
+    }
+}
+
+/// The bind group layouts of groups 0 (frame) and 1 (light and map) of `model.wgsl`.
+#[derive(Debug)]
+pub struct SharedLayouts {
+    /// Group 0: the `Frame` uniform.
+    pub frame: wgpu::BindGroupLayout,
+    /// Group 1: the `Light` uniform and its map texture.
+    pub light: wgpu::BindGroupLayout,
+}
+
+impl SharedLayouts {
+    /// Creates the layouts.
+    pub fn new(device: &wgpu::Device) -> Self {
+        let uniform = |binding, size: usize| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(size as u64),
+            },
+            count: None,
+        };
+        let frame = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame"),
+            entries: &[uniform(0, std::mem::size_of::<FrameUniform>())],
+        });
+        let light = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("light"),
+            entries: &[
+                uniform(0, std::mem::size_of::<LightUniform>()),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        Self { frame, light }
+    }
+}
+
+/// The frame uniform's buffer and bind group.
+#[derive(Debug)]
+pub struct FrameBinding {
+    buffer: wgpu::Buffer,
+    /// Group 0.
+    pub bind_group: wgpu::BindGroup,
+}
+
+impl FrameBinding {
+    /// Allocates the buffer.
+    pub fn new(device: &wgpu::Device, layouts: &SharedLayouts) -> Self {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame"),
+            layout: &layouts.frame,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+        });
+        Self { buffer, bind_group }
+    }
+
+    /// Uploads this frame's values.
+    pub fn write(&self, queue: &wgpu::Queue, uniform: &FrameUniform) {
+        queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(uniform));
+    }
+}
+
+/// A light's uniform buffer, its illumination map texture and their bind group.
+#[derive(Debug)]
+pub struct LightBinding {
+    buffer: wgpu::Buffer,
+    map: wgpu::Texture,
+    has_map: bool,
+    /// Group 1.
+    pub bind_group: wgpu::BindGroup,
+}
+
+impl LightBinding {
+    /// A light with `map` (linear RGB, stored as `Rgba32Float`), or none. A constant map is folded into the
+    /// emission by the caller and needs no texture: pass `None`, which binds a 1×1 texel and skips the fetch.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        layouts: &SharedLayouts,
+        map: Option<&shafts_model::IlluminationMap>,
+    ) -> Self {
+        let (width, height) = map.map_or((1, 1), |m| (m.width(), m.height()));
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("illumination map"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let texels: Vec<[f32; 4]> = match map {
+            Some(m) => m.texels().iter().map(|[r, g, b]| [*r, *g, *b, 1.0]).collect(),
+            None => vec![[1.0; 4]],
+        };
+        queue.write_texture(
+            texture.as_image_copy(),
+            bytemuck::cast_slice(&texels),
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(16 * width), rows_per_image: Some(height) },
+            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        );
+        let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("light"),
+            contents: &[0; std::mem::size_of::<LightUniform>()],
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        let view = texture.create_view(&Default::default());
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("light"),
+            layout: &layouts.light,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view) },
+            ],
+        });
+        Self { buffer, map: texture, has_map: map.is_some(), bind_group }
+    }
+
+    /// Whether a map texture is bound (and fetched).
+    pub fn has_map(&self) -> bool {
+        self.has_map
+    }
+
+    /// Uploads the light's values.
+    pub fn write(&self, queue: &wgpu::Queue, light: &Light, params: &LightParams) {
+        queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(&LightUniform::new(light, params, self.has_map)));
+    }
+
+    /// Bytes of GPU memory held.
+    pub fn memory_bytes(&self) -> u64 {
+        u64::from(self.map.width()) * u64::from(self.map.height()) * 16 + self.buffer.size()
+    }
+}

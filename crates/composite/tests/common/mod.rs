@@ -1,0 +1,84 @@
+//! Shared set-up for the composite tests: a headless device, a camera, and a frame with no meshes.
+
+#![allow(dead_code)]
+
+use glam::{DVec3, Mat4, Vec3};
+use shafts_composite::raymarch::RaymarchPass;
+use shafts_composite::surface::SurfacePass;
+use shafts_composite::targets::{FrameTargets, hdr_format};
+use shafts_composite::uniforms::{
+    FrameBinding, FrameCamera, FrameParams, FrameUniform, LightBinding, LightParams, SharedLayouts,
+};
+use shafts_gpu::GpuContext;
+use shafts_model::{IlluminationMap, Light};
+use shafts_shadow::{ShadowPass, ShadowSettings};
+
+pub fn gpu() -> GpuContext {
+    GpuContext::headless().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"))
+}
+
+pub fn camera(position: Vec3, target: Vec3, aspect: f32) -> FrameCamera {
+    let (near, far) = (0.1, 12.0);
+    FrameCamera {
+        view: Mat4::look_at_rh(position, target, Vec3::Y),
+        projection: Mat4::perspective_rh(50f32.to_radians(), aspect, near, far),
+        position,
+        near,
+        far,
+    }
+}
+
+/// The world-space view ray through the centre of `pixel`, ending on the far plane (depth 1), in f64.
+pub fn pixel_ray(camera: &FrameCamera, x: u32, y: u32, width: u32, height: u32) -> shafts_model::Ray {
+    let inv = (camera.projection * camera.view).as_dmat4().inverse();
+    let ndc = glam::DVec2::new(
+        (f64::from(x) + 0.5) / f64::from(width) * 2.0 - 1.0,
+        1.0 - (f64::from(y) + 0.5) / f64::from(height) * 2.0,
+    );
+    let far = inv.project_point3(DVec3::new(ndc.x, ndc.y, 1.0));
+    shafts_model::Ray::between(camera.position.as_dvec3(), far)
+}
+
+/// Ray-marches `light` in an empty scene and returns the scatter target, divided by the exposure.
+pub fn raymarch_image(
+    gpu: &GpuContext,
+    light: &Light,
+    map: Option<&IlluminationMap>,
+    params: &FrameParams,
+    camera: &FrameCamera,
+    width: u32,
+    height: u32,
+) -> Vec<[f32; 4]> {
+    let device = &gpu.device;
+    let layouts = SharedLayouts::new(device);
+    let shadow = ShadowPass::new(device);
+    let hdr = hdr_format(device);
+    let surface = SurfacePass::new(device, &gpu.queue, &layouts, &shadow, hdr);
+    let raymarch = RaymarchPass::new(device, &layouts, &shadow, hdr);
+    let targets = FrameTargets::new(device, width, height);
+    let frame = FrameBinding::new(device, &layouts);
+    frame.write(&gpu.queue, &FrameUniform::new(camera, params, width, height));
+    let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);
+    light_binding.write(&gpu.queue, light, &LightParams::default());
+    let mut shadow_map = shadow.create_map(device, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
+    let plan = shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[]);
+    assert!(plan.no_casters);
+    let depth = raymarch.depth_bind_group(device, &targets);
+    let mut encoder = device.create_command_encoder(&Default::default());
+    let lights = [(&light_binding, &shadow_map)];
+    surface.record(&mut encoder, &targets, &frame, &[], &[], &[], None);
+    raymarch.record(&mut encoder, &targets, &depth, &frame, &lights, true, None);
+    gpu.queue.submit([encoder.finish()]);
+    let pixels = shafts_gpu::read_rgba32f(device, &gpu.queue, &targets.scatter.texture).unwrap();
+    pixels.into_iter().map(|p| p.map(|v| v / params.exposure)).collect()
+}
+
+/// Relative RMSE of `got` against `want` (channel 0), over pixels where `want` is non-zero.
+pub fn relative_rmse(got: &[f64], want: &[f64]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (g, w) in got.iter().zip(want) {
+        num += (g - w).powi(2);
+        den += w.powi(2);
+    }
+    (num / den.max(1e-300)).sqrt()
+}
