@@ -2,7 +2,9 @@
 //!
 //! - [`surface`]: scene meshes lit by each light, shadowed, masked by its illumination map and attenuated by the
 //!   medium — the first term of eq. (1), I_o β(T).
-//! - [`raymarch`]: the per-pixel ray march of the in-scattering I_s, the baseline.
+//! - [`scatter`]: the paper's sampling planes (`shafts-planes`), drawn additively into the in-scattering target
+//!   and depth-tested against the scene, with per-vertex or per-fragment ξ — the second term, I_s.
+//! - [`raymarch`]: the per-pixel ray march of I_s, the baseline.
 //! - [`bloom`] and [`tonemap`]: the optional bloom chain, the tone curve and sRGB output.
 //!
 //! Every pass shares `model.wgsl` ([`MODEL_WGSL`]), a line-for-line port of `shafts-model`'s f32 functions,
@@ -28,6 +30,7 @@
 
 pub mod bloom;
 pub mod raymarch;
+pub mod scatter;
 pub mod surface;
 pub mod targets;
 pub mod tonemap;
@@ -58,6 +61,7 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
     vec![
         ("surface", surface::source()),
         ("raymarch", raymarch::source()),
+        ("scatter", scatter::source()),
         ("bloom", bloom::source()),
         ("tonemap", tonemap::source()),
     ]

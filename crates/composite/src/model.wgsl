@@ -12,8 +12,10 @@ struct Frame {
     medium: vec4<f32>,
     // x, y: target size in pixels; z: near; w: far.
     viewport: vec4<f32>,
-    // x: ray-march steps; y: jitter (0 or 1); z: frame index; w: ambient factor for surfaces.
+    // x: ray-march steps; y: jitter (0 or 1); z: frame index; w: unused.
     march: vec4<f32>,
+    // xyz: the camera's unit forward direction (its local −Z in world space); w: unused.
+    forward: vec4<f32>,
 }
 
 struct Light {

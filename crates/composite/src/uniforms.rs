@@ -35,8 +35,6 @@ pub struct FrameParams {
     pub march_jitter: bool,
     /// Frame counter, for the jitter.
     pub frame_index: u32,
-    /// Ambient light on surfaces, as a fraction of their base colour.
-    pub ambient: f32,
 }
 
 impl Default for FrameParams {
@@ -48,12 +46,11 @@ impl Default for FrameParams {
             march_steps: 64,
             march_jitter: false,
             frame_index: 0,
-            ambient: 0.0,
         }
     }
 }
 
-/// `Frame` in `model.wgsl`: 192 bytes.
+/// `Frame` in `model.wgsl`: 208 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FrameUniform {
@@ -63,6 +60,7 @@ pub struct FrameUniform {
     medium: [f32; 4],
     viewport: [f32; 4],
     march: [f32; 4],
+    forward: [f32; 4],
 }
 
 impl FrameUniform {
@@ -84,8 +82,12 @@ impl FrameUniform {
                 params.march_steps.max(1) as f32,
                 f32::from(u8::from(params.march_jitter)),
                 params.frame_index as f32,
-                params.ambient,
+                0.0,
             ],
+            forward: {
+                let f = camera.view.inverse().transform_vector3(Vec3::NEG_Z).normalize_or_zero();
+                [f.x, f.y, f.z, 0.0]
+            },
         }
     }
 }

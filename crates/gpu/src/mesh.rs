@@ -37,6 +37,8 @@ pub struct GpuMesh {
     pub bounds_center: Vec3,
     /// Radius of the bounding sphere, mesh space.
     pub bounds_radius: f32,
+    /// The axis-aligned bounding box (min, max), mesh space.
+    pub aabb: (Vec3, Vec3),
 }
 
 impl GpuMesh {
@@ -63,6 +65,7 @@ impl GpuMesh {
             index_count: indices.len() as u32,
             bounds_center,
             bounds_radius,
+            aabb: if vertices.is_empty() { (Vec3::ZERO, Vec3::ZERO) } else { (min, max) },
         }
     }
 
@@ -76,6 +79,21 @@ impl GpuMesh {
             .max(transform.y_axis.truncate().length())
             .max(transform.z_axis.truncate().length());
         (center, self.bounds_radius * scale)
+    }
+}
+
+impl GpuMesh {
+    /// The eight corners of the bounding box in world space under `transform`.
+    pub fn world_corners(&self, transform: &Mat4) -> [Vec3; 8] {
+        let (lo, hi) = self.aabb;
+        std::array::from_fn(|i| {
+            let corner = Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            transform.transform_point3(corner)
+        })
     }
 }
 

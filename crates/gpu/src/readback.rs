@@ -12,6 +12,21 @@ pub fn read_rgba32f(
     Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&bytes).to_vec())
 }
 
+/// Reads an HDR texture, `Rgba32Float` or `Rgba16Float`, as RGBA f32 pixels.
+pub fn read_rgba32f_or_16f(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+) -> Result<Vec<[f32; 4]>, GpuError> {
+    match texture.format() {
+        wgpu::TextureFormat::Rgba16Float => {
+            let bytes = read_texture(device, queue, texture, 8, wgpu::TextureAspect::All)?;
+            Ok(bytemuck::cast_slice::<u8, [half::f16; 4]>(&bytes).iter().map(|p| p.map(half::f16::to_f32)).collect())
+        }
+        _ => read_rgba32f(device, queue, texture),
+    }
+}
+
 /// Reads an 8-bit RGBA texture (`Rgba8Unorm` or `Rgba8UnormSrgb`), as stored.
 pub fn read_rgba8(
     device: &wgpu::Device,

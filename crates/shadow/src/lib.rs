@@ -390,17 +390,10 @@ impl ShadowPass {
         light: &Light,
         casters: &[ShadowCaster<'_>],
     ) -> ShadowPlan {
-        let relevant: Vec<&ShadowCaster<'_>> = casters
-            .iter()
-            .filter(|c| {
-                c.mesh.index_count > 0 && {
-                    let (center, radius) = c.mesh.world_bounds(&c.transform);
-                    sphere_meets_light(center, radius, light)
-                }
-            })
-            .collect();
+        let relevant: Vec<&ShadowCaster<'_>> =
+            casters.iter().filter(|c| c.mesh.index_count > 0 && caster_meets_light(c, light)).collect();
         if relevant.is_empty() {
-            if map.rendered_key.is_some() || map_enabled(map) {
+            if map.rendered_key.is_some() {
                 queue.write_buffer(&map.data, 0, bytemuck::bytes_of(&ShadowData::zeroed_with(map.settings)));
             }
             map.rendered_key = None;
@@ -497,10 +490,6 @@ impl ShadowData {
     }
 }
 
-fn map_enabled(map: &ShadowMap) -> bool {
-    map.rendered_key.is_some()
-}
-
 fn frame_key(light: &Light, settings: ShadowSettings, casters: &[ShadowCaster<'_>]) -> u64 {
     let mut h = std::hash::DefaultHasher::new();
     let bits = |v: &[f32], h: &mut std::hash::DefaultHasher| v.iter().for_each(|x| x.to_bits().hash(h));
@@ -543,6 +532,23 @@ pub fn light_view_projections(light: &Light, near: f32, far: f32) -> [Mat4; 6] {
                 (Vec3::NEG_Z, Vec3::NEG_Y),
             ];
             faces.map(|(dir, up)| proj * Mat4::look_to_rh(position, dir, up))
+        }
+    }
+}
+
+/// Whether a caster can block any of `light`'s light: its bounding sphere meets the light's volume
+/// ([`sphere_meets_light`]) and, for a spot, its bounding box is not wholly behind the light.
+pub fn caster_meets_light(caster: &ShadowCaster<'_>, light: &Light) -> bool {
+    let (center, radius) = caster.mesh.world_bounds(&caster.transform);
+    if !sphere_meets_light(center, radius, light) {
+        return false;
+    }
+    match light {
+        Light::Point(_) => true,
+        Light::Spot(_) => {
+            let axis = light.orientation() * Vec3::NEG_Z;
+            let apex = light.position();
+            caster.mesh.world_corners(&caster.transform).iter().any(|c| (*c - apex).dot(axis) > 0.0)
         }
     }
 }

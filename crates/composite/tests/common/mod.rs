@@ -82,3 +82,52 @@ pub fn relative_rmse(got: &[f64], want: &[f64]) -> f64 {
     }
     (num / den.max(1e-300)).sqrt()
 }
+
+/// Converts a planes camera into the passes' camera.
+pub fn frame_camera(camera: &shafts_planes::Camera) -> FrameCamera {
+    FrameCamera {
+        view: camera.view_matrix(),
+        projection: camera.projection_matrix(),
+        position: camera.position,
+        near: camera.near,
+        far: camera.far,
+    }
+}
+
+/// Draws `mesh`'s planes for `light` in an empty scene and returns the scatter target over the exposure.
+#[allow(clippy::too_many_arguments)]
+pub fn planes_image(
+    gpu: &GpuContext,
+    light: &Light,
+    map: Option<&IlluminationMap>,
+    params: &FrameParams,
+    camera: &shafts_planes::Camera,
+    mesh: &shafts_planes::PlaneMesh,
+    width: u32,
+    height: u32,
+) -> Vec<[f32; 4]> {
+    use shafts_composite::scatter::{PlaneBuffers, PlaneDraw, ScatterPass};
+    let device = &gpu.device;
+    let layouts = SharedLayouts::new(device);
+    let shadow = ShadowPass::new(device);
+    let hdr = hdr_format(device);
+    let surface = SurfacePass::new(device, &gpu.queue, &layouts, &shadow, hdr);
+    let scatter = ScatterPass::new(device, &layouts, &shadow, hdr);
+    let targets = FrameTargets::new(device, width, height);
+    let frame = FrameBinding::new(device, &layouts);
+    frame.write(&gpu.queue, &FrameUniform::new(&frame_camera(camera), params, width, height));
+    let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);
+    light_binding.write(&gpu.queue, light, &LightParams::default());
+    let mut shadow_map = shadow.create_map(device, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
+    shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[]);
+    let mut buffers = PlaneBuffers::default();
+    buffers.upload(device, &gpu.queue, mesh);
+    let fragment_weights = mesh.weight_mode() == Some(shafts_planes::WeightMode::Fragment);
+    let draws = [PlaneDraw { light: &light_binding, shadow: &shadow_map, planes: &buffers, fragment_weights }];
+    let mut encoder = device.create_command_encoder(&Default::default());
+    surface.record(&mut encoder, &targets, &frame, &[], &[], &[], None);
+    scatter.record(&mut encoder, &targets, &frame, &draws, true, None);
+    gpu.queue.submit([encoder.finish()]);
+    let pixels = shafts_gpu::read_rgba32f(device, &gpu.queue, &targets.scatter.texture).unwrap();
+    pixels.into_iter().map(|p| p.map(|v| v / params.exposure)).collect()
+}

@@ -1,0 +1,190 @@
+//! The `planes` and `planes-fragment` methods: the sampling planes of `shafts-planes`, drawn additively into the
+//! in-scattering target.
+
+use crate::targets::{DEPTH_FORMAT, FrameTargets};
+use crate::uniforms::{FrameBinding, LightBinding, SharedLayouts};
+use shafts_planes::{PlaneMesh, PlaneVertex};
+use shafts_shadow::{ShadowMap, ShadowPass};
+
+const SHADER: &str = include_str!("scatter.wgsl");
+
+/// The WGSL of the pass, as compiled.
+pub fn source() -> String {
+    shafts_gpu::compose_wgsl(&[crate::MODEL_WGSL, shafts_shadow::VISIBILITY_WGSL, SHADER])
+}
+
+/// [`PlaneVertex`] as a vertex buffer: position (0), weight (1), slab (2), plane (3).
+pub const PLANE_VERTEX_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: std::mem::size_of::<PlaneVertex>() as u64,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x2, 3 => Uint32],
+};
+
+/// One light's planes on the GPU; the buffers grow as needed and are rewritten each frame they change.
+#[derive(Debug, Default)]
+pub struct PlaneBuffers {
+    vertices: Option<wgpu::Buffer>,
+    indices: Option<wgpu::Buffer>,
+    index_count: u32,
+}
+
+impl PlaneBuffers {
+    /// Uploads `mesh`, reallocating only when it outgrows the buffers.
+    pub fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, mesh: &PlaneMesh) {
+        let vertices: &[u8] = bytemuck::cast_slice(mesh.vertices());
+        let indices: &[u8] = bytemuck::cast_slice(mesh.indices());
+        self.index_count = mesh.indices().len() as u32;
+        if self.index_count == 0 {
+            return;
+        }
+        let ensure = |slot: &mut Option<wgpu::Buffer>, size: usize, usage: wgpu::BufferUsages, label: &str| {
+            if slot.as_ref().is_none_or(|b| b.size() < size as u64) {
+                *slot = Some(device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size: (size as u64).next_power_of_two().max(256),
+                    usage: usage | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }));
+            }
+        };
+        ensure(&mut self.vertices, vertices.len(), wgpu::BufferUsages::VERTEX, "plane vertices");
+        ensure(&mut self.indices, indices.len(), wgpu::BufferUsages::INDEX, "plane indices");
+        if let (Some(v), Some(i)) = (&self.vertices, &self.indices) {
+            queue.write_buffer(v, 0, vertices);
+            queue.write_buffer(i, 0, indices);
+        }
+    }
+
+    /// Indices of the current mesh; 0 when there is nothing to draw.
+    pub fn index_count(&self) -> u32 {
+        self.index_count
+    }
+
+    /// Bytes of GPU memory held.
+    pub fn memory_bytes(&self) -> u64 {
+        self.vertices.as_ref().map_or(0, wgpu::Buffer::size) + self.indices.as_ref().map_or(0, wgpu::Buffer::size)
+    }
+}
+
+/// One light's planes and how to weight them.
+#[derive(Clone, Copy, Debug)]
+pub struct PlaneDraw<'a> {
+    /// The light.
+    pub light: &'a LightBinding,
+    /// Its shadow map.
+    pub shadow: &'a ShadowMap,
+    /// Its planes.
+    pub planes: &'a PlaneBuffers,
+    /// Evaluate ξ per fragment (`planes-fragment`) instead of interpolating the vertex weight.
+    pub fragment_weights: bool,
+}
+
+/// Draws sampling planes into [`FrameTargets::scatter`].
+#[derive(Debug)]
+pub struct ScatterPass {
+    /// Indexed by `2 * fragment_weights + use_map`.
+    pipelines: [wgpu::RenderPipeline; 4],
+}
+
+impl ScatterPass {
+    /// The four shader variants (vertex or fragment weights, with or without a map) for `hdr` targets.
+    pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, shadow: &ShadowPass, hdr: wgpu::TextureFormat) -> Self {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("scatter"),
+            source: wgpu::ShaderSource::Wgsl(source().into()),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("scatter"),
+            bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.light), Some(shadow.lookup_layout())],
+            immediate_size: 0,
+        });
+        let pipelines = [0u8, 1, 2, 3].map(|variant| {
+            let constants = [("FRAGMENT_WEIGHTS", f64::from(variant >> 1)), ("USE_MAP", f64::from(variant & 1))];
+            let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("scatter"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_plane"),
+                    compilation_options: options.clone(),
+                    buffers: &[Some(PLANE_VERTEX_LAYOUT)],
+                },
+                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(false),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_plane"),
+                    compilation_options: options,
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: hdr,
+                        blend: Some(crate::ADDITIVE),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        });
+        Self { pipelines }
+    }
+
+    /// Records the planes of every light into the scatter target, depth-tested against the scene. `clear` clears
+    /// the target first. Returns the number of draws (one per light with planes).
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &FrameTargets,
+        frame: &FrameBinding,
+        draws: &[PlaneDraw<'_>],
+        clear: bool,
+        timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) -> u32 {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("scattering planes"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &targets.scatter.view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: if clear { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load },
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &targets.depth.view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timestamps,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &frame.bind_group, &[]);
+        let mut count = 0;
+        for draw in draws {
+            let (Some(vertices), Some(indices)) = (&draw.planes.vertices, &draw.planes.indices) else {
+                continue;
+            };
+            if draw.planes.index_count == 0 {
+                continue;
+            }
+            let variant = 2 * usize::from(draw.fragment_weights) + usize::from(draw.light.has_map());
+            pass.set_pipeline(&self.pipelines[variant]);
+            pass.set_bind_group(1, &draw.light.bind_group, &[]);
+            pass.set_bind_group(2, draw.shadow.bind_group(), &[]);
+            pass.set_vertex_buffer(0, vertices.slice(..));
+            pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..draw.planes.index_count, 0, 0..1);
+            count += 1;
+        }
+        count
+    }
+}

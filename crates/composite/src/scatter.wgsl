@@ -1,0 +1,50 @@
+// The paper's method: sampling planes parallel to the image plane, drawn nearest first with additive blending and
+// depth-tested against the scene. Per fragment: I(θ,Φ) (projective map × cone falloff × emission) × H (shadow
+// map) × ξ, where ξ is the Gouraud-interpolated vertex weight or, in the fragment-weight variant, eq. (7)
+// evaluated here (the paper's "programmable shaders" future work). This is shafts_planes::shade_fragment.
+
+override FRAGMENT_WEIGHTS: bool = false;
+
+struct PlaneIn {
+    @location(0) position: vec3<f32>,
+    @location(1) weight: f32,
+    @location(2) slab: vec2<f32>,
+    @location(3) plane: u32,
+}
+
+struct PlaneOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) weight: f32,
+    @location(2) @interpolate(flat) slab: vec2<f32>,
+}
+
+@vertex
+fn vs_plane(in: PlaneIn) -> PlaneOut {
+    var out: PlaneOut;
+    out.clip = frame.view_proj * vec4<f32>(in.position, 1.0);
+    out.world = in.position;
+    out.weight = in.weight;
+    out.slab = in.slab;
+    return out;
+}
+
+@fragment
+fn fs_plane(in: PlaneOut) -> @location(0) vec4<f32> {
+    let intensity = intensity_towards(direction_from_light(in.world));
+    var xi = in.weight;
+    if FRAGMENT_WEIGHTS {
+        let v = in.world - frame.camera.xyz;
+        let z = dot(v, frame.forward.xyz);
+        xi = 0.0;
+        if z > 0.0 {
+            let dt = (in.slab.y - in.slab.x) * length(v) / z;
+            xi = sample_weight_density(in.world) * dt;
+        }
+    }
+    var h = 1.0;
+    if light.extra.z != 0.0 {
+        h = shadow_visibility(in.world);
+    }
+    return vec4<f32>(intensity * (xi * h * light.emission.w * frame.camera.w), 1.0);
+}

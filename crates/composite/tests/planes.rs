@@ -1,0 +1,105 @@
+//! The sampling planes on a real adapter: against the CPU evaluator of the same sum (they must agree to 1e-3), and
+//! against the f64 reference (within the discretisation error the settings give).
+
+mod common;
+
+use common::*;
+use glam::{UVec2, Vec2, Vec3};
+use shafts_composite::uniforms::FrameParams;
+use shafts_model::reference::{LitMedium, ReferenceSettings, in_scattering_unshadowed};
+use shafts_model::{IlluminationMap, Light, Medium, Phase, SpotLight};
+use shafts_planes::{Camera, PlaneSettings, Spacing, WeightMode};
+
+const SIZE: u32 = 48;
+
+fn scene() -> (Light, Camera, Medium, Phase) {
+    let light = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 30f32.to_radians()));
+    (light, Camera::default(), Medium::uniform(0.5), Phase::Nishita { k: 0.5 })
+}
+
+fn cpu_image(mesh: &shafts_planes::PlaneMesh, lit: &LitMedium<'_>) -> Vec<f64> {
+    let mut out = Vec::new();
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let ndc = Camera::pixel_ndc(Vec2::new(x as f32, y as f32), UVec2::splat(SIZE));
+            out.push(f64::from(mesh.radiance_unshadowed(lit, ndc).x));
+        }
+    }
+    out
+}
+
+fn mean_relative_difference(got: &[f64], want: &[f64]) -> f64 {
+    let num: f64 = got.iter().zip(want).map(|(g, w)| (g - w).abs()).sum();
+    let den: f64 = want.iter().map(|w| w.abs()).sum();
+    num / den.max(1e-300)
+}
+
+#[test]
+fn gpu_planes_match_the_cpu_evaluator() {
+    let gpu = gpu();
+    let (light, camera, medium, phase) = scene();
+    let smooth = IlluminationMap::from_fn(32, 32, |uv| {
+        let d = (uv - Vec2::splat(0.5)).length();
+        [1.0 - d, 0.8, 0.5 + 0.5 * d]
+    });
+    let mut totals = Vec::new();
+    for (weights, map) in [
+        (WeightMode::Point, None),
+        (WeightMode::Slab, None),
+        (WeightMode::Fragment, None),
+        (WeightMode::Point, Some(&smooth)),
+    ] {
+        let lit = LitMedium { light: &light, map, medium, phase };
+        let settings = PlaneSettings { weights, ..PlaneSettings::paper(weights) };
+        let mesh = shafts_planes::generate(&camera, &lit, &settings).unwrap();
+        assert!(!mesh.is_empty());
+        let params = FrameParams { medium, phase, exposure: 8.0, ..FrameParams::default() };
+        let image = planes_image(&gpu, &light, map, &params, &camera, &mesh, SIZE, SIZE);
+        let got: Vec<f64> = image.iter().map(|p| f64::from(p[0])).collect();
+        let want = cpu_image(&mesh, &lit);
+        assert!(want.iter().filter(|v| **v > 0.0).count() > 200, "the beam should cover the image");
+        let d = mean_relative_difference(&got, &want);
+        eprintln!("{weights:?} map={}: GPU vs CPU mean relative difference {d:.2e}", map.is_some());
+        assert!(d <= 1e-3, "{weights:?}: mean relative difference {d}");
+        totals.push(got.iter().sum::<f64>());
+    }
+    // The map really modulates the beam (its red channel falls off from the centre).
+    assert!(totals[3] < 0.95 * totals[0], "map {} vs none {}", totals[3], totals[0]);
+}
+
+#[test]
+fn gpu_planes_approach_the_reference() {
+    let gpu = gpu();
+    let (light, camera, medium, phase) = scene();
+    let lit = LitMedium { light: &light, map: None, medium, phase };
+    let settings = ReferenceSettings::default();
+    let mut truth = Vec::new();
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let ndc = Camera::pixel_ndc(Vec2::new(x as f32, y as f32), UVec2::splat(SIZE));
+            let dir = camera.ndc_direction_f64(ndc.as_dvec2());
+            // To the far plane: the planes span the light's volume, which ends well before it.
+            let z = f64::from(camera.far);
+            let forward = camera.forward().as_dvec3();
+            let t = z / dir.dot(forward);
+            let ray = shafts_model::Ray { origin: camera.position.as_dvec3(), direction: dir, length: t };
+            truth.push(in_scattering_unshadowed(&ray, &lit, &settings).unwrap().value.x);
+        }
+    }
+    let mut errors = Vec::new();
+    for (count, grid) in [(40u32, 30u32), (160, 60)] {
+        let plane_settings = PlaneSettings {
+            spacing: Spacing::Uniform { count },
+            grid: [grid, grid],
+            ..PlaneSettings::paper(WeightMode::Slab)
+        };
+        let mesh = shafts_planes::generate(&camera, &lit, &plane_settings).unwrap();
+        let params = FrameParams { medium, phase, exposure: 8.0, ..FrameParams::default() };
+        let image = planes_image(&gpu, &light, None, &params, &camera, &mesh, SIZE, SIZE);
+        let got: Vec<f64> = image.iter().map(|p| f64::from(p[0])).collect();
+        errors.push((count, grid, relative_rmse(&got, &truth)));
+    }
+    eprintln!("planes (slab weights) relative RMSE against the reference: {errors:?}");
+    assert!(errors[1].2 < errors[0].2, "{errors:?}");
+    assert!(errors[0].2 < 0.05, "paper settings: {errors:?}");
+}

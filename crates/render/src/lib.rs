@@ -1,0 +1,661 @@
+//! The shafts renderer: a [`shafts_scene::LoadedScene`] and a camera into textures, for the editor, or into
+//! images, headless. It shares whatever device it is handed, so the editor and the renderer use one device.
+//!
+//! ```no_run
+//! use shafts_render::{FrameOptions, Renderer};
+//!
+//! let gpu = shafts_gpu::GpuContext::headless()?;
+//! let (scene, _warnings) = shafts_scene::load("assets/scenes/default.ron")?;
+//! let mut renderer = Renderer::new(gpu, wgpu::TextureFormat::Rgba8UnormSrgb);
+//! renderer.set_scene(&scene)?;
+//! let options = FrameOptions::from_settings(&scene.render);
+//! let camera = shafts_render::camera_for(&scene.camera, 128, 128);
+//! let report = renderer.render(&camera, 128, 128, &options)?;
+//! println!("{} planes drawn, {:.2} ms", report.stats.planes_drawn, report.cpu_ms);
+//! let pixels = renderer.read_display()?; // sRGB RGBA8, row by row
+//! assert_eq!(pixels.len(), 128 * 128);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! # A frame
+//!
+//! Shadow maps (only for lights with casters in their volume, reused while nothing moves), lit surfaces, the
+//! in-scattering by the chosen [`ScatterMethod`], optional bloom, tone mapping. See `docs/ARCHITECTURE.md`.
+//!
+//! # Skipping what a scene does not need
+//!
+//! Every skip is counted in [`FrameStats`]: shadow passes for lights with no casters in their volume or whose map
+//! is still valid; the map fetch for lights with a uniform map (a shader variant); the whole scattering pass when
+//! the medium does not scatter or no light's volume is in view; planes outside the light's volume.
+//!
+//! # Outputs
+//!
+//! [`Renderer::read_display`] gives the tone-mapped sRGB image; [`Renderer::read_linear`] the scene-referred
+//! linear radiance I_c (before exposure and tone mapping); [`Renderer::read_scatter`] the in-scattered I_s alone.
+
+mod options;
+
+pub use options::{FrameOptions, ScatterMethod};
+pub use shafts_gpu::{GpuContext, GpuError, PassTiming};
+
+use glam::{Mat4, Vec3};
+use shafts_composite::bloom::{BloomChain, BloomPass};
+use shafts_composite::raymarch::RaymarchPass;
+use shafts_composite::scatter::{PlaneBuffers, PlaneDraw, ScatterPass};
+use shafts_composite::surface::{BaseColorTexture, SurfaceInstance, SurfacePass};
+use shafts_composite::targets::{FrameTargets, hdr_format};
+use shafts_composite::tonemap::{ToneSettings, TonemapPass};
+use shafts_composite::uniforms::{
+    FrameBinding, FrameCamera, FrameParams, FrameUniform, LightBinding, LightParams, SharedLayouts,
+};
+use shafts_gpu::{GpuMesh, MeshVertex, PassTimer};
+use shafts_model::reference::LitMedium;
+use shafts_model::{IlluminationMap, Light, Medium, Phase};
+use shafts_planes::Camera;
+use shafts_scene::{CameraView, LoadedLight, LoadedScene};
+use shafts_shadow::{ShadowCaster, ShadowMap, ShadowPass, ShadowSettings};
+use std::time::Instant;
+
+/// Errors from rendering; none of them panics.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RenderError {
+    /// The GPU failed or refused a request.
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    /// The camera or plane settings are unusable.
+    #[error("bad camera or plane settings: {0}")]
+    Planes(#[from] shafts_planes::PlanesError),
+    /// `render` was called before `set_scene`.
+    #[error("no scene has been set")]
+    NoScene,
+    /// A zero-sized image.
+    #[error("the image size {width}×{height} is empty")]
+    EmptyImage {
+        /// Width asked for.
+        width: u32,
+        /// Height asked for.
+        height: u32,
+    },
+    /// Nothing has been rendered yet.
+    #[error("nothing has been rendered yet")]
+    NothingRendered,
+}
+
+/// What the frame did and skipped.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameStats {
+    /// Lights in the scene.
+    pub lights: u32,
+    /// Shadow maps drawn this frame.
+    pub shadow_maps_rendered: u32,
+    /// Shadow maps kept from an earlier frame because nothing moved.
+    pub shadow_maps_reused: u32,
+    /// Lights whose shadow pass was skipped because no caster meets their volume.
+    pub shadow_maps_skipped: u32,
+    /// Caster draws in shadow passes.
+    pub shadow_draws: u32,
+    /// Surface draws.
+    pub surface_draws: u32,
+    /// Lights whose illumination map is fetched (the others use the shader variant without a fetch).
+    pub map_fetches: u32,
+    /// In-scattering draws (one per light with planes, or per ray-marched light).
+    pub scatter_draws: u32,
+    /// Lights whose in-scattering was skipped: volume out of view, no scattering medium, or no emission.
+    pub scatter_skipped: u32,
+    /// Whether the whole in-scattering pass was skipped.
+    pub scatter_pass_skipped: bool,
+    /// Sampling planes drawn, over all lights.
+    pub planes_drawn: u32,
+    /// Lattice planes skipped because they miss the light's volume.
+    pub planes_skipped: u32,
+    /// Plane quads drawn.
+    pub quads_drawn: u32,
+    /// Plane quads culled (wholly outside the cone).
+    pub quads_culled: u32,
+    /// Plane vertices uploaded.
+    pub plane_vertices: u32,
+}
+
+/// Timings and statistics of one frame.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameReport {
+    /// Wall time from the start of `render` until the GPU finished (when measured) or until submission, ms.
+    pub cpu_ms: f64,
+    /// CPU time spent generating plane geometry, ms.
+    pub plane_generation_ms: f64,
+    /// GPU time of each pass, where the adapter has timestamps and [`FrameOptions::measure`] is set.
+    pub passes: Vec<PassTiming>,
+    /// What was drawn and skipped.
+    pub stats: FrameStats,
+}
+
+impl FrameReport {
+    /// The frame's GPU time: the sum of the timed passes, or `None` without timestamps.
+    pub fn gpu_ms(&self) -> Option<f64> {
+        (!self.passes.is_empty()).then(|| self.passes.iter().map(|p| p.milliseconds).sum())
+    }
+}
+
+/// The camera of a scene view for a `width`×`height` image.
+pub fn camera_for(view: &CameraView, width: u32, height: u32) -> Camera {
+    Camera {
+        position: view.position,
+        orientation: view.orientation,
+        fov_y: view.fov_y,
+        aspect: width.max(1) as f32 / height.max(1) as f32,
+        near: view.near,
+        far: view.far,
+    }
+}
+
+struct GpuLight {
+    loaded: LoadedLight,
+    /// The light with a uniform map folded into its colour.
+    light: Light,
+    /// The map, when it is not uniform.
+    map: Option<IlluminationMap>,
+    binding: LightBinding,
+    shadow: ShadowMap,
+    planes: PlaneBuffers,
+}
+
+struct GpuScene {
+    meshes: Vec<GpuMesh>,
+    instances: Vec<SurfaceInstance>,
+    casters: Vec<(usize, Mat4)>,
+    lights: Vec<GpuLight>,
+    medium: Medium,
+    phase: Phase,
+    geometry_key: u64,
+}
+
+struct Sized {
+    targets: FrameTargets,
+    bloom: BloomChain,
+    tonemap: wgpu::BindGroup,
+    depth: wgpu::BindGroup,
+}
+
+/// Renders scenes on a device it shares with its caller.
+pub struct Renderer {
+    gpu: GpuContext,
+    layouts: SharedLayouts,
+    shadow_pass: ShadowPass,
+    surface: SurfacePass,
+    scatter: ScatterPass,
+    raymarch: RaymarchPass,
+    bloom: BloomPass,
+    tonemap: TonemapPass,
+    frame: FrameBinding,
+    scene: Option<GpuScene>,
+    sized: Option<Sized>,
+    timer: Option<PassTimer>,
+    frame_index: u32,
+    last_exposure: f32,
+}
+
+impl std::fmt::Debug for Renderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Renderer").field("gpu", &self.gpu).finish_non_exhaustive()
+    }
+}
+
+fn mesh_vertices(mesh: &shafts_scene::gltf::Mesh) -> Vec<MeshVertex> {
+    (0..mesh.positions.len())
+        .map(|i| MeshVertex {
+            position: mesh.positions[i].to_array(),
+            normal: mesh.normals.get(i).copied().unwrap_or(Vec3::Y).to_array(),
+            uv: mesh.tex_coords.get(i).copied().unwrap_or_default().to_array(),
+        })
+        .collect()
+}
+
+fn geometry_key(scene: &LoadedScene) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::hash::DefaultHasher::new();
+    scene.meshes.len().hash(&mut h);
+    for mesh in &scene.meshes {
+        (mesh.positions.len(), mesh.indices.len(), mesh.material).hash(&mut h);
+        for p in mesh.positions.iter().step_by(97) {
+            p.to_array().map(f32::to_bits).hash(&mut h);
+        }
+    }
+    for instance in &scene.instances {
+        instance.mesh.hash(&mut h);
+        instance.world_from_local.to_cols_array().map(f32::to_bits).hash(&mut h);
+    }
+    for material in &scene.materials {
+        material.base_color_factor.to_array().map(f32::to_bits).hash(&mut h);
+        material.base_color_texture.hash(&mut h);
+    }
+    scene.textures.len().hash(&mut h);
+    h.finish()
+}
+
+impl Renderer {
+    /// A renderer on `gpu` whose display image has `display_format` (an sRGB format for files; the editor's
+    /// choice for its viewport).
+    pub fn new(gpu: GpuContext, display_format: wgpu::TextureFormat) -> Self {
+        let device = &gpu.device;
+        let layouts = SharedLayouts::new(device);
+        let shadow_pass = ShadowPass::new(device);
+        let hdr = hdr_format(device);
+        let surface = SurfacePass::new(device, &gpu.queue, &layouts, &shadow_pass, hdr);
+        let scatter = ScatterPass::new(device, &layouts, &shadow_pass, hdr);
+        let raymarch = RaymarchPass::new(device, &layouts, &shadow_pass, hdr);
+        let bloom = BloomPass::new(device);
+        let tonemap = TonemapPass::new(device, display_format);
+        let frame = FrameBinding::new(device, &layouts);
+        let timer = PassTimer::new(device, &gpu.queue, 8);
+        Self {
+            gpu,
+            layouts,
+            shadow_pass,
+            surface,
+            scatter,
+            raymarch,
+            bloom,
+            tonemap,
+            frame,
+            scene: None,
+            sized: None,
+            timer,
+            frame_index: 0,
+            last_exposure: 1.0,
+        }
+    }
+
+    /// The device and queue it renders with.
+    pub fn gpu(&self) -> &GpuContext {
+        &self.gpu
+    }
+
+    /// Uploads `scene`. Meshes and textures are uploaded again only when the geometry changed, so calling this on
+    /// every edit of lights or medium is cheap.
+    pub fn set_scene(&mut self, scene: &LoadedScene) -> Result<(), RenderError> {
+        let key = geometry_key(scene);
+        let keep_geometry = self.scene.as_ref().is_some_and(|s| s.geometry_key == key);
+        let (meshes, instances, casters) = match self.scene.take() {
+            Some(old) if keep_geometry => (old.meshes, old.instances, old.casters),
+            _ => self.upload_geometry(scene)?,
+        };
+        let resolution = scene.render.shadow_map_resolution;
+        let lights =
+            scene.lights.iter().map(|loaded| self.upload_light(loaded, resolution)).collect::<Result<Vec<_>, _>>()?;
+        self.scene = Some(GpuScene {
+            meshes,
+            instances,
+            casters,
+            lights,
+            medium: scene.medium,
+            phase: scene.phase,
+            geometry_key: key,
+        });
+        Ok(())
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn upload_geometry(
+        &self,
+        scene: &LoadedScene,
+    ) -> Result<(Vec<GpuMesh>, Vec<SurfaceInstance>, Vec<(usize, Mat4)>), RenderError> {
+        let device = &self.gpu.device;
+        let queue = &self.gpu.queue;
+        self.gpu
+            .capture("uploading the scene's geometry", || {
+                let meshes: Vec<GpuMesh> =
+                    scene.meshes.iter().map(|m| GpuMesh::new(device, &m.name, &mesh_vertices(m), &m.indices)).collect();
+                let textures: Vec<BaseColorTexture> = scene
+                    .textures
+                    .iter()
+                    .map(|t| BaseColorTexture { width: t.width, height: t.height, rgba8_srgb: t.rgba8.clone() })
+                    .collect();
+                let mut instances = Vec::new();
+                let mut casters = Vec::new();
+                for instance in &scene.instances {
+                    let Some(mesh) = scene.meshes.get(instance.mesh) else {
+                        continue;
+                    };
+                    let material = mesh.material.and_then(|m| scene.materials.get(m));
+                    let color = material.map_or([1.0; 4], |m| m.base_color_factor.to_array());
+                    let texture = material.and_then(|m| m.base_color_texture).and_then(|t| textures.get(t));
+                    instances.push(self.surface.create_instance(
+                        device,
+                        queue,
+                        instance.mesh,
+                        instance.world_from_local,
+                        color,
+                        texture,
+                    ));
+                    casters.push((instance.mesh, instance.world_from_local));
+                }
+                (meshes, instances, casters)
+            })
+            .map_err(RenderError::from)
+    }
+
+    fn upload_light(&self, loaded: &LoadedLight, resolution: u32) -> Result<GpuLight, RenderError> {
+        let device = &self.gpu.device;
+        let mut light = loaded.light;
+        // A uniform map needs no texture and no fetch: fold it into the colour.
+        let map = match &loaded.map {
+            Some(map) if map.is_constant() => {
+                let [r, g, b] = map.texels()[0];
+                match &mut light {
+                    Light::Spot(s) => s.color *= Vec3::new(r, g, b),
+                    Light::Point(p) => p.color *= Vec3::new(r, g, b),
+                }
+                None
+            }
+            other => other.clone(),
+        };
+        self.gpu
+            .capture("uploading a light", || {
+                let binding = LightBinding::new(device, &self.gpu.queue, &self.layouts, map.as_ref());
+                let shadow = self.shadow_pass.create_map(
+                    device,
+                    &light,
+                    ShadowSettings { resolution, ..ShadowSettings::default() },
+                );
+                GpuLight { loaded: loaded.clone(), light, map, binding, shadow, planes: PlaneBuffers::default() }
+            })
+            .map_err(RenderError::from)
+    }
+
+    fn ensure_size(&mut self, width: u32, height: u32) {
+        if self.sized.as_ref().is_some_and(|s| s.targets.width == width && s.targets.height == height) {
+            return;
+        }
+        let device = &self.gpu.device;
+        let targets = FrameTargets::new(device, width, height);
+        let bloom = self.bloom.create_chain(device, &targets);
+        let tonemap = self.tonemap.bind_group(device, &targets, &bloom);
+        let depth = self.raymarch.depth_bind_group(device, &targets);
+        self.sized = Some(Sized { targets, bloom, tonemap, depth });
+    }
+
+    /// Renders a frame of `width`×`height` pixels seen by `camera` into the renderer's targets.
+    pub fn render(
+        &mut self,
+        camera: &Camera,
+        width: u32,
+        height: u32,
+        options: &FrameOptions,
+    ) -> Result<FrameReport, RenderError> {
+        if width == 0 || height == 0 {
+            return Err(RenderError::EmptyImage { width, height });
+        }
+        let start = Instant::now();
+        self.gpu.check_texture_size(width, height)?;
+        camera.validate()?;
+        if self.scene.is_none() {
+            return Err(RenderError::NoScene);
+        }
+        let gpu = self.gpu.clone();
+        let result = gpu.capture("rendering a frame", || self.render_inner(camera, width, height, options, start));
+        result?
+    }
+
+    fn render_inner(
+        &mut self,
+        camera: &Camera,
+        width: u32,
+        height: u32,
+        options: &FrameOptions,
+        start: Instant,
+    ) -> Result<FrameReport, RenderError> {
+        self.ensure_size(width, height);
+        let device = self.gpu.device.clone();
+        let queue = self.gpu.queue.clone();
+        let Some(scene) = self.scene.as_mut() else {
+            return Err(RenderError::NoScene);
+        };
+        let Some(sized) = self.sized.as_ref() else {
+            return Err(RenderError::NothingRendered);
+        };
+        let mut report = FrameReport::default();
+        let stats = &mut report.stats;
+        stats.lights = scene.lights.len() as u32;
+
+        let frame_camera = FrameCamera {
+            view: camera.view_matrix(),
+            projection: camera.projection_matrix(),
+            position: camera.position,
+            near: camera.near,
+            far: camera.far,
+        };
+        let params = FrameParams {
+            medium: scene.medium,
+            phase: scene.phase,
+            exposure: options.exposure,
+            march_steps: options.raymarch_steps,
+            march_jitter: options.raymarch_jitter,
+            frame_index: self.frame_index,
+        };
+        self.frame_index = self.frame_index.wrapping_add(1);
+        self.last_exposure = options.exposure;
+        self.frame.write(&queue, &FrameUniform::new(&frame_camera, &params, width, height));
+
+        // Shadow maps.
+        let casters: Vec<ShadowCaster<'_>> = scene
+            .casters
+            .iter()
+            .enumerate()
+            .filter_map(|(i, (mesh, transform))| {
+                scene.meshes.get(*mesh).map(|m| ShadowCaster { mesh: m, transform: *transform, id: i as u64 })
+            })
+            .collect();
+        let shadow_settings = ShadowSettings { resolution: options.shadow_resolution, pcf_radius: options.pcf_radius };
+        let mut plans = Vec::with_capacity(scene.lights.len());
+        for light in &mut scene.lights {
+            if !light.shadow.fits(&light.light, shadow_settings) {
+                light.shadow = self.shadow_pass.create_map(&device, &light.light, shadow_settings);
+            }
+            let plan = self.shadow_pass.prepare(&device, &queue, &mut light.shadow, &light.light, &casters);
+            stats.shadow_maps_rendered += u32::from(plan.render);
+            stats.shadow_maps_reused += u32::from(plan.reused);
+            stats.shadow_maps_skipped += u32::from(plan.no_casters);
+            stats.shadow_draws += plan.draws;
+            plans.push(plan);
+        }
+
+        // Per-light scattering set-up: planes, bounds, skips.
+        let scatters = scene.medium.scatters();
+        let method = options.method;
+        let plane_settings = options.plane_settings();
+        let mut active = vec![false; scene.lights.len()];
+        let generation_start = Instant::now();
+        for (i, light) in scene.lights.iter_mut().enumerate() {
+            let lit =
+                LitMedium { light: &light.light, map: light.map.as_ref(), medium: scene.medium, phase: scene.phase };
+            let bound = shafts_planes::influence_radius(&lit, plane_settings.intensity_cutoff);
+            let light_params = LightParams {
+                volumetric_multiplier: light.loaded.volumetric_multiplier,
+                volumetric_shadows: light.loaded.casts_volumetric_shadows,
+                bound: if bound.is_finite() { bound as f32 } else { 0.0 },
+                ambient: if i == 0 { options.ambient } else { 0.0 },
+            };
+            light.binding.write(&queue, &light.light, &light_params);
+            stats.map_fetches += u32::from(light.binding.has_map());
+            let emits = light.light.emission().max_element() > 0.0 && light.loaded.volumetric_multiplier > 0.0;
+            if !scatters || !emits {
+                stats.scatter_skipped += 1;
+                continue;
+            }
+            match method {
+                ScatterMethod::Planes | ScatterMethod::PlanesFragment => {
+                    let mesh = shafts_planes::generate(camera, &lit, &plane_settings)?;
+                    let s = mesh.stats();
+                    stats.planes_drawn += s.planes;
+                    stats.planes_skipped += s.planes_skipped;
+                    stats.quads_drawn += s.quads;
+                    stats.quads_culled += s.quads_culled;
+                    stats.plane_vertices += s.vertices;
+                    light.planes.upload(&device, &queue, &mesh);
+                    active[i] = !mesh.is_empty();
+                }
+                ScatterMethod::Raymarch => {
+                    active[i] = light_in_view(&light.light, bound, camera);
+                }
+            }
+            if !active[i] {
+                stats.scatter_skipped += 1;
+            }
+        }
+        report.plane_generation_ms = generation_start.elapsed().as_secs_f64() * 1e3;
+
+        // Record.
+        let measure = options.measure && self.timer.is_some();
+        if let Some(timer) = self.timer.as_mut() {
+            timer.begin_frame();
+        }
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let timer = if measure { self.timer.as_mut() } else { None };
+        let mut timer = timer;
+        for (light, plan) in scene.lights.iter().zip(&plans) {
+            let ts = if plan.render { timer.as_mut().and_then(|t| t.pass("shadow")) } else { None };
+            self.shadow_pass.record(&mut encoder, &light.shadow, &casters, plan, ts);
+        }
+        let lights_and_shadows: Vec<(&LightBinding, &ShadowMap)> =
+            scene.lights.iter().map(|l| (&l.binding, &l.shadow)).collect();
+        stats.surface_draws = self.surface.record(
+            &mut encoder,
+            &sized.targets,
+            &self.frame,
+            &lights_and_shadows,
+            &scene.meshes,
+            &scene.instances,
+            timer.as_mut().and_then(|t| t.pass("surface")),
+        );
+        let any_active = active.iter().any(|a| *a);
+        stats.scatter_pass_skipped = !any_active;
+        let scatter_ts = if any_active { timer.as_mut().and_then(|t| t.pass("scatter")) } else { None };
+        match method {
+            ScatterMethod::Planes | ScatterMethod::PlanesFragment => {
+                let draws: Vec<PlaneDraw<'_>> = scene
+                    .lights
+                    .iter()
+                    .zip(&active)
+                    .filter(|(_, a)| **a)
+                    .map(|(l, _)| PlaneDraw {
+                        light: &l.binding,
+                        shadow: &l.shadow,
+                        planes: &l.planes,
+                        fragment_weights: method == ScatterMethod::PlanesFragment,
+                    })
+                    .collect();
+                // With nothing to draw this is a clear of the target and nothing else.
+                stats.scatter_draws =
+                    self.scatter.record(&mut encoder, &sized.targets, &self.frame, &draws, true, scatter_ts);
+            }
+            ScatterMethod::Raymarch => {
+                let lights: Vec<(&LightBinding, &ShadowMap)> = scene
+                    .lights
+                    .iter()
+                    .zip(&active)
+                    .filter(|(_, a)| **a)
+                    .map(|(l, _)| (&l.binding, &l.shadow))
+                    .collect();
+                stats.scatter_draws = self.raymarch.record(
+                    &mut encoder,
+                    &sized.targets,
+                    &sized.depth,
+                    &self.frame,
+                    &lights,
+                    true,
+                    scatter_ts,
+                );
+            }
+        }
+        let bloom_levels = sized.bloom.levels();
+        if options.bloom > 0.0 {
+            self.bloom.record(&mut encoder, &sized.bloom);
+        }
+        self.tonemap.prepare(&queue, &ToneSettings { bloom: options.bloom, filmic: true }, bloom_levels);
+        self.tonemap.record(
+            &mut encoder,
+            &sized.tonemap,
+            &sized.targets.display.view,
+            timer.as_mut().and_then(|t| t.pass("tonemap")),
+        );
+        if let Some(t) = timer.as_ref() {
+            t.resolve(&mut encoder);
+        }
+        queue.submit([encoder.finish()]);
+        if measure {
+            if let Some(t) = self.timer.as_ref() {
+                report.passes = t.read(&device);
+            }
+        } else if options.measure {
+            // No timestamps: wait for the GPU so that the wall time covers the frame.
+            let _ = device.poll(wgpu::PollType::wait_indefinitely());
+        }
+        report.cpu_ms = start.elapsed().as_secs_f64() * 1e3;
+        Ok(report)
+    }
+
+    fn targets(&self) -> Result<&FrameTargets, RenderError> {
+        self.sized.as_ref().map(|s| &s.targets).ok_or(RenderError::NothingRendered)
+    }
+
+    /// The tone-mapped display texture of the last frame (for registering with egui).
+    pub fn display_texture(&self) -> Option<&wgpu::Texture> {
+        self.sized.as_ref().map(|s| &s.targets.display.texture)
+    }
+
+    /// The last frame's display image, RGBA8 as the display format stores it, row by row from the top.
+    pub fn read_display(&self) -> Result<Vec<[u8; 4]>, RenderError> {
+        let t = self.targets()?;
+        Ok(shafts_gpu::read_rgba8(&self.gpu.device, &self.gpu.queue, &t.display.texture)?)
+    }
+
+    /// The last frame's in-scattered radiance I_s, linear and scene-referred (before exposure), RGBA f32.
+    pub fn read_scatter(&self) -> Result<Vec<[f32; 4]>, RenderError> {
+        let t = self.targets()?;
+        let e = self.last_exposure;
+        let pixels = shafts_gpu::read_rgba32f_or_16f(&self.gpu.device, &self.gpu.queue, &t.scatter.texture)?;
+        Ok(pixels.into_iter().map(|p| [p[0] / e, p[1] / e, p[2] / e, 1.0]).collect())
+    }
+
+    /// The last frame's linear, scene-referred radiance I_c = I_o β(T) + I_s (before exposure and tone mapping).
+    pub fn read_linear(&self) -> Result<Vec<[f32; 4]>, RenderError> {
+        let t = self.targets()?;
+        let e = self.last_exposure;
+        let surface = shafts_gpu::read_rgba32f_or_16f(&self.gpu.device, &self.gpu.queue, &t.surface.texture)?;
+        let scatter = shafts_gpu::read_rgba32f_or_16f(&self.gpu.device, &self.gpu.queue, &t.scatter.texture)?;
+        Ok(surface
+            .iter()
+            .zip(&scatter)
+            .map(|(a, b)| [(a[0] + b[0]) / e, (a[1] + b[1]) / e, (a[2] + b[2]) / e, 1.0])
+            .collect())
+    }
+
+    /// GPU memory held by the renderer's own resources (targets, shadow maps, maps, plane buffers), bytes; the
+    /// scene's meshes and textures are not counted.
+    pub fn memory_bytes(&self) -> u64 {
+        let sized = self.sized.as_ref().map_or(0, |s| s.targets.memory_bytes() + s.bloom.memory_bytes());
+        let lights = self.scene.as_ref().map_or(0, |s| {
+            s.lights.iter().map(|l| l.shadow.memory_bytes() + l.binding.memory_bytes() + l.planes.memory_bytes()).sum()
+        });
+        sized + lights
+    }
+}
+
+/// Whether any of `light`'s volume (its cone, bounded at `bound`) can be in `camera`'s view: a conservative test
+/// of the bounding sphere (or, unbounded, of the cone's axis) against the frustum planes.
+fn light_in_view(light: &Light, bound: f64, camera: &Camera) -> bool {
+    let view_proj = camera.view_projection();
+    let m = view_proj.transpose();
+    let (r0, r1, r2, r3) = (m.x_axis, m.y_axis, m.z_axis, m.w_axis);
+    let planes = [r3 + r0, r3 - r0, r3 + r1, r3 - r1, r2, r3 - r2];
+    if !bound.is_finite() {
+        return true;
+    }
+    let (center, radius) = (light.position(), bound as f32);
+    planes.iter().all(|p| {
+        let n = p.truncate();
+        let len = n.length();
+        len == 0.0 || (n.dot(center) + p.w) / len >= -radius
+    })
+}

@@ -1,0 +1,111 @@
+//! What one frame is rendered with: the method and its quality knobs.
+
+use shafts_planes::{DepthRange, PlaneSettings, Spacing, WeightMode};
+use shafts_scene::{Method, PlaneSpacing, RenderSettings, SlabWeights};
+
+/// How the in-scattering term is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ScatterMethod {
+    /// The paper's sampling planes with per-vertex weights (point or slab, per [`PlaneSettings::weights`]).
+    Planes,
+    /// Sampling planes with ξ evaluated per fragment.
+    PlanesFragment,
+    /// The per-pixel ray march.
+    Raymarch,
+}
+
+impl ScatterMethod {
+    /// The name used on the command line and in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScatterMethod::Planes => "planes",
+            ScatterMethod::PlanesFragment => "planes-fragment",
+            ScatterMethod::Raymarch => "raymarch",
+        }
+    }
+}
+
+/// Everything that decides how a frame is rendered, apart from the scene and the camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameOptions {
+    /// The in-scattering method.
+    pub method: ScatterMethod,
+    /// Plane generation for the plane methods (`weights` is forced to `Fragment` for `PlanesFragment`).
+    pub planes: PlaneSettings,
+    /// Steps per pixel for the ray march.
+    pub raymarch_steps: u32,
+    /// Whether the ray march jitters per pixel and frame.
+    pub raymarch_jitter: bool,
+    /// Linear exposure factor.
+    pub exposure: f32,
+    /// Bloom mix, 0 for none.
+    pub bloom: f32,
+    /// Shadow-map resolution, texels.
+    pub shadow_resolution: u32,
+    /// PCF radius of the shadow lookups, texels.
+    pub pcf_radius: u32,
+    /// Ambient light on surfaces, a fraction of their base colour.
+    pub ambient: f32,
+    /// Read GPU timestamps back after the frame (waits for the GPU).
+    pub measure: bool,
+}
+
+impl Default for FrameOptions {
+    fn default() -> Self {
+        Self::from_settings(&RenderSettings::default())
+    }
+}
+
+impl FrameOptions {
+    /// The options a scene file asks for.
+    pub fn from_settings(settings: &RenderSettings) -> Self {
+        let weights = match (settings.method, settings.slab_weights) {
+            (Method::PlanesFragment, _) => WeightMode::Fragment,
+            (_, SlabWeights::PointSampled) => WeightMode::Point,
+            (_, SlabWeights::Integrated) => WeightMode::Slab,
+        };
+        let count = settings.plane_count;
+        let spacing = match settings.plane_spacing {
+            PlaneSpacing::Uniform { delta_t } => Spacing::Fixed { spacing: delta_t },
+            PlaneSpacing::FitToLight => Spacing::Uniform { count },
+            // A core of (1 − strength) of a metre-scale half-width: 0 is nearly uniform, 0.9 gathers tightly.
+            PlaneSpacing::ConcentrateNearLight { strength } => {
+                Spacing::NearLight { count, core: (2.0 * (1.0 - strength.clamp(0.0, 0.99))).max(0.02) }
+            }
+        };
+        let planes = PlaneSettings {
+            spacing,
+            depth_range: DepthRange::Light,
+            grid: [settings.quad_grid.0, settings.quad_grid.1],
+            weights,
+            ..PlaneSettings::default()
+        };
+        Self {
+            method: match settings.method {
+                Method::Planes => ScatterMethod::Planes,
+                Method::PlanesFragment => ScatterMethod::PlanesFragment,
+                Method::Raymarch => ScatterMethod::Raymarch,
+            },
+            planes,
+            raymarch_steps: settings.raymarch_steps,
+            raymarch_jitter: false,
+            exposure: settings.exposure_ev.exp2(),
+            bloom: if settings.bloom { 0.15 } else { 0.0 },
+            shadow_resolution: settings.shadow_map_resolution,
+            pcf_radius: 1,
+            ambient: 0.02,
+            measure: false,
+        }
+    }
+
+    /// The plane settings as the chosen method uses them.
+    pub fn plane_settings(&self) -> PlaneSettings {
+        let mut planes = self.planes;
+        if self.method == ScatterMethod::PlanesFragment {
+            planes.weights = WeightMode::Fragment;
+        } else if planes.weights == WeightMode::Fragment {
+            planes.weights = WeightMode::Slab;
+        }
+        planes
+    }
+}
