@@ -17,7 +17,7 @@
 //! let layouts = SharedLayouts::new(&gpu.device);
 //! let shadow = shafts_shadow::ShadowPass::new(&gpu.device);
 //! let raymarch = shafts_composite::raymarch::RaymarchPass::new(&gpu.device, &layouts, &shadow, hdr_format(&gpu.device));
-//! let targets = FrameTargets::new(&gpu.device, 128, 128);
+//! let targets = FrameTargets::new(&gpu.device, 128, 128, hdr_format(&gpu.device));
 //! let _depth = raymarch.depth_bind_group(&gpu.device, &targets);
 //! # Ok::<(), shafts_gpu::GpuError>(())
 //! ```

@@ -1,8 +1,66 @@
 // The baseline: a per-pixel ray march of the in-scattering integral, as most engines do it. N evenly spaced steps
-// over the part of the view ray inside the light's bounding sphere and in front of the scene, optionally jittered
-// per pixel and frame (interleaved gradient noise).
+// over the part of the view ray in front of the scene that is inside the light's bounding sphere and, for a spot,
+// its cone — the same volume the planes are limited to, so that the comparison is fair — optionally jittered per
+// pixel and frame (interleaved gradient noise).
 
 @group(3) @binding(0) var scene_depth: texture_depth_2d;
+
+fn in_forward_cone(p: vec3<f32>, axis: vec3<f32>, cos2: f32) -> bool {
+    let d = p - light.position.xyz;
+    let along = dot(d, axis);
+    return along > 0.0 && along * along >= cos2 * dot(d, d);
+}
+
+// The part of [t0, t1] along the ray where it is inside the spot's cone (one interval: the cone is convex), padded
+// by 1% against rounding; an empty interval has x > y.
+fn clip_to_cone(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) -> vec2<f32> {
+    let axis = -light.to_local_z.xyz;
+    let cos_outer = 1.0 - light.cone.y;
+    let cos2 = cos_outer * cos_outer;
+    let w = origin - light.position.xyz;
+    let wa = dot(w, axis);
+    let da = dot(dir, axis);
+    let a = da * da - cos2;
+    let b = 2.0 * (wa * da - cos2 * dot(w, dir));
+    let c = wa * wa - cos2 * dot(w, w);
+    var points = array<f32, 4>(t0, t1, t1, t1);
+    var n = 2;
+    let disc = b * b - 4.0 * a * c;
+    if abs(a) > 1e-12 && disc >= 0.0 {
+        let q = -0.5 * (b + select(-1.0, 1.0, b >= 0.0) * sqrt(disc));
+        let r0 = q / a;
+        let r1 = select(r0, c / q, q != 0.0);
+        let lo = min(r0, r1);
+        let hi = max(r0, r1);
+        if lo > t0 && lo < t1 { points[n] = lo; n += 1; }
+        if hi > t0 && hi < t1 { points[n] = hi; n += 1; }
+    } else if abs(a) <= 1e-12 && b != 0.0 {
+        let r = -c / b;
+        if r > t0 && r < t1 { points[n] = r; n += 1; }
+    }
+    // Sort the (at most four) points.
+    for (var i = 0; i < 4; i++) {
+        for (var j = i + 1; j < 4; j++) {
+            if points[j] < points[i] {
+                let tmp = points[i];
+                points[i] = points[j];
+                points[j] = tmp;
+            }
+        }
+    }
+    var start = t1;
+    var end = t0;
+    for (var i = 0; i < 3; i++) {
+        let lo = points[i];
+        let hi = points[i + 1];
+        if hi > lo && in_forward_cone(origin + dir * (0.5 * (lo + hi)), axis, cos2) {
+            start = min(start, lo);
+            end = max(end, hi);
+        }
+    }
+    let pad = 0.01 * (end - start);
+    return vec2<f32>(max(t0, start - pad), min(t1, end + pad));
+}
 
 fn interleaved_gradient_noise(pixel: vec2<f32>, frame_index: f32) -> f32 {
     let p = pixel + 5.588238 * frame_index;
@@ -34,6 +92,11 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         t0 = max(t0, -b - s);
         t1 = min(t1, -b + s);
     }
+    if light.position.w == 0.0 && t1 > t0 {
+        let clipped = clip_to_cone(camera, dir, t0, t1);
+        t0 = clipped.x;
+        t1 = clipped.y;
+    }
     if t1 <= t0 {
         return vec4<f32>(0.0);
     }
@@ -48,7 +111,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         let p = camera + dir * (t0 + (i + offset) * dt);
         var h = 1.0;
         if light.extra.z != 0.0 {
-            h = shadow_visibility(p);
+            h = shadow_visibility_tap(p);
         }
         sum += sample_weight_density(p) * intensity_towards(direction_from_light(p)) * h;
     }

@@ -44,7 +44,7 @@ fn fs_plane(in: PlaneOut) -> @location(0) vec4<f32> {
     }
     var h = 1.0;
     if light.extra.z != 0.0 {
-        h = shadow_visibility(in.world);
+        h = shadow_visibility_tap(in.world);
     }
     return vec4<f32>(intensity * (xi * h * light.emission.w * frame.camera.w), 1.0);
 }

@@ -70,9 +70,9 @@ pub struct FrameTargets {
 }
 
 impl FrameTargets {
-    /// Allocates the targets.
-    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
-        let hdr = hdr_format(device);
+    /// Allocates the targets, with HDR targets of `hdr` format ([`hdr_format`] for the most precise the device
+    /// blends; `Rgba16Float` is faster to blend).
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, hdr: wgpu::TextureFormat) -> Self {
         Self {
             width,
             height,

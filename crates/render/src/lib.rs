@@ -193,6 +193,7 @@ pub struct Renderer {
     timer: Option<PassTimer>,
     frame_index: u32,
     last_exposure: f32,
+    hdr: wgpu::TextureFormat,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -237,10 +238,17 @@ impl Renderer {
     /// A renderer on `gpu` whose display image has `display_format` (an sRGB format for files; the editor's
     /// choice for its viewport).
     pub fn new(gpu: GpuContext, display_format: wgpu::TextureFormat) -> Self {
+        let hdr = hdr_format(&gpu.device);
+        Self::with_hdr_format(gpu, display_format, hdr)
+    }
+
+    /// A renderer whose HDR targets have `hdr` format: `Rgba32Float` (the default where the device can blend it)
+    /// sums planes exactly enough to compare with CPU sums; `Rgba16Float` blends faster (about 20% less time for
+    /// the scattering pass on lavapipe) at about 1e-3 relative precision per plane.
+    pub fn with_hdr_format(gpu: GpuContext, display_format: wgpu::TextureFormat, hdr: wgpu::TextureFormat) -> Self {
         let device = &gpu.device;
         let layouts = SharedLayouts::new(device);
         let shadow_pass = ShadowPass::new(device);
-        let hdr = hdr_format(device);
         let surface = SurfacePass::new(device, &gpu.queue, &layouts, &shadow_pass, hdr);
         let scatter = ScatterPass::new(device, &layouts, &shadow_pass, hdr);
         let raymarch = RaymarchPass::new(device, &layouts, &shadow_pass, hdr);
@@ -263,6 +271,7 @@ impl Renderer {
             timer,
             frame_index: 0,
             last_exposure: 1.0,
+            hdr,
         }
     }
 
@@ -368,7 +377,7 @@ impl Renderer {
             return;
         }
         let device = &self.gpu.device;
-        let targets = FrameTargets::new(device, width, height);
+        let targets = FrameTargets::new(device, width, height, self.hdr);
         let bloom = self.bloom.create_chain(device, &targets);
         let tonemap = self.tonemap.bind_group(device, &targets, &bloom);
         let depth = self.raymarch.depth_bind_group(device, &targets);

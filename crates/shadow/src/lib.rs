@@ -32,9 +32,11 @@
 //! - The caster pass uses a slope-scaled depth bias ([`DEPTH_BIAS`], [`SLOPE_BIAS`]),
 //!   which keeps lit surfaces from shadowing themselves. In the medium there are no surfaces, so the bias only moves
 //!   the shadow volume's boundary a fraction of a texel away from the light.
-//! - Percentage-closer filtering over (2r+1)² hardware-bilinear comparison taps ([`ShadowSettings::pcf_radius`]).
-//!   The map lives in light space and does not depend on the camera, so its edges stay still as the camera moves;
-//!   PCF removes the stair-steps a single tap shows.
+//! - Surfaces use percentage-closer filtering over (2r+1)² hardware-bilinear comparison taps
+//!   (`shadow_visibility`, [`ShadowSettings::pcf_radius`]). The volume passes use one bilinear comparison tap
+//!   (`shadow_visibility_tap`): the many planes or steps along each ray already average the shadow's edge, and the
+//!   volume passes run per plane fragment, where nine taps would multiply the fill cost. The map lives in light
+//!   space and does not depend on the camera, so its edges stay still as the camera moves.
 //! - Points outside the map, and all points when no caster meets the light's volume, are lit.
 //!
 //! # Skipping work

@@ -26,25 +26,50 @@ fn shadow_cube_face(d: vec3<f32>) -> u32 {
     return select(5u, 4u, d.z > 0.0);
 }
 
-fn shadow_visibility(world: vec3<f32>) -> f32 {
-    if shadow.light.w == 0.0 {
-        return 1.0;
-    }
+// Where `world` falls in the map: uv in xy, reference depth in z, layer in w; w < 0 when outside (lit).
+fn shadow_lookup(world: vec3<f32>) -> vec4<f32> {
     var layer = 0u;
     if shadow.light.w == 2.0 {
         layer = shadow_cube_face(world - shadow.light.xyz);
     }
     let clip = shadow.view_proj[layer] * vec4<f32>(world, 1.0);
     if clip.w <= 0.0 {
-        return 1.0;
+        return vec4<f32>(0.0, 0.0, 0.0, -1.0);
     }
     let ndc = clip.xyz / clip.w;
     let uv = vec2<f32>(0.5 + 0.5 * ndc.x, 0.5 - 0.5 * ndc.y);
     if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || ndc.z < 0.0 {
-        return 1.0;
+        return vec4<f32>(0.0, 0.0, 0.0, -1.0);
     }
     // Beyond the far plane a point is behind every caster in its direction: compare just inside it.
-    let depth = min(ndc.z, 0.999999);
+    return vec4<f32>(uv, min(ndc.z, 0.999999), f32(layer));
+}
+
+// One hardware-filtered comparison (2×2 bilinear PCF): what the volume passes use, since the many planes or
+// steps along a ray already average the shadow edge.
+fn shadow_visibility_tap(world: vec3<f32>) -> f32 {
+    if shadow.light.w == 0.0 {
+        return 1.0;
+    }
+    let at = shadow_lookup(world);
+    if at.w < 0.0 {
+        return 1.0;
+    }
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, at.xy, u32(at.w), at.z);
+}
+
+// (2r + 1)² filtered comparisons, r = params.y: what surfaces use.
+fn shadow_visibility(world: vec3<f32>) -> f32 {
+    if shadow.light.w == 0.0 {
+        return 1.0;
+    }
+    let at = shadow_lookup(world);
+    if at.w < 0.0 {
+        return 1.0;
+    }
+    let uv = at.xy;
+    let layer = u32(at.w);
+    let depth = at.z;
     let radius = i32(shadow.params.y);
     if radius <= 0 {
         return textureSampleCompareLevel(shadow_map, shadow_sampler, uv, layer, depth);

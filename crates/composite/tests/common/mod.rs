@@ -55,7 +55,7 @@ pub fn raymarch_image(
     let hdr = hdr_format(device);
     let surface = SurfacePass::new(device, &gpu.queue, &layouts, &shadow, hdr);
     let raymarch = RaymarchPass::new(device, &layouts, &shadow, hdr);
-    let targets = FrameTargets::new(device, width, height);
+    let targets = FrameTargets::new(device, width, height, hdr);
     let frame = FrameBinding::new(device, &layouts);
     frame.write(&gpu.queue, &FrameUniform::new(camera, params, width, height));
     let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);
@@ -113,7 +113,7 @@ pub fn planes_image(
     let hdr = hdr_format(device);
     let surface = SurfacePass::new(device, &gpu.queue, &layouts, &shadow, hdr);
     let scatter = ScatterPass::new(device, &layouts, &shadow, hdr);
-    let targets = FrameTargets::new(device, width, height);
+    let targets = FrameTargets::new(device, width, height, hdr);
     let frame = FrameBinding::new(device, &layouts);
     frame.write(&gpu.queue, &FrameUniform::new(&frame_camera(camera), params, width, height));
     let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);

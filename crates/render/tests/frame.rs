@@ -1,0 +1,94 @@
+//! Frame-level behaviour: several lights sum, point lights shine and cast shadow volumes, bloom touches only the
+//! display image, and timings come back.
+
+mod common;
+
+use common::*;
+use glam::Vec3;
+use shafts_model::{Light, PointLight};
+use shafts_render::{ScatterMethod, camera_for};
+
+const SIZE: u32 = 48;
+
+fn scatter_sum(pixels: &[[f32; 4]]) -> f64 {
+    pixels.iter().map(|p| f64::from(p[0])).sum()
+}
+
+#[test]
+fn lights_add_up() {
+    let gpu = gpu();
+    let mut both = load("benchmark");
+    let mut second = both.lights[0].clone();
+    if let Light::Spot(s) = &mut second.light {
+        s.position = Vec3::new(1.5, 5.0, 0.0);
+        s.color = Vec3::new(1.0, 0.5, 0.2);
+    }
+    both.lights.push(second.clone());
+    let camera = camera_for(&both.camera, SIZE, SIZE);
+    for method in [ScatterMethod::Planes, ScatterMethod::Raymarch] {
+        let options = shafts_render::FrameOptions { method, ..options(&both) };
+        let mut r = renderer(&gpu, &both);
+        r.render(&camera, SIZE, SIZE, &options).unwrap();
+        let together = r.read_scatter().unwrap();
+        let mut parts = Vec::new();
+        for keep in 0..2 {
+            let mut one = both.clone();
+            one.lights = vec![both.lights[keep].clone()];
+            r.set_scene(&one).unwrap();
+            r.render(&camera, SIZE, SIZE, &options).unwrap();
+            parts.push(r.read_scatter().unwrap());
+        }
+        let (a, b, ab) = (scatter_sum(&parts[0]), scatter_sum(&parts[1]), scatter_sum(&together));
+        assert!(a > 0.0 && b > 0.0);
+        assert!(((a + b) / ab - 1.0).abs() < 1e-4, "{method:?}: {a} + {b} vs {ab}");
+    }
+}
+
+#[test]
+fn point_lights_scatter_and_cast_shadow_volumes() {
+    let gpu = gpu();
+    let mut scene = load("benchmark");
+    scene.lights[0].light = Light::Point(PointLight { position: Vec3::new(0.0, 4.0, 0.0), ..PointLight::default() });
+    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let mut r = renderer(&gpu, &scene);
+    let report = r.render(&camera, SIZE, SIZE, &options(&scene)).unwrap();
+    assert_eq!(report.stats.shadow_maps_rendered, 1, "{:?}", report.stats);
+    let shadowed = scatter_sum(&r.read_scatter().unwrap());
+    scene.lights[0].casts_volumetric_shadows = false;
+    r.set_scene(&scene).unwrap();
+    r.render(&camera, SIZE, SIZE, &options(&scene)).unwrap();
+    let open = scatter_sum(&r.read_scatter().unwrap());
+    assert!(shadowed > 0.0 && shadowed < 0.99 * open, "the sphere should cut a shadow volume: {shadowed} vs {open}");
+}
+
+#[test]
+fn bloom_changes_only_the_display_image() {
+    let gpu = gpu();
+    let scene = load("light-in-view");
+    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let mut r = renderer(&gpu, &scene);
+    let plain = options(&scene);
+    r.render(&camera, SIZE, SIZE, &shafts_render::FrameOptions { bloom: 0.0, ..plain }).unwrap();
+    let (linear, display) = (r.read_linear().unwrap(), r.read_display().unwrap());
+    r.render(&camera, SIZE, SIZE, &shafts_render::FrameOptions { bloom: 0.5, ..plain }).unwrap();
+    let (linear_bloom, display_bloom) = (r.read_linear().unwrap(), r.read_display().unwrap());
+    assert_eq!(linear, linear_bloom);
+    assert_ne!(display, display_bloom);
+}
+
+#[test]
+fn timings_come_back_when_measured() {
+    let gpu = gpu();
+    let scene = load("benchmark");
+    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let mut r = renderer(&gpu, &scene);
+    let report =
+        r.render(&camera, SIZE, SIZE, &shafts_render::FrameOptions { measure: true, ..options(&scene) }).unwrap();
+    assert!(report.cpu_ms > 0.0);
+    if gpu.has_timestamps() {
+        let names: Vec<&str> = report.passes.iter().map(|p| p.name).collect();
+        assert!(names.contains(&"surface") && names.contains(&"scatter"), "{names:?}");
+        assert!(report.passes.iter().all(|p| p.milliseconds.is_finite() && p.milliseconds >= 0.0));
+        assert!(report.gpu_ms().is_some());
+    }
+}
