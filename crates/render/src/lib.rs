@@ -5,7 +5,7 @@
 //! use shafts_render::{FrameOptions, Renderer};
 //!
 //! let gpu = shafts_gpu::GpuContext::headless()?;
-//! let (scene, _warnings) = shafts_scene::load("assets/scenes/default.ron")?;
+//! let (scene, _warnings) = shafts_scene::embedded::default_scene()?;
 //! let mut renderer = Renderer::new(gpu, wgpu::TextureFormat::Rgba8UnormSrgb);
 //! renderer.set_scene(&scene)?;
 //! let options = FrameOptions::from_settings(&scene.render);

@@ -1,0 +1,163 @@
+//! Where asset bytes come from: the file system, or the assets embedded in the binary.
+
+use std::borrow::Cow;
+use std::io::{self, Read};
+use std::path::{Component, Path, PathBuf};
+
+/// A source of files for the loader: scenes, glTF files and their buffers and images, maps and IES profiles.
+pub trait AssetSource {
+    /// The whole of the file at `path`; files over `max_bytes` fail with [`io::ErrorKind::FileTooLarge`] (or
+    /// `InvalidData`) rather than being read.
+    fn read(&self, path: &Path, max_bytes: u64) -> io::Result<Cow<'static, [u8]>>;
+}
+
+/// Reads from the file system.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FileSystem;
+
+impl AssetSource for FileSystem {
+    fn read(&self, path: &Path, max_bytes: u64) -> io::Result<Cow<'static, [u8]>> {
+        let file = std::fs::File::open(path)?;
+        let len = file.metadata()?.len();
+        if len > max_bytes {
+            return Err(too_large(len, max_bytes));
+        }
+        let mut bytes = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
+        // A file that grows while being read is still capped.
+        file.take(max_bytes.saturating_add(1)).read_to_end(&mut bytes)?;
+        if bytes.len() as u64 > max_bytes {
+            return Err(too_large(bytes.len() as u64, max_bytes));
+        }
+        Ok(Cow::Owned(bytes))
+    }
+}
+
+pub(crate) fn too_large(len: u64, max: u64) -> io::Error {
+    io::Error::new(io::ErrorKind::InvalidData, format!("the file is {len} bytes, over the {max}-byte limit"))
+}
+
+/// `relative` resolved against the directory of `base` (a file). Absolute paths stay as they are.
+pub fn resolve(base: &Path, relative: &str) -> PathBuf {
+    match base.parent() {
+        Some(dir) => dir.join(relative),
+        None => PathBuf::from(relative),
+    }
+}
+
+/// `path` with `.` and `..` components removed lexically, as a `/`-separated string: the key of an embedded file.
+pub(crate) fn normalize(path: &Path) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir | Component::RootDir | Component::Prefix(_) => {}
+            Component::ParentDir => {
+                parts.pop();
+            }
+            Component::Normal(s) => parts.push(s.to_string_lossy().into_owned()),
+        }
+    }
+    parts.join("/")
+}
+
+/// Decodes standard or URL-safe base64, with or without padding. `None` on any other character.
+pub(crate) fn base64_decode(text: &str) -> Option<Vec<u8>> {
+    let text = text.trim_end_matches('=');
+    let mut out = Vec::with_capacity(text.len() * 3 / 4);
+    let mut acc = 0u32;
+    let mut bits = 0;
+    for c in text.bytes() {
+        let v = match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' | b'-' => 62,
+            b'/' | b'_' => 63,
+            _ => return None,
+        };
+        acc = (acc << 6) | u32::from(v);
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+            acc &= (1 << bits) - 1;
+        }
+    }
+    // A single leftover character (6 bits) cannot come from any byte string.
+    (bits < 6).then_some(out)
+}
+
+/// Encodes standard base64 with padding.
+pub(crate) fn base64_encode(bytes: &[u8]) -> String {
+    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for i in 0..4 {
+            if i <= chunk.len() {
+                out.push(char::from(ALPHABET[((n >> (18 - 6 * i)) & 63) as usize]));
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+/// Decodes `%XX` escapes in a URI; `None` when an escape is malformed or the result is not UTF-8.
+pub(crate) fn percent_decode(uri: &str) -> Option<String> {
+    let b = uri.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' {
+            let hex = std::str::from_utf8(b.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_round_trips() {
+        for len in 0..40 {
+            let bytes: Vec<u8> = (0..len).map(|i| (i * 37 + 11) as u8).collect();
+            let text = base64_encode(&bytes);
+            assert_eq!(text.len() % 4, 0);
+            assert_eq!(base64_decode(&text).unwrap(), bytes);
+            assert_eq!(base64_decode(text.trim_end_matches('=')).unwrap(), bytes);
+        }
+        assert_eq!(base64_encode(b"Man"), "TWFu");
+        assert_eq!(base64_decode("TWE=").unwrap(), b"Ma");
+        assert!(base64_decode("TW!u").is_none());
+        assert!(base64_decode("T").is_none());
+    }
+
+    #[test]
+    fn paths_normalize_and_decode() {
+        assert_eq!(normalize(Path::new("scenes/../gltf/./stage.gltf")), "gltf/stage.gltf");
+        assert_eq!(normalize(&resolve(Path::new("scenes/a.ron"), "../maps/m.png")), "maps/m.png");
+        assert_eq!(percent_decode("my%20file.bin").unwrap(), "my file.bin");
+        assert!(percent_decode("bad%zz").is_none());
+        assert!(percent_decode("cut%2").is_none());
+        assert!(percent_decode("%FF").is_none());
+    }
+
+    #[test]
+    fn file_system_reads_respect_the_limit() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("f");
+        std::fs::write(&p, [1u8; 100]).unwrap();
+        assert_eq!(FileSystem.read(&p, 100).unwrap().len(), 100);
+        assert!(FileSystem.read(&p, 99).is_err());
+        assert!(FileSystem.read(&dir.path().join("missing"), 100).is_err());
+    }
+}
