@@ -21,7 +21,8 @@ struct Frame {
 struct Light {
     // xyz: position; w: kind (0 spot, 1 point).
     position: vec4<f32>,
-    // Rows of the world-to-light rotation (the inverse of the light's orientation); w unused.
+    // Rows of the world-to-light rotation (the inverse of the light's orientation). x.w: the surface pass's ambient
+    // fraction; y.w: the planes' minimum ray distance; z.w unused.
     to_local_x: vec4<f32>,
     to_local_y: vec4<f32>,
     to_local_z: vec4<f32>,

@@ -3,7 +3,7 @@
 
 use crate::targets::{DEPTH_FORMAT, FrameTargets};
 use crate::uniforms::{FrameBinding, LightBinding, SharedLayouts};
-use shafts_planes::{PlaneMesh, PlaneVertex};
+use shafts_planes::{FragmentStage, PlaneMesh, PlaneVertex, WeightMode};
 use shafts_shadow::{ShadowMap, ShadowPass};
 
 const SHADER: &str = include_str!("scatter.wgsl");
@@ -75,19 +75,37 @@ pub struct PlaneDraw<'a> {
     pub shadow: &'a ShadowMap,
     /// Its planes.
     pub planes: &'a PlaneBuffers,
-    /// Evaluate ξ per fragment (`planes-fragment`) instead of interpolating the vertex weight.
-    pub fragment_weights: bool,
+    /// How the planes' weights are stored ([`PlaneMesh::fragment_stage`]): interpolated as they are, restored by
+    /// a per-fragment geometry factor, or ξ evaluated per fragment (`planes-fragment`).
+    pub stage: FragmentStage,
+}
+
+/// The shader variant for a stage: (fragment weights, geometry mode 0/1/2).
+fn variant(stage: &FragmentStage) -> (bool, u32) {
+    match (stage.weights, stage.inverse_square_per_fragment) {
+        (WeightMode::Fragment, _) => (true, 0),
+        (WeightMode::Point, true) => (false, 1),
+        (WeightMode::Slab, true) => (false, 2),
+        (_, false) => (false, 0),
+    }
+}
+
+fn pipeline_index(fragment_weights: bool, geometry: u32, use_map: bool) -> usize {
+    let base = if fragment_weights { 6 } else { 2 * geometry as usize };
+    base + usize::from(use_map)
 }
 
 /// Draws sampling planes into [`FrameTargets::scatter`].
 #[derive(Debug)]
 pub struct ScatterPass {
-    /// Indexed by `2 * fragment_weights + use_map`.
-    pipelines: [wgpu::RenderPipeline; 4],
+    /// Indexed by [`pipeline_index`]: (geometry 0, 1, 2) × (map or not) for vertex weights, then the two
+    /// fragment-weight variants.
+    pipelines: Vec<wgpu::RenderPipeline>,
 }
 
 impl ScatterPass {
-    /// The four shader variants (vertex or fragment weights, with or without a map) for `hdr` targets.
+    /// The eight shader variants (vertex weights with each geometry mode, or fragment weights; with or without a
+    /// map) for `hdr` targets.
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, shadow: &ShadowPass, hdr: wgpu::TextureFormat) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("scatter"),
@@ -98,41 +116,50 @@ impl ScatterPass {
             bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.light), Some(shadow.lookup_layout())],
             immediate_size: 0,
         });
-        let pipelines = [0u8, 1, 2, 3].map(|variant| {
-            let constants = [("FRAGMENT_WEIGHTS", f64::from(variant >> 1)), ("USE_MAP", f64::from(variant & 1))];
-            let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("scatter"),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_plane"),
-                    compilation_options: options.clone(),
-                    buffers: &[Some(PLANE_VERTEX_LAYOUT)],
-                },
-                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(false),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_plane"),
-                    compilation_options: options,
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: hdr,
-                        blend: Some(crate::ADDITIVE),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
+        let variants = [(false, 0u32), (false, 1), (false, 2), (true, 0)];
+        let pipelines = variants
+            .iter()
+            .flat_map(|&(fragment, geometry)| [(fragment, geometry, false), (fragment, geometry, true)])
+            .map(|(fragment, geometry, use_map)| {
+                let constants = [
+                    ("FRAGMENT_WEIGHTS", f64::from(u8::from(fragment))),
+                    ("GEOMETRY", f64::from(geometry)),
+                    ("USE_MAP", f64::from(u8::from(use_map))),
+                ];
+                let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some("scatter"),
+                    layout: Some(&layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some("vs_plane"),
+                        compilation_options: options.clone(),
+                        buffers: &[Some(PLANE_VERTEX_LAYOUT)],
+                    },
+                    primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                    depth_stencil: Some(wgpu::DepthStencilState {
+                        format: DEPTH_FORMAT,
+                        depth_write_enabled: Some(false),
+                        depth_compare: Some(wgpu::CompareFunction::Less),
+                        stencil: Default::default(),
+                        bias: Default::default(),
+                    }),
+                    multisample: Default::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some("fs_plane"),
+                        compilation_options: options,
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: hdr,
+                            blend: Some(crate::ADDITIVE),
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
             })
-        });
+            .collect();
         Self { pipelines }
     }
 
@@ -176,8 +203,8 @@ impl ScatterPass {
             if draw.planes.index_count == 0 {
                 continue;
             }
-            let variant = 2 * usize::from(draw.fragment_weights) + usize::from(draw.light.has_map());
-            pass.set_pipeline(&self.pipelines[variant]);
+            let (fragment, geometry) = variant(&draw.stage);
+            pass.set_pipeline(&self.pipelines[pipeline_index(fragment, geometry, draw.light.has_map())]);
             pass.set_bind_group(1, &draw.light.bind_group, &[]);
             pass.set_bind_group(2, draw.shadow.bind_group(), &[]);
             pass.set_vertex_buffer(0, vertices.slice(..));

@@ -103,11 +103,14 @@ pub struct LightParams {
     pub bound: f32,
     /// Ambient fraction added by this light's surface pass (the renderer gives it to the first light only).
     pub ambient: f32,
+    /// The planes' minimum ray distance for the slab geometry factor
+    /// ([`shafts_planes::FragmentStage::min_ray_distance`]).
+    pub min_ray_distance: f32,
 }
 
 impl Default for LightParams {
     fn default() -> Self {
-        Self { volumetric_multiplier: 1.0, volumetric_shadows: true, bound: 0.0, ambient: 0.0 }
+        Self { volumetric_multiplier: 1.0, volumetric_shadows: true, bound: 0.0, ambient: 0.0, min_ray_distance: 1e-4 }
     }
 }
 
@@ -149,7 +152,7 @@ impl LightUniform {
         Self {
             position: [p.x, p.y, p.z, kind],
             to_local_x: row(0, params.ambient),
-            to_local_y: row(1, 0.0),
+            to_local_y: row(1, params.min_ray_distance),
             to_local_z: row(2, 0.0),
             emission: [e.x, e.y, e.z, params.volumetric_multiplier],
             cone: [omc_inner, omc_outer, tan_outer, f32::from(u8::from(has_map))],

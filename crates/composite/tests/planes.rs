@@ -43,14 +43,17 @@ fn gpu_planes_match_the_cpu_evaluator() {
         [1.0 - d, 0.8, 0.5 + 0.5 * d]
     });
     let mut totals = Vec::new();
-    for (weights, map) in [
-        (WeightMode::Point, None),
-        (WeightMode::Slab, None),
-        (WeightMode::Fragment, None),
-        (WeightMode::Point, Some(&smooth)),
+    for (weights, map, per_fragment) in [
+        (WeightMode::Point, None, false),
+        (WeightMode::Slab, None, false),
+        (WeightMode::Fragment, None, false),
+        (WeightMode::Point, Some(&smooth), false),
+        (WeightMode::Point, None, true),
+        (WeightMode::Slab, Some(&smooth), true),
     ] {
         let lit = LitMedium { light: &light, map, medium, phase };
-        let settings = PlaneSettings { weights, ..PlaneSettings::paper(weights) };
+        let settings =
+            PlaneSettings { weights, inverse_square_per_fragment: per_fragment, ..PlaneSettings::paper(weights) };
         let mesh = shafts_planes::generate(&camera, &lit, &settings).unwrap();
         assert!(!mesh.is_empty());
         let params = FrameParams { medium, phase, exposure: 8.0, ..FrameParams::default() };
@@ -59,7 +62,10 @@ fn gpu_planes_match_the_cpu_evaluator() {
         let want = cpu_image(&mesh, &lit);
         assert!(want.iter().filter(|v| **v > 0.0).count() > 200, "the beam should cover the image");
         let d = mean_relative_difference(&got, &want);
-        eprintln!("{weights:?} map={}: GPU vs CPU mean relative difference {d:.2e}", map.is_some());
+        eprintln!(
+            "{weights:?} map={} inverse-square per fragment={per_fragment}: GPU vs CPU mean relative difference {d:.2e}",
+            map.is_some()
+        );
         assert!(d <= 1e-3, "{weights:?}: mean relative difference {d}");
         totals.push(got.iter().sum::<f64>());
     }
@@ -87,19 +93,17 @@ fn gpu_planes_approach_the_reference() {
         }
     }
     let mut errors = Vec::new();
-    for (count, grid) in [(40u32, 30u32), (160, 60)] {
-        let plane_settings = PlaneSettings {
-            spacing: Spacing::Uniform { count },
-            grid: [grid, grid],
-            ..PlaneSettings::paper(WeightMode::Slab)
-        };
+    for (count, grid, accurate) in [(40u32, 30u32, false), (160, 60, false), (40, 30, true)] {
+        let base = if accurate { PlaneSettings::accurate(count, grid) } else { PlaneSettings::paper(WeightMode::Slab) };
+        let plane_settings = PlaneSettings { spacing: Spacing::Uniform { count }, grid: [grid, grid], ..base };
         let mesh = shafts_planes::generate(&camera, &lit, &plane_settings).unwrap();
         let params = FrameParams { medium, phase, exposure: 8.0, ..FrameParams::default() };
         let image = planes_image(&gpu, &light, None, &params, &camera, &mesh, SIZE, SIZE);
         let got: Vec<f64> = image.iter().map(|p| f64::from(p[0])).collect();
-        errors.push((count, grid, relative_rmse(&got, &truth)));
+        errors.push((count, grid, accurate, relative_rmse(&got, &truth)));
     }
     eprintln!("planes (slab weights) relative RMSE against the reference: {errors:?}");
-    assert!(errors[1].2 < errors[0].2, "{errors:?}");
-    assert!(errors[0].2 < 0.05, "paper settings: {errors:?}");
+    assert!(errors[1].3 < errors[0].3, "more planes and quads should reduce the error: {errors:?}");
+    assert!(errors[0].3 < 0.05, "paper settings: {errors:?}");
+    assert!(errors[2].3 < errors[0].3, "the accurate stage should beat plain slab weights: {errors:?}");
 }

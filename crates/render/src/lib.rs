@@ -158,6 +158,8 @@ struct GpuLight {
     binding: LightBinding,
     shadow: ShadowMap,
     planes: PlaneBuffers,
+    /// How the last uploaded planes store their weights.
+    stage: Option<shafts_planes::FragmentStage>,
 }
 
 struct GpuScene {
@@ -367,7 +369,15 @@ impl Renderer {
                     &light,
                     ShadowSettings { resolution, ..ShadowSettings::default() },
                 );
-                GpuLight { loaded: loaded.clone(), light, map, binding, shadow, planes: PlaneBuffers::default() }
+                GpuLight {
+                    loaded: loaded.clone(),
+                    light,
+                    map,
+                    binding,
+                    shadow,
+                    planes: PlaneBuffers::default(),
+                    stage: None,
+                }
             })
             .map_err(RenderError::from)
     }
@@ -479,16 +489,17 @@ impl Renderer {
             let lit =
                 LitMedium { light: &light.light, map: light.map.as_ref(), medium: scene.medium, phase: scene.phase };
             let bound = shafts_planes::influence_radius(&lit, plane_settings.intensity_cutoff);
-            let light_params = LightParams {
+            let mut light_params = LightParams {
                 volumetric_multiplier: light.loaded.volumetric_multiplier,
                 volumetric_shadows: light.loaded.casts_volumetric_shadows,
                 bound: if bound.is_finite() { bound as f32 } else { 0.0 },
                 ambient: if i == 0 { options.ambient } else { 0.0 },
+                min_ray_distance: plane_settings.slab.min_ray_distance,
             };
-            light.binding.write(&queue, &light.light, &light_params);
             stats.map_fetches += u32::from(light.binding.has_map());
             let emits = light.light.emission().max_element() > 0.0 && light.loaded.volumetric_multiplier > 0.0;
             if !scatters || !emits {
+                light.binding.write(&queue, &light.light, &light_params);
                 stats.scatter_skipped += 1;
                 continue;
             }
@@ -502,12 +513,17 @@ impl Renderer {
                     stats.quads_culled += s.quads_culled;
                     stats.plane_vertices += s.vertices;
                     light.planes.upload(&device, &queue, &mesh);
-                    active[i] = !mesh.is_empty();
+                    light.stage = mesh.fragment_stage();
+                    if let Some(stage) = light.stage {
+                        light_params.min_ray_distance = stage.min_ray_distance;
+                    }
+                    active[i] = !mesh.is_empty() && light.stage.is_some();
                 }
                 ScatterMethod::Raymarch => {
                     active[i] = light_in_view(&light.light, bound, camera);
                 }
             }
+            light.binding.write(&queue, &light.light, &light_params);
             if !active[i] {
                 stats.scatter_skipped += 1;
             }
@@ -547,11 +563,13 @@ impl Renderer {
                     .iter()
                     .zip(&active)
                     .filter(|(_, a)| **a)
-                    .map(|(l, _)| PlaneDraw {
-                        light: &l.binding,
-                        shadow: &l.shadow,
-                        planes: &l.planes,
-                        fragment_weights: method == ScatterMethod::PlanesFragment,
+                    .filter_map(|(l, _)| {
+                        l.stage.map(|stage| PlaneDraw {
+                            light: &l.binding,
+                            shadow: &l.shadow,
+                            planes: &l.planes,
+                            stage,
+                        })
                     })
                     .collect();
                 // With nothing to draw this is a clear of the target and nothing else.

@@ -73,11 +73,16 @@ impl FrameOptions {
                 Spacing::NearLight { count, core: (2.0 * (1.0 - strength.clamp(0.0, 0.99))).max(0.02) }
             }
         };
+        // Integrated slab weights go with their exact near-light companions: the inverse-square factor restored per
+        // fragment and a vertex at the light's projection (shafts_planes::PlaneSettings::accurate).
+        let exact = weights == WeightMode::Slab;
         let planes = PlaneSettings {
             spacing,
             depth_range: DepthRange::Light,
             grid: [settings.quad_grid.0, settings.quad_grid.1],
             weights,
+            inverse_square_per_fragment: exact,
+            vertex_at_light: exact,
             ..PlaneSettings::default()
         };
         Self {

@@ -122,8 +122,13 @@ pub fn planes_image(
     shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[]);
     let mut buffers = PlaneBuffers::default();
     buffers.upload(device, &gpu.queue, mesh);
-    let fragment_weights = mesh.weight_mode() == Some(shafts_planes::WeightMode::Fragment);
-    let draws = [PlaneDraw { light: &light_binding, shadow: &shadow_map, planes: &buffers, fragment_weights }];
+    let stage = mesh.fragment_stage().expect("a generated mesh has a stage");
+    light_binding.write(
+        &gpu.queue,
+        light,
+        &LightParams { min_ray_distance: stage.min_ray_distance, ..LightParams::default() },
+    );
+    let draws = [PlaneDraw { light: &light_binding, shadow: &shadow_map, planes: &buffers, stage }];
     let mut encoder = device.create_command_encoder(&Default::default());
     surface.record(&mut encoder, &targets, &frame, &[], &[], &[], None);
     scatter.record(&mut encoder, &targets, &frame, &draws, true, None);
