@@ -93,41 +93,28 @@ impl BloomPass {
                 },
             ],
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("bloom"),
-            source: wgpu::ShaderSource::Wgsl(source().into()),
-        });
+        let module = crate::pipeline::module(device, "bloom", source());
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("bloom"),
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
         let make = |entry: &str, blend: Option<wgpu::BlendState>| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
+            crate::pipeline::render_pipeline(
+                device,
+                &crate::pipeline::PipelineSpec {
+                    label: entry,
+                    layout: &pipeline_layout,
                     module: &module,
-                    entry_point: Some("vs_fullscreen"),
-                    compilation_options: Default::default(),
+                    vertex: "vs_fullscreen",
+                    fragment: entry,
                     buffers: &[],
+                    depth: None,
+                    format: BLOOM_FORMAT,
+                    blend,
+                    constants: &[],
                 },
-                primitive: Default::default(),
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: BLOOM_FORMAT,
-                        blend,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            )
         };
         // Filtering is done by explicit tap positions on a nearest sampler, so Rgba32Float sources need no
         // filterable-float feature.
@@ -207,18 +194,13 @@ impl BloomPass {
     /// Records the chain: down from the HDR targets, then back up into [`BloomChain::result`].
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, chain: &BloomChain) -> u32 {
         let mut draws = 0;
-        let mut draw = |pipeline: &wgpu::RenderPipeline, target: &wgpu::TextureView, group: &wgpu::BindGroup, clear| {
+        let mut draw = |pipeline: &wgpu::RenderPipeline,
+                        target: &wgpu::TextureView,
+                        group: &wgpu::BindGroup,
+                        clear: bool| {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("bloom"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: target,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: if clear { wgpu::LoadOp::Clear(wgpu::Color::BLACK) } else { wgpu::LoadOp::Load },
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
+                color_attachments: &[crate::pipeline::color_attachment(target, clear.then_some(wgpu::Color::BLACK))],
                 depth_stencil_attachment: None,
                 timestamp_writes: None,
                 occlusion_query_set: None,

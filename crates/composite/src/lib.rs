@@ -29,6 +29,7 @@
 //! nearer. Colours are linear RGB until the tone-mapping pass.
 
 pub mod bloom;
+mod pipeline;
 pub mod raymarch;
 pub mod scatter;
 pub mod surface;

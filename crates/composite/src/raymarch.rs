@@ -35,10 +35,7 @@ impl RaymarchPass {
                 count: None,
             }],
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("raymarch"),
-            source: wgpu::ShaderSource::Wgsl(source().into()),
-        });
+        let module = crate::pipeline::module(device, "raymarch", source());
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("raymarch"),
             bind_group_layouts: &[
@@ -51,32 +48,21 @@ impl RaymarchPass {
         });
         let pipelines = [false, true].map(|use_map| {
             let constants = [("USE_MAP", f64::from(u8::from(use_map)))];
-            let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("raymarch"),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
+            crate::pipeline::render_pipeline(
+                device,
+                &crate::pipeline::PipelineSpec {
+                    label: "raymarch",
+                    layout: &layout,
                     module: &module,
-                    entry_point: Some("vs_fullscreen"),
-                    compilation_options: options.clone(),
+                    vertex: "vs_fullscreen",
+                    fragment: "fs_raymarch",
                     buffers: &[],
+                    depth: None,
+                    format: hdr,
+                    blend: Some(crate::ADDITIVE),
+                    constants: &constants,
                 },
-                primitive: Default::default(),
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_raymarch"),
-                    compilation_options: options,
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: hdr,
-                        blend: Some(crate::ADDITIVE),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            )
         });
         Self { pipelines, depth_layout }
     }
@@ -107,15 +93,10 @@ impl RaymarchPass {
     ) -> u32 {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("raymarch"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &targets.scatter.view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: if clear { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load },
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
+            color_attachments: &[crate::pipeline::color_attachment(
+                &targets.scatter.view,
+                clear.then_some(wgpu::Color::TRANSPARENT),
+            )],
             depth_stencil_attachment: None,
             timestamp_writes: timestamps,
             occlusion_query_set: None,

@@ -107,10 +107,7 @@ impl ScatterPass {
     /// The eight shader variants (vertex weights with each geometry mode, or fragment weights; with or without a
     /// map) for `hdr` targets.
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, shadow: &ShadowPass, hdr: wgpu::TextureFormat) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("scatter"),
-            source: wgpu::ShaderSource::Wgsl(source().into()),
-        });
+        let module = crate::pipeline::module(device, "scatter", source());
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("scatter"),
             bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.light), Some(shadow.lookup_layout())],
@@ -126,38 +123,27 @@ impl ScatterPass {
                     ("GEOMETRY", f64::from(geometry)),
                     ("USE_MAP", f64::from(u8::from(use_map))),
                 ];
-                let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
-                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some("scatter"),
-                    layout: Some(&layout),
-                    vertex: wgpu::VertexState {
+                crate::pipeline::render_pipeline(
+                    device,
+                    &crate::pipeline::PipelineSpec {
+                        label: "scatter",
+                        layout: &layout,
                         module: &module,
-                        entry_point: Some("vs_plane"),
-                        compilation_options: options.clone(),
+                        vertex: "vs_plane",
+                        fragment: "fs_plane",
                         buffers: &[Some(PLANE_VERTEX_LAYOUT)],
+                        depth: Some(wgpu::DepthStencilState {
+                            format: DEPTH_FORMAT,
+                            depth_write_enabled: Some(false),
+                            depth_compare: Some(wgpu::CompareFunction::Less),
+                            stencil: Default::default(),
+                            bias: Default::default(),
+                        }),
+                        format: hdr,
+                        blend: Some(crate::ADDITIVE),
+                        constants: &constants,
                     },
-                    primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-                    depth_stencil: Some(wgpu::DepthStencilState {
-                        format: DEPTH_FORMAT,
-                        depth_write_enabled: Some(false),
-                        depth_compare: Some(wgpu::CompareFunction::Less),
-                        stencil: Default::default(),
-                        bias: Default::default(),
-                    }),
-                    multisample: Default::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &module,
-                        entry_point: Some("fs_plane"),
-                        compilation_options: options,
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format: hdr,
-                            blend: Some(crate::ADDITIVE),
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
+                )
             })
             .collect();
         Self { pipelines }
@@ -176,15 +162,10 @@ impl ScatterPass {
     ) -> u32 {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scattering planes"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &targets.scatter.view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: if clear { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load },
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
+            color_attachments: &[crate::pipeline::color_attachment(
+                &targets.scatter.view,
+                clear.then_some(wgpu::Color::TRANSPARENT),
+            )],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &targets.depth.view,
                 depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store }),

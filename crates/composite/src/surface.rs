@@ -105,10 +105,7 @@ impl SurfacePass {
                 },
             ],
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("surface"),
-            source: wgpu::ShaderSource::Wgsl(source().into()),
-        });
+        let module = crate::pipeline::module(device, "surface", source());
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("surface"),
             bind_group_layouts: &[
@@ -121,38 +118,27 @@ impl SurfacePass {
         });
         let pipelines = [false, true].map(|use_map| {
             let constants = [("USE_MAP", f64::from(u8::from(use_map)))];
-            let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("surface"),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
+            crate::pipeline::render_pipeline(
+                device,
+                &crate::pipeline::PipelineSpec {
+                    label: "surface",
+                    layout: &layout,
                     module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: options.clone(),
+                    vertex: "vs_main",
+                    fragment: "fs_main",
                     buffers: &[Some(MeshVertex::LAYOUT)],
+                    depth: Some(wgpu::DepthStencilState {
+                        format: DEPTH_FORMAT,
+                        depth_write_enabled: Some(true),
+                        depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                        stencil: Default::default(),
+                        bias: Default::default(),
+                    }),
+                    format: hdr,
+                    blend: Some(crate::ADDITIVE),
+                    constants: &constants,
                 },
-                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: options,
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: hdr,
-                        blend: Some(crate::ADDITIVE),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            )
         });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("base colour"),
@@ -251,15 +237,10 @@ impl SurfacePass {
             let first = i == 0;
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("surfaces"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &targets.surface.view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: if first { wgpu::LoadOp::Clear(wgpu::Color::BLACK) } else { wgpu::LoadOp::Load },
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
+                color_attachments: &[crate::pipeline::color_attachment(
+                    &targets.surface.view,
+                    first.then_some(wgpu::Color::BLACK),
+                )],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &targets.depth.view,
                     depth_ops: Some(wgpu::Operations {

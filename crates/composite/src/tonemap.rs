@@ -73,39 +73,27 @@ impl TonemapPass {
                 },
             ],
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        let module = crate::pipeline::module(device, "tonemap", source());
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("tonemap"),
-            source: wgpu::ShaderSource::Wgsl(source().into()),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
         });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("tonemap"),
-            layout: Some(&device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("tonemap"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            })),
-            vertex: wgpu::VertexState {
+        let pipeline = crate::pipeline::render_pipeline(
+            device,
+            &crate::pipeline::PipelineSpec {
+                label: "tonemap",
+                layout: &pipeline_layout,
                 module: &module,
-                entry_point: Some("vs_fullscreen"),
-                compilation_options: Default::default(),
+                vertex: "vs_fullscreen",
+                fragment: "fs_tonemap",
                 buffers: &[],
+                depth: None,
+                format: output,
+                blend: None,
+                constants: &[],
             },
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_tonemap"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: output,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        );
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("tonemap"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -162,12 +150,7 @@ impl TonemapPass {
     ) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("tonemap"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: output,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-            })],
+            color_attachments: &[crate::pipeline::color_attachment(output, Some(wgpu::Color::BLACK))],
             depth_stencil_attachment: None,
             timestamp_writes: timestamps,
             occlusion_query_set: None,
