@@ -283,7 +283,8 @@ impl PlaneMesh {
         let light_pos = lit.light.position().as_dvec3();
         self.grid(&view, light_pos, settings);
         let (nx, ny) = (self.xs.len() - 1, self.ys.len() - 1);
-        let radius = influence_radius(lit, settings.intensity_cutoff);
+        let radius = influence_radius(lit, settings.intensity_cutoff)
+            .min(settings.occlusion_radius.map_or(f64::INFINITY, f64::from));
         self.stats.influence_radius = radius as f32;
         let volume = Volume::new(lit, radius, view.eye);
 

@@ -115,6 +115,11 @@ pub struct PlaneSettings {
     /// distance [`crate::cutoff_radius`] beyond which no metre of any view ray can gather more than this, even
     /// unshadowed; culling is then lossy by at most that much per metre.
     pub intensity_cutoff: Option<f32>,
+    /// A distance from the light, metres, finite and > 0, beyond which every ray the light sends is blocked by
+    /// opaque geometry, so that no medium beyond it is lit — for instance the farthest caster depth of a shadow map
+    /// that covers the whole cone — or `None` (the default). Culling treats the light's volume as ending there;
+    /// lossless for lights whose shadows are applied to the medium (H = 0 beyond it).
+    pub occlusion_radius: Option<f32>,
     /// Insert a column and a row of vertices through the light's projection, when it is in view. Default `false`.
     pub vertex_at_light: bool,
     /// Divide the inverse-square geometry G ([`crate::eval::geometry_factor`]) out of the vertex weights and have
@@ -136,6 +141,7 @@ impl Default for PlaneSettings {
             weights: WeightMode::Point,
             cull: true,
             intensity_cutoff: None,
+            occlusion_radius: None,
             vertex_at_light: false,
             inverse_square_per_fragment: false,
             slab: SlabSettings::default(),
@@ -193,6 +199,11 @@ impl PlaneSettings {
             if !(1..=MAX_GRID).contains(&n) {
                 return bad("grid", f64::from(n), "1 to MAX_GRID quads per side");
             }
+        }
+        if let Some(r) = self.occlusion_radius
+            && !(r.is_finite() && r > 0.0)
+        {
+            return bad("occlusion_radius", f64::from(r), "a finite distance > 0 metres");
         }
         if let Some(c) = self.intensity_cutoff
             && !(c.is_finite() && c > 0.0)

@@ -160,6 +160,8 @@ struct GpuLight {
     planes: PlaneBuffers,
     /// How the last uploaded planes store their weights.
     stage: Option<shafts_planes::FragmentStage>,
+    /// Distance beyond which the casters block the whole cone (from the shadow map), for culling.
+    occlusion: Option<f32>,
 }
 
 struct GpuScene {
@@ -377,6 +379,7 @@ impl Renderer {
                     shadow,
                     planes: PlaneBuffers::default(),
                     stage: None,
+                    occlusion: None,
                 }
             })
             .map_err(RenderError::from)
@@ -479,6 +482,29 @@ impl Renderer {
             plans.push(plan);
         }
 
+        // Draw the shadow maps first, in their own submission: a spot map that changed is read back once to find
+        // how far its cone reaches before the casters block it, which bounds that light's planes.
+        let measure = options.measure && self.timer.is_some();
+        if let Some(timer) = self.timer.as_mut() {
+            timer.begin_frame();
+        }
+        let mut timer = if measure { self.timer.as_mut() } else { None };
+        if plans.iter().any(|p| p.render) {
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("shadows") });
+            for (light, plan) in scene.lights.iter().zip(&plans) {
+                let ts = if plan.render { timer.as_mut().and_then(|t| t.pass("shadow")) } else { None };
+                self.shadow_pass.record(&mut encoder, &light.shadow, &casters, plan, ts);
+            }
+            queue.submit([encoder.finish()]);
+        }
+        for (light, plan) in scene.lights.iter_mut().zip(&plans) {
+            if plan.no_casters {
+                light.occlusion = None;
+            } else if plan.render {
+                light.occlusion = shafts_shadow::occlusion_radius(&device, &queue, &light.shadow, &light.light)?;
+            }
+        }
+
         // Per-light scattering set-up: planes, bounds, skips.
         let scatters = scene.medium.scatters();
         let method = options.method;
@@ -488,7 +514,11 @@ impl Renderer {
         for (i, light) in scene.lights.iter_mut().enumerate() {
             let lit =
                 LitMedium { light: &light.light, map: light.map.as_ref(), medium: scene.medium, phase: scene.phase };
-            let bound = shafts_planes::influence_radius(&lit, plane_settings.intensity_cutoff);
+            // Medium beyond the casters' farthest depth is in shadow, when shadows apply to the medium.
+            let occlusion = light.occlusion.filter(|_| light.loaded.casts_volumetric_shadows);
+            let light_settings = shafts_planes::PlaneSettings { occlusion_radius: occlusion, ..plane_settings };
+            let bound = shafts_planes::influence_radius(&lit, plane_settings.intensity_cutoff)
+                .min(occlusion.map_or(f64::INFINITY, f64::from));
             let mut light_params = LightParams {
                 volumetric_multiplier: light.loaded.volumetric_multiplier,
                 volumetric_shadows: light.loaded.casts_volumetric_shadows,
@@ -505,7 +535,7 @@ impl Renderer {
             }
             match method {
                 ScatterMethod::Planes | ScatterMethod::PlanesFragment => {
-                    let mesh = shafts_planes::generate(camera, &lit, &plane_settings)?;
+                    let mesh = shafts_planes::generate(camera, &lit, &light_settings)?;
                     let s = mesh.stats();
                     stats.planes_drawn += s.planes;
                     stats.planes_skipped += s.planes_skipped;
@@ -531,17 +561,7 @@ impl Renderer {
         report.plane_generation_ms = generation_start.elapsed().as_secs_f64() * 1e3;
 
         // Record.
-        let measure = options.measure && self.timer.is_some();
-        if let Some(timer) = self.timer.as_mut() {
-            timer.begin_frame();
-        }
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        let timer = if measure { self.timer.as_mut() } else { None };
-        let mut timer = timer;
-        for (light, plan) in scene.lights.iter().zip(&plans) {
-            let ts = if plan.render { timer.as_mut().and_then(|t| t.pass("shadow")) } else { None };
-            self.shadow_pass.record(&mut encoder, &light.shadow, &casters, plan, ts);
-        }
         let lights_and_shadows: Vec<(&LightBinding, &ShadowMap)> =
             scene.lights.iter().map(|l| (&l.binding, &l.shadow)).collect();
         stats.surface_draws = self.surface.record(

@@ -126,3 +126,21 @@ fn gpu_errors_are_values() {
     // The renderer still works afterwards.
     assert!(r.render(&camera, SIZE, SIZE, &options(&scene)).is_ok());
 }
+
+#[test]
+fn a_cone_blocked_by_the_floor_ends_there() {
+    // The default scene's spot has no range; without a bound its planes would spread over the whole frustum and
+    // only a few would meet the visible beam. The shadow map bounds the cone at the floor.
+    let gpu = gpu();
+    let (scene, _) = shafts_scene::embedded::default_scene().unwrap();
+    let mut r = renderer(&gpu, &scene);
+    let stats = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &options(&scene)).unwrap().stats;
+    let count = scene.render.plane_count;
+    assert!(stats.planes_drawn * 4 >= count * 3, "{} of {count} planes drawn: {stats:?}", stats.planes_drawn);
+    // Without volumetric shadows the medium below the floor is lit too, so no bound applies.
+    let mut open = scene.clone();
+    open.lights[0].casts_volumetric_shadows = false;
+    r.set_scene(&open).unwrap();
+    let unbounded = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &options(&scene)).unwrap().stats;
+    assert!(unbounded.planes_drawn < stats.planes_drawn, "{unbounded:?}");
+}

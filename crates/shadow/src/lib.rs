@@ -120,6 +120,7 @@ pub struct ShadowMap {
     layers: u32,
     rendered_key: Option<u64>,
     view_projs: [Mat4; 6],
+    depth_range: (f32, f32),
 }
 
 impl ShadowMap {
@@ -352,6 +353,7 @@ impl ShadowPass {
             layers,
             rendered_key: None,
             view_projs: [Mat4::IDENTITY; 6],
+            depth_range: (1.0, 2.0),
         }
     }
 
@@ -417,6 +419,7 @@ impl ShadowPass {
         let far = (far * 1.05).max(1e-3);
         let near = (near * 0.95).max(far * 1e-4).max(1e-4);
         map.view_projs = light_view_projections(light, near, far);
+        map.depth_range = (near, far);
         if map.models_capacity < casters.len() {
             let (buffer, capacity) = Self::models_buffer(device, casters.len().next_power_of_two());
             map.models = buffer;
@@ -536,6 +539,50 @@ pub fn light_view_projections(light: &Light, near: f32, far: f32) -> [Mat4; 6] {
             faces.map(|(dir, up)| proj * Mat4::look_to_rh(position, dir, up))
         }
     }
+}
+
+/// The distance from a spot light beyond which all of its cone is blocked by the casters in `map`, or `None`
+/// when some direction inside the cone reaches no caster (or the light is not a spot). Reads the map back, so it
+/// waits for the GPU: call it once after the map is drawn, not every frame.
+///
+/// Texels within two texels of the cone's circle are examined; each one's stored depth becomes a distance along
+/// its own direction (so a biased depth errs outwards), and the farthest, plus 2%, is the bound.
+pub fn occlusion_radius(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    map: &ShadowMap,
+    light: &Light,
+) -> Result<Option<f32>, shafts_gpu::GpuError> {
+    let Light::Spot(spot) = light else {
+        return Ok(None);
+    };
+    if map.layers != 1 || map.rendered_key.is_none() {
+        return Ok(None);
+    }
+    let depths = shafts_gpu::read_depth32(device, queue, &map.texture)?;
+    let (near, far) = map.depth_range;
+    let res = map.settings.resolution as usize;
+    // The projection's half-extent at unit depth is tan(half fov) = 1.02 tan(outer) (see light_view_projections).
+    let tan_half = spot.outer_angle.tan() * 1.02;
+    let cone = 1.0 / 1.02 + 2.0 * 2.0 / res as f32;
+    let mut farthest = 0.0f32;
+    for y in 0..res {
+        for x in 0..res {
+            let ndc_x = (x as f32 + 0.5) / res as f32 * 2.0 - 1.0;
+            let ndc_y = 1.0 - (y as f32 + 0.5) / res as f32 * 2.0;
+            if ndc_x * ndc_x + ndc_y * ndc_y > cone * cone {
+                continue;
+            }
+            let d = depths[y * res + x];
+            if d >= 1.0 {
+                return Ok(None);
+            }
+            let z = far * near / (far - d * (far - near));
+            let stretch = (1.0 + (ndc_x * ndc_x + ndc_y * ndc_y) * tan_half * tan_half).sqrt();
+            farthest = farthest.max(z * stretch);
+        }
+    }
+    Ok((farthest > 0.0).then_some(farthest * 1.02))
 }
 
 /// Whether a caster can block any of `light`'s light: its bounding sphere meets the light's volume

@@ -205,3 +205,36 @@ fn shaders_validate() {
     shafts_gpu::validate_wgsl(include_str!("../src/depth.wgsl")).unwrap();
     shafts_gpu::validate_wgsl(&shafts_gpu::compose_wgsl(&[VISIBILITY_WGSL, PROBE])).unwrap();
 }
+
+#[test]
+fn occlusion_radius_bounds_a_blocked_cone() {
+    let gpu = gpu();
+    let pass = ShadowPass::new(&gpu.device);
+    let corners = [[-20.0f32, 0.0, -20.0], [20.0, 0.0, -20.0], [20.0, 0.0, 20.0], [-20.0, 0.0, 20.0]];
+    let vertices: Vec<MeshVertex> =
+        corners.iter().map(|p| MeshVertex { position: *p, normal: [0.0, 1.0, 0.0], uv: [0.0; 2] }).collect();
+    let floor = GpuMesh::new(&gpu.device, "floor", &vertices, &[0, 2, 1, 0, 3, 2]);
+    let casters = [ShadowCaster { mesh: &floor, transform: Mat4::IDENTITY, id: 1 }];
+    let outer = 30f32.to_radians();
+    let light = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, outer));
+    let mut map = pass.create_map(&gpu.device, &light, ShadowSettings { resolution: 128, ..Default::default() });
+    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters);
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    pass.record(&mut encoder, &map, &casters, &plan, None);
+    gpu.queue.submit([encoder.finish()]);
+    let r = shafts_shadow::occlusion_radius(&gpu.device, &gpu.queue, &map, &light)
+        .unwrap()
+        .expect("the floor blocks the cone");
+    // The cone's rim meets the floor at 5 / cos 30° ≈ 5.77 m; the bound must cover it, and not by much.
+    let rim = 5.0 / outer.cos();
+    assert!(r >= rim && r < rim * 1.1, "{r} vs {rim}");
+
+    // A cone that escapes past the floor's edge has no bound.
+    let wide = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::new(1.0, -0.2, 0.0), 0.5));
+    let mut map = pass.create_map(&gpu.device, &wide, ShadowSettings { resolution: 64, ..Default::default() });
+    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &wide, &casters);
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    pass.record(&mut encoder, &map, &casters, &plan, None);
+    gpu.queue.submit([encoder.finish()]);
+    assert_eq!(shafts_shadow::occlusion_radius(&gpu.device, &gpu.queue, &map, &wide).unwrap(), None);
+}
