@@ -133,7 +133,7 @@ impl BloomPass {
     }
 
     /// The chain for `targets`' size.
-    pub fn create_chain(&self, device: &wgpu::Device, targets: &FrameTargets) -> BloomChain {
+    pub fn create_chain(&self, device: &wgpu::Device, queue: &wgpu::Queue, targets: &FrameTargets) -> BloomChain {
         let (w, h) = ((targets.width / 2).max(1), (targets.height / 2).max(1));
         let levels = (w.min(h).max(1).ilog2() + 1).clamp(1, MAX_LEVELS);
         let texture = device.create_texture(&wgpu::TextureDescriptor {
@@ -157,12 +157,13 @@ impl BloomPass {
             .collect();
         let mut buffers = Vec::new();
         let mut group = |a: &wgpu::TextureView, b: &wgpu::TextureView, texel: [f32; 2], two: bool| {
-            use wgpu::util::DeviceExt;
-            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("bloom params"),
-                contents: bytemuck::cast_slice(&[texel[0], texel[1], f32::from(u8::from(two)), 0.0]),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+            let buffer = shafts_gpu::buffer_with_data(
+                device,
+                queue,
+                "bloom params",
+                bytemuck::cast_slice(&[texel[0], texel[1], f32::from(u8::from(two)), 0.0]),
+                wgpu::BufferUsages::UNIFORM,
+            );
             let g = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("bloom"),
                 layout: &self.layout,

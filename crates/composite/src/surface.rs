@@ -198,11 +198,13 @@ impl SurfacePass {
                 .create_view(&Default::default())
         });
         let color = [base_color[0], base_color[1], base_color[2], f32::from(u8::from(texture.is_some()))];
-        let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("surface instance"),
-            contents: bytemuck::bytes_of(&InstanceUniform::new(transform, color)),
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        });
+        let buffer = shafts_gpu::buffer_with_data(
+            device,
+            queue,
+            "surface instance",
+            bytemuck::bytes_of(&InstanceUniform::new(transform, color)),
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("surface instance"),
             layout: &self.instance_layout,

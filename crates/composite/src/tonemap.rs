@@ -2,7 +2,6 @@
 
 use crate::bloom::BloomChain;
 use crate::targets::FrameTargets;
-use wgpu::util::DeviceExt;
 
 const SHADER: &str = include_str!("tonemap.wgsl");
 
@@ -38,7 +37,7 @@ pub struct TonemapPass {
 
 impl TonemapPass {
     /// A pipeline writing `output` (an sRGB format is encoded by the hardware; otherwise the shader encodes).
-    pub fn new(device: &wgpu::Device, output: wgpu::TextureFormat) -> Self {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, output: wgpu::TextureFormat) -> Self {
         let texture = |binding| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::FRAGMENT,
@@ -100,11 +99,13 @@ impl TonemapPass {
             address_mode_v: wgpu::AddressMode::ClampToEdge,
             ..Default::default()
         });
-        let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("tonemap params"),
-            contents: &[0; 16],
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        });
+        let params = shafts_gpu::buffer_with_data(
+            device,
+            queue,
+            "tonemap params",
+            &[0; 16],
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
         Self { pipeline, layout, sampler, params, encode_srgb: !output.is_srgb() }
     }
 

@@ -3,7 +3,6 @@
 
 use glam::{Mat4, Vec3};
 use shafts_model::{Light, Medium, Phase};
-use wgpu::util::DeviceExt;
 
 /// The camera of one frame, as the passes see it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -283,11 +282,13 @@ impl LightBinding {
             wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(16 * width), rows_per_image: Some(height) },
             wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
         );
-        let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("light"),
-            contents: &[0; std::mem::size_of::<LightUniform>()],
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        });
+        let buffer = shafts_gpu::buffer_with_data(
+            device,
+            queue,
+            "light",
+            &[0; std::mem::size_of::<LightUniform>()],
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
         let view = texture.create_view(&Default::default());
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("light"),

@@ -217,3 +217,27 @@ pub fn capture<T>(device: &wgpu::Device, during: &str, f: impl FnOnce() -> T) ->
         (None, None) => Ok(value),
     }
 }
+
+/// A buffer holding `contents`, created unmapped and filled through the queue: unlike
+/// `wgpu::util::DeviceExt::create_buffer_init`, which maps at creation, it cannot panic when the device is lost.
+pub fn buffer_with_data(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    contents: &[u8],
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    let size = (contents.len() as u64).max(4).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: usage | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    if !contents.is_empty() {
+        let mut padded = contents.to_vec();
+        padded.resize(size as usize, 0);
+        queue.write_buffer(&buffer, 0, &padded);
+    }
+    buffer
+}

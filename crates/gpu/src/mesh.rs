@@ -1,7 +1,6 @@
 //! Meshes on the GPU, shared by the passes that draw scene geometry (surfaces, shadow maps).
 
 use glam::{Mat4, Vec3};
-use wgpu::util::DeviceExt;
 
 /// One vertex of a scene mesh, in the mesh's own space. 32 bytes: position at 0, normal at 12, uv at 24.
 #[repr(C)]
@@ -43,7 +42,13 @@ pub struct GpuMesh {
 
 impl GpuMesh {
     /// Uploads `vertices` and `indices`.
-    pub fn new(device: &wgpu::Device, label: &str, vertices: &[MeshVertex], indices: &[u32]) -> Self {
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        label: &str,
+        vertices: &[MeshVertex],
+        indices: &[u32],
+    ) -> Self {
         let (min, max) = vertices.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), v| {
             let p = Vec3::from(v.position);
             (lo.min(p), hi.max(p))
@@ -52,16 +57,20 @@ impl GpuMesh {
         let bounds_radius =
             vertices.iter().map(|v| (Vec3::from(v.position) - bounds_center).length()).fold(0.0f32, f32::max);
         Self {
-            vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: bytemuck::cast_slice(if vertices.is_empty() { &[MeshVertex::ZERO] } else { vertices }),
-                usage: wgpu::BufferUsages::VERTEX,
-            }),
-            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: bytemuck::cast_slice(if indices.is_empty() { &[0u32] } else { indices }),
-                usage: wgpu::BufferUsages::INDEX,
-            }),
+            vertices: crate::buffer_with_data(
+                device,
+                queue,
+                label,
+                bytemuck::cast_slice(if vertices.is_empty() { &[MeshVertex::ZERO] } else { vertices }),
+                wgpu::BufferUsages::VERTEX,
+            ),
+            indices: crate::buffer_with_data(
+                device,
+                queue,
+                label,
+                bytemuck::cast_slice(if indices.is_empty() { &[0u32] } else { indices }),
+                wgpu::BufferUsages::INDEX,
+            ),
             index_count: indices.len() as u32,
             bounds_center,
             bounds_radius,

@@ -257,7 +257,7 @@ impl Renderer {
         let scatter = ScatterPass::new(device, &layouts, &shadow_pass, hdr);
         let raymarch = RaymarchPass::new(device, &layouts, &shadow_pass, hdr);
         let bloom = BloomPass::new(device);
-        let tonemap = TonemapPass::new(device, display_format);
+        let tonemap = TonemapPass::new(device, &gpu.queue, display_format);
         let frame = FrameBinding::new(device, &layouts);
         let timer = PassTimer::new(device, &gpu.queue, 8);
         Self {
@@ -317,8 +317,11 @@ impl Renderer {
         let queue = &self.gpu.queue;
         self.gpu
             .capture("uploading the scene's geometry", || {
-                let meshes: Vec<GpuMesh> =
-                    scene.meshes.iter().map(|m| GpuMesh::new(device, &m.name, &mesh_vertices(m), &m.indices)).collect();
+                let meshes: Vec<GpuMesh> = scene
+                    .meshes
+                    .iter()
+                    .map(|m| GpuMesh::new(device, queue, &m.name, &mesh_vertices(m), &m.indices))
+                    .collect();
                 let textures: Vec<BaseColorTexture> = scene
                     .textures
                     .iter()
@@ -368,6 +371,7 @@ impl Renderer {
                 let binding = LightBinding::new(device, &self.gpu.queue, &self.layouts, map.as_ref());
                 let shadow = self.shadow_pass.create_map(
                     device,
+                    &self.gpu.queue,
                     &light,
                     ShadowSettings { resolution, ..ShadowSettings::default() },
                 );
@@ -391,7 +395,7 @@ impl Renderer {
         }
         let device = &self.gpu.device;
         let targets = FrameTargets::new(device, width, height, self.hdr);
-        let bloom = self.bloom.create_chain(device, &targets);
+        let bloom = self.bloom.create_chain(device, &self.gpu.queue, &targets);
         let tonemap = self.tonemap.bind_group(device, &targets, &bloom);
         let depth = self.raymarch.depth_bind_group(device, &targets);
         self.sized = Some(Sized { targets, bloom, tonemap, depth });
@@ -472,7 +476,7 @@ impl Renderer {
         let mut plans = Vec::with_capacity(scene.lights.len());
         for light in &mut scene.lights {
             if !light.shadow.fits(&light.light, shadow_settings) {
-                light.shadow = self.shadow_pass.create_map(&device, &light.light, shadow_settings);
+                light.shadow = self.shadow_pass.create_map(&device, &queue, &light.light, shadow_settings);
             }
             let plan = self.shadow_pass.prepare(&device, &queue, &mut light.shadow, &light.light, &casters);
             stats.shadow_maps_rendered += u32::from(plan.render);

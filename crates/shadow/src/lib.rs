@@ -9,8 +9,8 @@
 //! let gpu = shafts_gpu::GpuContext::headless()?;
 //! let pass = ShadowPass::new(&gpu.device);
 //! let light = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 0.5));
-//! let mut map = pass.create_map(&gpu.device, &light, ShadowSettings::default());
-//! let cube = shafts_gpu::GpuMesh::new(&gpu.device, "cube", &[], &[]);
+//! let mut map = pass.create_map(&gpu.device, &gpu.queue, &light, ShadowSettings::default());
+//! let cube = shafts_gpu::GpuMesh::new(&gpu.device, &gpu.queue, "cube", &[], &[]);
 //! let casters = [ShadowCaster { mesh: &cube, transform: Mat4::IDENTITY, id: 1 }];
 //! let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters);
 //! let mut encoder = gpu.device.create_command_encoder(&Default::default());
@@ -49,7 +49,6 @@ use glam::{Mat4, Vec3, Vec4};
 use shafts_gpu::{GpuMesh, MeshVertex};
 use shafts_model::Light;
 use std::hash::{Hash, Hasher};
-use wgpu::util::DeviceExt;
 
 /// The visibility lookup, to include in passes that evaluate H. Its bindings live in group 2:
 /// 0 = `ShadowData` uniform, 1 = `texture_depth_2d_array`, 2 = `sampler_comparison` ([`ShadowPass::lookup_layout`]).
@@ -288,7 +287,13 @@ impl ShadowPass {
     }
 
     /// A map for `light`, with no contents yet (every point lit until it is rendered).
-    pub fn create_map(&self, device: &wgpu::Device, light: &Light, settings: ShadowSettings) -> ShadowMap {
+    pub fn create_map(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        light: &Light,
+        settings: ShadowSettings,
+    ) -> ShadowMap {
         let layers = layers_for(light);
         let resolution = settings.resolution.clamp(1, device.limits().max_texture_dimension_2d);
         let settings = ShadowSettings { resolution, ..settings };
@@ -318,11 +323,13 @@ impl ShadowPass {
             dimension: Some(wgpu::TextureViewDimension::D2Array),
             ..Default::default()
         });
-        let data = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("shadow data"),
-            contents: bytemuck::bytes_of(&ShadowData::zeroed_with(settings)),
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        });
+        let data = shafts_gpu::buffer_with_data(
+            device,
+            queue,
+            "shadow data",
+            bytemuck::bytes_of(&ShadowData::zeroed_with(settings)),
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
         let faces = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("shadow faces"),
             size: FACE_STRIDE * 6,

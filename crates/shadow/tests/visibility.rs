@@ -11,7 +11,7 @@ fn gpu() -> GpuContext {
     GpuContext::headless().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"))
 }
 
-fn uv_sphere(device: &wgpu::Device, radius: f32) -> GpuMesh {
+fn uv_sphere(device: &wgpu::Device, queue: &wgpu::Queue, radius: f32) -> GpuMesh {
     let (rings, segments) = (32u32, 64u32);
     let mut vertices = Vec::new();
     for r in 0..=rings {
@@ -30,7 +30,7 @@ fn uv_sphere(device: &wgpu::Device, radius: f32) -> GpuMesh {
             indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
         }
     }
-    GpuMesh::new(device, "sphere", &vertices, &indices)
+    GpuMesh::new(device, queue, "sphere", &vertices, &indices)
 }
 
 const PROBE: &str = r#"
@@ -136,10 +136,10 @@ fn test_points() -> Vec<Vec3> {
 fn check(light: Light, settings: ShadowSettings, min_agreement: f64) {
     let gpu = gpu();
     let pass = ShadowPass::new(&gpu.device);
-    let sphere = uv_sphere(&gpu.device, 0.5);
+    let sphere = uv_sphere(&gpu.device, &gpu.queue, 0.5);
     let center = Vec3::new(0.0, 2.5, 0.0);
     let casters = [ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(center), id: 7 }];
-    let mut map = pass.create_map(&gpu.device, &light, settings);
+    let mut map = pass.create_map(&gpu.device, &gpu.queue, &light, settings);
     let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters);
     assert!(plan.render && plan.draws >= 1, "{plan:?}");
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
@@ -181,9 +181,10 @@ fn point_shadow_matches_exact_visibility() {
 fn maps_are_skipped_without_casters_and_reused_while_still() {
     let gpu = gpu();
     let pass = ShadowPass::new(&gpu.device);
-    let sphere = uv_sphere(&gpu.device, 0.5);
+    let sphere = uv_sphere(&gpu.device, &gpu.queue, 0.5);
     let light = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 0.3));
-    let mut map = pass.create_map(&gpu.device, &light, ShadowSettings { resolution: 64, ..Default::default() });
+    let mut map =
+        pass.create_map(&gpu.device, &gpu.queue, &light, ShadowSettings { resolution: 64, ..Default::default() });
     let outside = [ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(Vec3::new(6.0, 1.0, 0.0)), id: 1 }];
     let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &outside);
     assert!(plan.no_casters && !plan.render);
@@ -213,11 +214,12 @@ fn occlusion_radius_bounds_a_blocked_cone() {
     let corners = [[-20.0f32, 0.0, -20.0], [20.0, 0.0, -20.0], [20.0, 0.0, 20.0], [-20.0, 0.0, 20.0]];
     let vertices: Vec<MeshVertex> =
         corners.iter().map(|p| MeshVertex { position: *p, normal: [0.0, 1.0, 0.0], uv: [0.0; 2] }).collect();
-    let floor = GpuMesh::new(&gpu.device, "floor", &vertices, &[0, 2, 1, 0, 3, 2]);
+    let floor = GpuMesh::new(&gpu.device, &gpu.queue, "floor", &vertices, &[0, 2, 1, 0, 3, 2]);
     let casters = [ShadowCaster { mesh: &floor, transform: Mat4::IDENTITY, id: 1 }];
     let outer = 30f32.to_radians();
     let light = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, outer));
-    let mut map = pass.create_map(&gpu.device, &light, ShadowSettings { resolution: 128, ..Default::default() });
+    let mut map =
+        pass.create_map(&gpu.device, &gpu.queue, &light, ShadowSettings { resolution: 128, ..Default::default() });
     let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters);
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
     pass.record(&mut encoder, &map, &casters, &plan, None);
@@ -231,7 +233,8 @@ fn occlusion_radius_bounds_a_blocked_cone() {
 
     // A cone that escapes past the floor's edge has no bound.
     let wide = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::new(1.0, -0.2, 0.0), 0.5));
-    let mut map = pass.create_map(&gpu.device, &wide, ShadowSettings { resolution: 64, ..Default::default() });
+    let mut map =
+        pass.create_map(&gpu.device, &gpu.queue, &wide, ShadowSettings { resolution: 64, ..Default::default() });
     let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &wide, &casters);
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
     pass.record(&mut encoder, &map, &casters, &plan, None);

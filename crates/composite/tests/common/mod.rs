@@ -60,7 +60,7 @@ pub fn raymarch_image(
     frame.write(&gpu.queue, &FrameUniform::new(camera, params, width, height));
     let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);
     light_binding.write(&gpu.queue, light, &LightParams::default());
-    let mut shadow_map = shadow.create_map(device, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
+    let mut shadow_map = shadow.create_map(device, &gpu.queue, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
     let plan = shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[]);
     assert!(plan.no_casters);
     let depth = raymarch.depth_bind_group(device, &targets);
@@ -118,7 +118,7 @@ pub fn planes_image(
     frame.write(&gpu.queue, &FrameUniform::new(&frame_camera(camera), params, width, height));
     let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);
     light_binding.write(&gpu.queue, light, &LightParams::default());
-    let mut shadow_map = shadow.create_map(device, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
+    let mut shadow_map = shadow.create_map(device, &gpu.queue, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
     shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[]);
     let mut buffers = PlaneBuffers::default();
     buffers.upload(device, &gpu.queue, mesh);

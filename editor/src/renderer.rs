@@ -1,0 +1,94 @@
+//! The viewport's renderer: `shafts-render`'s [`Renderer`] on the window's own device, behind
+//! [`SceneRenderer`].
+
+use crate::viewport::{FrameStats, RenderedImage, SceneRenderer};
+use shafts_render::{FrameOptions, FrameReport, GpuContext, Renderer, camera_for};
+use shafts_scene::{Camera, LoadedScene};
+
+/// The format of the renderer's display image: sRGB RGBA8, which egui samples as it samples its own textures.
+pub const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+/// A renderer on `render_state`'s device and queue (the window's, or a test harness's).
+pub fn create(render_state: &egui_wgpu::RenderState) -> Result<Box<dyn SceneRenderer>, String> {
+    let gpu = GpuContext::from_parts(
+        render_state.adapter.get_info(),
+        render_state.device.clone(),
+        render_state.queue.clone(),
+    );
+    let measure = gpu.has_timestamps();
+    let renderer = gpu
+        .capture("creating the renderer", || Renderer::new(gpu.clone(), DISPLAY_FORMAT))
+        .map_err(|e| e.to_string())?;
+    Ok(Box::new(ViewportRenderer { renderer, options: FrameOptions::default(), measure }))
+}
+
+struct ViewportRenderer {
+    renderer: Renderer,
+    options: FrameOptions,
+    measure: bool,
+}
+
+/// The skipped passes of a frame, by name, for the status bar.
+pub fn skipped_passes(report: &FrameReport) -> Vec<String> {
+    let s = &report.stats;
+    let mut out = Vec::new();
+    if s.shadow_maps_skipped > 0 {
+        out.push(format!("shadow ×{} (no caster in the volume)", s.shadow_maps_skipped));
+    }
+    if s.shadow_maps_reused > 0 {
+        out.push(format!("shadow ×{} (reused)", s.shadow_maps_reused));
+    }
+    let uniform = s.lights.saturating_sub(s.map_fetches);
+    if uniform > 0 {
+        out.push(format!("map fetch ×{uniform} (uniform map)"));
+    }
+    if s.scatter_pass_skipped {
+        out.push("scattering (no scattering or no light in view)".to_owned());
+    } else if s.scatter_skipped > 0 {
+        out.push(format!("scattering ×{} (light out of view)", s.scatter_skipped));
+    }
+    out
+}
+
+impl ViewportRenderer {
+    fn frame(&mut self, camera: &Camera, [width, height]: [u32; 2]) -> Result<FrameReport, String> {
+        let camera = camera_for(&camera.view(), width, height);
+        self.renderer.render(&camera, width, height, &self.options).map_err(|e| e.to_string())
+    }
+}
+
+impl SceneRenderer for ViewportRenderer {
+    fn set_scene(&mut self, scene: &LoadedScene) -> Result<(), String> {
+        self.options = FrameOptions::from_settings(&scene.render);
+        self.options.measure = self.measure;
+        self.renderer.set_scene(scene).map_err(|e| e.to_string())
+    }
+
+    fn render(&mut self, camera: &Camera, size: [u32; 2]) -> Result<FrameStats, String> {
+        let report = self.frame(camera, size)?;
+        Ok(FrameStats {
+            cpu_ms: report.cpu_ms as f32,
+            gpu_ms: report.gpu_ms().map(|g| g as f32),
+            planes_drawn: report.stats.planes_drawn,
+            planes_skipped: report.stats.planes_skipped,
+            passes_skipped: skipped_passes(&report),
+            plane_spacing: None,
+        })
+    }
+
+    fn display(&self) -> Option<wgpu::Texture> {
+        self.renderer.display_texture().cloned()
+    }
+
+    fn render_image(&mut self, camera: &Camera, size: [u32; 2], linear: bool) -> Result<RenderedImage, String> {
+        self.frame(camera, size)?;
+        let [width, height] = size;
+        if linear {
+            let pixels = self.renderer.read_linear().map_err(|e| e.to_string())?;
+            Ok(RenderedImage::Linear { width, height, rgb: pixels.iter().map(|p| [p[0], p[1], p[2]]).collect() })
+        } else {
+            let pixels = self.renderer.read_display().map_err(|e| e.to_string())?;
+            Ok(RenderedImage::Display { width, height, rgba: pixels.into_iter().flatten().collect() })
+        }
+    }
+}

@@ -1,0 +1,418 @@
+//! The 3D viewport: camera navigation, the light handles, and the live render shown as a texture registered with
+//! egui's wgpu renderer.
+//!
+//! The renderer sits behind [`SceneRenderer`], so that the viewport knows nothing of its passes. The viewport renders
+//! only when something changed: the document's generation, the view, or the viewport's size in pixels.
+
+use crate::camera::{Projector, ViewCamera};
+use crate::document::Document;
+use crate::gizmo::Gizmo;
+use egui::{Color32, Rect};
+use glam::{Vec2, Vec3};
+use shafts_scene::{Camera, LoadedScene};
+use std::sync::{Arc, Mutex};
+
+/// What one rendered frame cost and what it skipped.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameStats {
+    /// CPU time to record and submit the frame, milliseconds.
+    pub cpu_ms: f32,
+    /// GPU time of the frame from timestamp queries, milliseconds, where the adapter has them.
+    pub gpu_ms: Option<f32>,
+    /// Sampling planes drawn, all lights together.
+    pub planes_drawn: u32,
+    /// Sampling planes culled (outside the lights' volumes).
+    pub planes_skipped: u32,
+    /// The passes skipped this frame, by name (a shadow pass with no caster, a scattering pass out of view…).
+    pub passes_skipped: Vec<String>,
+    /// The plane spacing used, metres, when the renderer reports it.
+    pub plane_spacing: Option<f32>,
+}
+
+/// An image rendered to be written to a file.
+#[derive(Clone, Debug)]
+pub enum RenderedImage {
+    /// Tone-mapped, sRGB-encoded RGBA8, row by row from the top.
+    Display {
+        /// Width in pixels.
+        width: u32,
+        /// Height in pixels.
+        height: u32,
+        /// `width × height × 4` bytes.
+        rgba: Vec<u8>,
+    },
+    /// Linear, scene-referred RGB (before exposure and tone mapping).
+    Linear {
+        /// Width in pixels.
+        width: u32,
+        /// Height in pixels.
+        height: u32,
+        /// `width × height` texels.
+        rgb: Vec<[f32; 3]>,
+    },
+}
+
+/// The renderer the viewport drives: `shafts-render`'s façade behind a small interface.
+pub trait SceneRenderer {
+    /// Takes a new version of the scene (lights, maps, medium, settings, geometry).
+    fn set_scene(&mut self, scene: &LoadedScene) -> Result<(), String>;
+    /// Renders a frame for `camera` at `size` pixels into the display texture.
+    fn render(&mut self, camera: &Camera, size: [u32; 2]) -> Result<FrameStats, String>;
+    /// The display texture, tone-mapped, in a format egui can sample (sRGB RGBA8); `None` before the first frame.
+    fn display(&self) -> Option<wgpu::Texture>;
+    /// Renders the current scene at `size` for a file: tone-mapped (`linear` false) or scene-referred.
+    fn render_image(&mut self, camera: &Camera, size: [u32; 2], linear: bool) -> Result<RenderedImage, String>;
+}
+
+/// Errors the device reported outside any error scope, and whether it was lost: filled by wgpu's callbacks.
+#[derive(Clone, Debug, Default)]
+pub struct DeviceHealth {
+    inner: Arc<Mutex<DeviceHealthInner>>,
+}
+
+#[derive(Debug, Default)]
+struct DeviceHealthInner {
+    errors: Vec<String>,
+    lost: Option<String>,
+}
+
+impl DeviceHealth {
+    /// Installs the callbacks on `device`. wgpu's default handler panics on an uncaptured error; this one records
+    /// it for the UI instead.
+    pub fn watch(device: &wgpu::Device) -> Self {
+        let health = Self::default();
+        let errors = health.inner.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            let mut inner = errors.lock().unwrap_or_else(|p| p.into_inner());
+            if inner.errors.len() < 100 {
+                inner.errors.push(e.to_string());
+            }
+        }));
+        let lost = health.inner.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            lost.lock().unwrap_or_else(|p| p.into_inner()).lost = Some(format!("{reason:?}: {message}"));
+        });
+        health
+    }
+
+    /// The errors reported since the last call.
+    pub fn take_errors(&self) -> Vec<String> {
+        std::mem::take(&mut self.inner.lock().unwrap_or_else(|p| p.into_inner()).errors)
+    }
+
+    /// Why the device was lost, if it was.
+    pub fn lost(&self) -> Option<String> {
+        self.inner.lock().unwrap_or_else(|p| p.into_inner()).lost.clone()
+    }
+}
+
+/// The GPU side of the viewport.
+pub struct GpuViewport {
+    render_state: egui_wgpu::RenderState,
+    renderer: Box<dyn SceneRenderer>,
+    texture: Option<egui::TextureId>,
+    registered: Option<wgpu::Texture>,
+    /// Set when the renderer panicked: it is not called again.
+    broken: Option<String>,
+    /// The device's error callbacks.
+    pub health: DeviceHealth,
+}
+
+impl GpuViewport {
+    /// Wraps a renderer on `render_state`'s device.
+    pub fn new(render_state: egui_wgpu::RenderState, renderer: Box<dyn SceneRenderer>) -> Self {
+        let health = DeviceHealth::watch(&render_state.device);
+        Self { render_state, renderer, texture: None, registered: None, broken: None, health }
+    }
+
+    /// The renderer.
+    pub fn renderer_mut(&mut self) -> &mut dyn SceneRenderer {
+        self.renderer.as_mut()
+    }
+
+    /// Points egui's texture at the renderer's display texture, when that texture is new (the first frame, a
+    /// resize).
+    fn register_display(&mut self) {
+        let Some(texture) = self.renderer.display() else { return };
+        if self.texture.is_some() && self.registered.as_ref() == Some(&texture) {
+            return;
+        }
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        self.registered = Some(texture);
+        let mut egui_renderer = self.render_state.renderer.write();
+        match self.texture {
+            Some(id) => egui_renderer.update_egui_texture_from_wgpu_texture(
+                &self.render_state.device,
+                &view,
+                wgpu::FilterMode::Linear,
+                id,
+            ),
+            None => {
+                self.texture = Some(egui_renderer.register_native_texture(
+                    &self.render_state.device,
+                    &view,
+                    wgpu::FilterMode::Linear,
+                ))
+            }
+        }
+    }
+}
+
+impl Drop for GpuViewport {
+    fn drop(&mut self) {
+        if let Some(id) = self.texture.take() {
+            self.render_state.renderer.write().free_texture(&id);
+        }
+    }
+}
+
+/// What a rendered frame depended on: when none of it changes, the viewport does not render.
+#[derive(Clone, Debug, PartialEq)]
+struct RenderKey {
+    generation: u64,
+    camera: ViewCamera,
+    size: [u32; 2],
+}
+
+/// The viewport's state.
+pub struct Viewport {
+    /// The view.
+    pub camera: ViewCamera,
+    /// Light handles.
+    pub gizmo: Gizmo,
+    /// Fly mode: WASD (and Q/E) move, dragging looks around.
+    pub fly_mode: bool,
+    /// The GPU renderer, when there is a device.
+    pub gpu: Option<GpuViewport>,
+    /// The last frame's statistics.
+    pub stats: Option<FrameStats>,
+    /// The last GPU or render error, shown over the viewport.
+    pub error: Option<String>,
+    /// Frames rendered so far.
+    pub frames_rendered: u64,
+    last: Option<RenderKey>,
+    scene_generation: Option<u64>,
+    size_px: [u32; 2],
+    rect: Rect,
+}
+
+/// What the viewport asks the app to do after its frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ViewportOutput {
+    /// The user pressed F over the viewport.
+    pub frame_selection: bool,
+}
+
+impl Viewport {
+    /// A viewport on `camera`, with an optional GPU renderer.
+    pub fn new(camera: ViewCamera, gpu: Option<GpuViewport>) -> Self {
+        Self {
+            camera,
+            gizmo: Gizmo::default(),
+            fly_mode: false,
+            gpu,
+            stats: None,
+            error: None,
+            frames_rendered: 0,
+            last: None,
+            scene_generation: None,
+            size_px: [0, 0],
+            rect: Rect::NOTHING,
+        }
+    }
+
+    /// The viewport's rectangle on screen during the last frame.
+    pub fn rect(&self) -> Rect {
+        self.rect
+    }
+
+    /// Lays out the viewport in `ui`'s remaining space: the last render, the handles, navigation.
+    pub fn ui(&mut self, ui: &mut egui::Ui, doc: &mut Document) -> ViewportOutput {
+        let mut output = ViewportOutput::default();
+        let rect = ui.available_rect_before_wrap();
+        self.rect = rect;
+        let ppp = ui.ctx().pixels_per_point();
+        self.size_px = [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
+        let response = ui.allocate_rect(rect, egui::Sense::click_and_drag()).accessible_name("3D viewport");
+        let painter = ui.painter_at(rect);
+        painter.rect_filled(rect, 0.0, Color32::from_gray(18));
+        match self.gpu.as_ref().and_then(|g| g.texture) {
+            Some(id) if self.error.is_none() || self.frames_rendered > 0 => {
+                painter.image(id, rect, Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)), Color32::WHITE);
+            }
+            _ => {}
+        }
+        if self.gpu.is_none() {
+            painter.text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "No GPU renderer: the scene can still be edited and saved",
+                egui::FontId::proportional(14.0),
+                Color32::from_gray(170),
+            );
+        }
+
+        let projector = Projector::new(&self.camera, rect);
+        let selected = doc.selected;
+        let gizmo = self.gizmo.ui(ui, &response, &projector, &mut doc.scene.lights, selected);
+        if let Some(i) = gizmo.clicked_light {
+            doc.selected = Some(i);
+        }
+        if !gizmo.dragging {
+            self.navigate(ui, &response);
+        }
+        if response.hovered() && ui.input(|i| i.key_pressed(egui::Key::F)) && !ui.ctx().egui_wants_keyboard_input() {
+            output.frame_selection = true;
+        }
+        if let Some(error) = &self.error {
+            let banner =
+                Rect::from_min_size(rect.left_top() + egui::vec2(8.0, 8.0), egui::vec2(rect.width() - 16.0, 0.0));
+            let galley = painter.layout(
+                format!("GPU error: {error}\nThe scene stays editable and can be saved."),
+                egui::FontId::proportional(13.0),
+                Color32::from_rgb(255, 140, 120),
+                banner.width(),
+            );
+            let bg = Rect::from_min_size(banner.min, galley.size() + egui::vec2(12.0, 8.0));
+            painter.rect_filled(bg, 4.0, Color32::from_black_alpha(200));
+            painter.galley(bg.min + egui::vec2(6.0, 4.0), galley, Color32::WHITE);
+        }
+        if rect.width() > 600.0 && rect.height() > 200.0 {
+            painter.text(
+                rect.left_bottom() + egui::vec2(8.0, -6.0),
+                egui::Align2::LEFT_BOTTOM,
+                "drag: orbit · shift/middle drag: pan · scroll: zoom · right drag + WASD: fly · F: frame",
+                egui::FontId::proportional(11.0),
+                Color32::from_white_alpha(70),
+            );
+        }
+        if self.fly_mode || response.dragged_by(egui::PointerButton::Secondary) {
+            painter.text(
+                rect.right_top() + egui::vec2(-8.0, 8.0),
+                egui::Align2::RIGHT_TOP,
+                "FLY  WASD move · Q/E down/up · Shift faster",
+                egui::FontId::monospace(12.0),
+                Color32::from_rgb(140, 200, 255),
+            );
+        }
+        output
+    }
+
+    fn navigate(&mut self, ui: &egui::Ui, response: &egui::Response) {
+        let (shift, dt) = ui.input(|i| (i.modifiers.shift, i.stable_dt.clamp(0.0, 0.1)));
+        let delta = response.drag_delta();
+        let delta = Vec2::new(delta.x, delta.y);
+        let flying = self.fly_mode || response.dragged_by(egui::PointerButton::Secondary);
+        if response.dragged_by(egui::PointerButton::Middle)
+            || (response.dragged_by(egui::PointerButton::Primary) && shift && !self.fly_mode)
+        {
+            self.camera.pan(delta, self.rect.height());
+        } else if flying
+            && (response.dragged_by(egui::PointerButton::Secondary)
+                || response.dragged_by(egui::PointerButton::Primary))
+        {
+            self.camera.look(delta);
+        } else if response.dragged_by(egui::PointerButton::Primary) {
+            self.camera.orbit(delta);
+        }
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                self.camera.zoom(scroll / 50.0);
+            }
+        }
+        if flying && !ui.ctx().egui_wants_keyboard_input() {
+            let key = |k| ui.input(|i| i.key_down(k));
+            let mut motion = Vec3::ZERO;
+            motion.z += f32::from(key(egui::Key::W)) - f32::from(key(egui::Key::S));
+            motion.x += f32::from(key(egui::Key::D)) - f32::from(key(egui::Key::A));
+            motion.y += f32::from(key(egui::Key::E)) - f32::from(key(egui::Key::Q));
+            if motion != Vec3::ZERO {
+                let speed = if shift { 8.0 } else { 2.0 };
+                self.camera.fly(motion.normalize() * speed * dt);
+                ui.ctx().request_repaint();
+            }
+        }
+    }
+
+    /// Renders a frame if the document, the view or the size changed since the last one. `scene` builds the
+    /// renderer's scene, called only when the document changed.
+    pub fn render_if_needed<'a>(&mut self, generation: u64, scene: impl FnOnce() -> Option<&'a LoadedScene>) {
+        let Some(gpu) = self.gpu.as_mut() else { return };
+        if gpu.broken.is_none() {
+            // Polling delivers a pending device-lost callback before anything is recorded on a dead device.
+            let _ = gpu.render_state.device.poll(wgpu::PollType::Poll);
+        }
+        if let Some(lost) = gpu.health.lost() {
+            self.error = Some(format!("the GPU device was lost ({lost}); restart the editor to render again"));
+            return;
+        }
+        if let Some(broken) = &gpu.broken {
+            self.error = Some(broken.clone());
+            return;
+        }
+        let key = RenderKey { generation, camera: self.camera.clone(), size: self.size_px };
+        if self.last.as_ref() == Some(&key) || self.size_px[0] == 0 {
+            return;
+        }
+        self.last = Some(key);
+        let new_scene = if self.scene_generation != Some(generation) {
+            match scene() {
+                Some(loaded) => Some(loaded),
+                None => return,
+            }
+        } else {
+            None
+        };
+        let camera = self.camera.to_scene_camera();
+        let size = self.size_px;
+        // The renderer returns errors as values; a panic inside it (a wgpu call on a device that died mid-frame)
+        // must not take the editor, and the unsaved scene, with it.
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            if let Some(loaded) = new_scene {
+                gpu.renderer.set_scene(loaded)?;
+            }
+            gpu.renderer.render(&camera, size)
+        }));
+        let result = match outcome {
+            Ok(result) => result,
+            Err(panic) => {
+                let what = panic
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| panic.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+                    .unwrap_or_else(|| "unknown panic".to_owned());
+                let message = match gpu.health.lost() {
+                    Some(lost) => format!("the GPU device was lost ({lost}); restart the editor to render again"),
+                    None => format!("the renderer failed ({what}); restart the editor to render again"),
+                };
+                gpu.broken = Some(message.clone());
+                self.error = Some(message);
+                return;
+            }
+        };
+        if new_scene.is_some() && result.is_ok() {
+            self.scene_generation = Some(generation);
+        }
+        let uncaptured = gpu.health.take_errors();
+        match result {
+            Ok(stats) if uncaptured.is_empty() => {
+                self.stats = Some(stats);
+                self.error = None;
+                self.frames_rendered += 1;
+                gpu.register_display();
+            }
+            Ok(stats) => {
+                self.stats = Some(stats);
+                self.error = Some(uncaptured.join("; "));
+            }
+            Err(e) => self.error = Some(e),
+        }
+    }
+
+    /// Forces the next [`Viewport::render_if_needed`] to render.
+    pub fn invalidate(&mut self) {
+        self.last = None;
+        self.scene_generation = None;
+    }
+}
