@@ -1,0 +1,173 @@
+//! The command line, as clap derive types. Every command's arguments are a plain struct, so that tests and other
+//! programs can build them directly and call the command's function.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Real-time volumetric light shafts (Dobashi et al.'s sampling planes): render, ground truth, benchmarks and
+/// numerical stress tests.
+#[derive(Debug, Parser)]
+#[command(name = "shafts", version, about, long_about = None)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene headless on the GPU to a PNG (display image) or an EXR (linear, scene-referred radiance).
+    Render(RenderArgs),
+    /// Compute the f64 ground truth of a scene per pixel on the CPU, with exact visibility by ray casting.
+    Reference(ReferenceArgs),
+    /// Load and check a scene and everything it refers to; print each problem with file, line:column and field.
+    Validate(ValidateArgs),
+    /// Measure run time against error for every method and its quality knobs.
+    Bench(BenchArgs),
+    /// Render extreme configurations by every method and check for NaN, Inf, bound violations and divergence.
+    Stress(StressArgs),
+    /// Print the renderer's GPU memory at 1920×1080 with one spot light and a 2048² shadow map.
+    Memory,
+}
+
+/// The in-scattering method, as named on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// The paper's sampling planes, ξ per vertex (point or slab weights as the scene asks).
+    Planes,
+    /// Sampling planes with ξ evaluated per fragment.
+    PlanesFragment,
+    /// The per-pixel ray march.
+    Raymarch,
+}
+
+impl From<MethodArg> for shafts_render::ScatterMethod {
+    fn from(m: MethodArg) -> Self {
+        match m {
+            MethodArg::Planes => Self::Planes,
+            MethodArg::PlanesFragment => Self::PlanesFragment,
+            MethodArg::Raymarch => Self::Raymarch,
+        }
+    }
+}
+
+/// `shafts render`.
+#[derive(Clone, Debug, Args)]
+pub struct RenderArgs {
+    /// The scene file (RON), or the name of a built-in sample scene (`default`, `benchmark`, `figure6a`, …).
+    pub scene: PathBuf,
+    /// The output image: `.png` for the display image, `.exr` for linear, scene-referred radiance.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Width in pixels (default: the scene's `image_size`).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Height in pixels (default: the scene's `image_size`).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// The in-scattering method (default: the scene's).
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
+    /// Write the in-scattered radiance I_s alone (PNG: exposed and tone-mapped like the display image).
+    #[arg(long)]
+    pub scatter_only: bool,
+}
+
+/// `shafts reference`.
+#[derive(Clone, Debug, Args)]
+pub struct ReferenceArgs {
+    /// The scene file (RON), or the name of a built-in sample scene.
+    pub scene: PathBuf,
+    /// The output image: `.exr` (linear radiance) or `.png` (tone-mapped like the renderer's display image).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Width in pixels (default: the scene's `image_size`).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Height in pixels (default: the scene's `image_size`).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Write the in-scattered radiance I_s alone.
+    #[arg(long)]
+    pub scatter_only: bool,
+    /// Relative tolerance of the quadrature per pixel and light.
+    #[arg(long, default_value_t = crate::reference::ReferenceOptions::default().rel_tol)]
+    pub tolerance: f64,
+    /// Visibility samples per view ray, from which shadow edges are found by bisection.
+    #[arg(long, default_value_t = crate::reference::ReferenceOptions::default().visibility_samples)]
+    pub visibility_samples: usize,
+}
+
+/// `shafts validate`.
+#[derive(Clone, Debug, Args)]
+pub struct ValidateArgs {
+    /// The scene files to check.
+    #[arg(required = true)]
+    pub scenes: Vec<PathBuf>,
+}
+
+/// `shafts bench`.
+#[derive(Clone, Debug, Args)]
+pub struct BenchArgs {
+    /// A reduced sweep at a quarter of each scene's resolution (about five minutes on lavapipe).
+    #[arg(long)]
+    pub quick: bool,
+    /// Where to write bench.csv, bench.json, pareto.png and bench.md.
+    #[arg(long, default_value = "bench")]
+    pub out: PathBuf,
+    /// Scene files or built-in scene names (default: figure6a, figure6b, figure6c and benchmark).
+    pub scenes: Vec<PathBuf>,
+    /// Override the image width (default: the scene's, a quarter of it with --quick).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Override the image height (default: the scene's, a quarter of it with --quick).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Measured frames per configuration, after the warm-up (default 15, 5 with --quick).
+    #[arg(long)]
+    pub frames: Option<u32>,
+    /// Measure in this process instead of in child processes of at most 24 configurations each. On lavapipe
+    /// memory grows by about 10 MB per frame of a scene with geometry and is not given back (see
+    /// `docs/benchmarks.md`), which a full sweep in one process cannot afford.
+    #[arg(long)]
+    pub in_process: bool,
+    /// Internal: run as a worker measuring configurations `START..END` of the scene's sweep against this reference.
+    #[arg(long, hide = true, requires_all = ["worker_range", "worker_out"])]
+    pub worker_reference: Option<PathBuf>,
+    /// Internal: the worker's configurations, `START..END`.
+    #[arg(long, hide = true)]
+    pub worker_range: Option<String>,
+    /// Internal: where the worker writes its measurements.
+    #[arg(long, hide = true)]
+    pub worker_out: Option<PathBuf>,
+}
+
+/// How much of the stress sweep to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StressLevel {
+    /// Everything, up to 4096×4096.
+    Full,
+    /// Every case at reduced sizes (up to 512×512).
+    Quick,
+    /// The reduced sweep of the test suite: every kind of case, tiny images.
+    Test,
+}
+
+/// `shafts stress`.
+#[derive(Clone, Debug, Args)]
+pub struct StressArgs {
+    /// The reduced sweep (`--level quick`).
+    #[arg(long)]
+    pub quick: bool,
+    /// The sweep's size; overrides `--quick`.
+    #[arg(long, value_enum)]
+    pub level: Option<StressLevel>,
+}
+
+impl StressArgs {
+    /// The level asked for.
+    pub fn level(&self) -> StressLevel {
+        self.level.unwrap_or(if self.quick { StressLevel::Quick } else { StressLevel::Full })
+    }
+}

@@ -1,0 +1,79 @@
+//! `shafts render`: a scene rendered headless on the GPU, written as a display PNG or a linear EXR.
+
+use crate::args::RenderArgs;
+use crate::images::{ImageFormat, display_pixel, write_exr, write_png};
+use crate::scenes;
+use anyhow::{Context, Result};
+use shafts_render::{FrameOptions, FrameReport, GpuContext, Renderer, camera_for};
+use std::path::PathBuf;
+
+/// A headless GPU device, or an error that says which package provides a software adapter.
+///
+/// # Errors
+///
+/// No adapter (the message names `mesa-vulkan-drivers`), or a device the adapter refuses.
+pub fn gpu() -> Result<GpuContext> {
+    GpuContext::headless().context("shafts needs a GPU adapter for this command")
+}
+
+/// What `render` did.
+#[derive(Clone, Debug)]
+pub struct RenderOutcome {
+    /// The image written.
+    pub output: PathBuf,
+    /// Its size.
+    pub width: u32,
+    /// Its size.
+    pub height: u32,
+    /// The frame's timings and statistics.
+    pub report: FrameReport,
+    /// The adapter it ran on.
+    pub adapter: String,
+}
+
+/// Renders `args.scene` and writes `args.output`.
+///
+/// - `.exr`: linear, scene-referred RGB radiance before exposure and tone mapping
+///   ([`Renderer::read_linear`]), or I_s alone with `--scatter-only` ([`Renderer::read_scatter`]).
+/// - `.png`: the renderer's display image (exposure, bloom if the scene asks for it, ACES filmic, sRGB); with
+///   `--scatter-only`, I_s alone through the same exposure and tone curve without bloom ([`display_pixel`]).
+///
+/// # Errors
+///
+/// A scene that does not load, no GPU, a GPU error, or an unwritable output.
+pub fn render(args: &RenderArgs) -> Result<RenderOutcome> {
+    let format = ImageFormat::of(&args.output)?;
+    let scene = scenes::load(&args.scene)?;
+    let (width, height) = scenes::image_size(&scene, args.width, args.height);
+    let gpu = gpu()?;
+    let adapter = gpu.adapter_summary();
+    let mut options = FrameOptions::from_settings(&scene.render);
+    if let Some(method) = args.method {
+        options.method = method.into();
+    }
+    options.measure = true;
+    let mut renderer = Renderer::new(gpu, wgpu::TextureFormat::Rgba8UnormSrgb);
+    renderer.set_scene(&scene)?;
+    let camera = camera_for(&scene.camera, width, height);
+    let report = renderer.render(&camera, width, height, &options)?;
+    let rgb = |p: Vec<[f32; 4]>| p.into_iter().map(|[r, g, b, _]| [r, g, b]).collect::<Vec<_>>();
+    match (format, args.scatter_only) {
+        (ImageFormat::Exr, false) => write_exr(&args.output, width, height, &rgb(renderer.read_linear()?))?,
+        (ImageFormat::Exr, true) => write_exr(&args.output, width, height, &rgb(renderer.read_scatter()?))?,
+        (ImageFormat::Png, false) => write_png(&args.output, width, height, &renderer.read_display()?)?,
+        (ImageFormat::Png, true) => {
+            let pixels: Vec<[u8; 4]> =
+                rgb(renderer.read_scatter()?).into_iter().map(|p| display_pixel(p, options.exposure)).collect();
+            write_png(&args.output, width, height, &pixels)?;
+        }
+    }
+    let gpu_ms = report.gpu_ms().map_or_else(|| "no GPU timestamps".to_owned(), |ms| format!("GPU {ms:.2} ms"));
+    println!(
+        "wrote {} ({width}×{height}, {}{}, {gpu_ms}, CPU {:.2} ms) on {adapter}",
+        args.output.display(),
+        options.method.name(),
+        if args.scatter_only { ", I_s only" } else { "" },
+        report.cpu_ms
+    );
+    Ok(RenderOutcome { output: args.output.clone(), width, height, report, adapter })
+}

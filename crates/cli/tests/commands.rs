@@ -1,0 +1,349 @@
+//! Every command on the sample scenes at small sizes, through the library functions the binary calls.
+//!
+//! GPU tests need an adapter (lavapipe in CI); without one they fail with the GPU error, which names
+//! `mesa-vulkan-drivers`.
+
+use glam::DVec3;
+use shafts_cli::args::{BenchArgs, Cli, MethodArg, ReferenceArgs, RenderArgs, StressLevel, ValidateArgs};
+use shafts_cli::metrics::compare;
+use shafts_cli::reference::{Reference, ReferenceOptions, ShadowRays};
+use shafts_model::reference::{LitMedium, ReferenceSettings, in_scattering};
+use shafts_model::{SphereOccluder, Visibility};
+use shafts_render::{FrameOptions, Renderer, ScatterMethod, camera_for};
+use std::path::{Path, PathBuf};
+
+fn gpu() -> shafts_render::GpuContext {
+    shafts_cli::render::gpu().unwrap_or_else(|e| panic!("{e:#}"))
+}
+
+fn ok<T>(r: anyhow::Result<T>) -> T {
+    r.unwrap_or_else(|e| panic!("{e:#}"))
+}
+
+fn scene_file(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes").join(format!("{name}.ron"))
+}
+
+fn exr(path: &Path) -> (u32, u32, Vec<[f32; 3]>) {
+    let image = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgb32f();
+    (image.width(), image.height(), image.pixels().map(|p| p.0).collect())
+}
+
+fn render_args(scene: &str, output: PathBuf) -> RenderArgs {
+    RenderArgs {
+        scene: scene_file(scene),
+        output,
+        width: Some(40),
+        height: Some(30),
+        method: None,
+        scatter_only: false,
+    }
+}
+
+#[test]
+fn render_writes_display_pngs_and_linear_exrs() {
+    let dir = tempfile::tempdir().unwrap();
+    for scene in ["benchmark", "figure6a", "light-in-view"] {
+        for method in [MethodArg::Planes, MethodArg::PlanesFragment, MethodArg::Raymarch] {
+            let tag = format!("{scene}-{method:?}");
+            let png = dir.path().join(format!("{tag}.png"));
+            let out =
+                ok(shafts_cli::render::render(&RenderArgs { method: Some(method), ..render_args(scene, png.clone()) }));
+            assert_eq!(out.report.stats.lights, 1);
+            let display = image::open(&png).unwrap().to_rgba8();
+            assert_eq!(display.dimensions(), (40, 30));
+            let luma: Vec<u8> = display.pixels().map(|p| p[1]).collect();
+            assert!(luma.iter().max() > luma.iter().min(), "{tag}: a flat image");
+
+            let linear = dir.path().join(format!("{tag}.exr"));
+            let scatter = dir.path().join(format!("{tag}-scatter.exr"));
+            ok(shafts_cli::render::render(&RenderArgs { method: Some(method), ..render_args(scene, linear.clone()) }));
+            ok(shafts_cli::render::render(&RenderArgs {
+                method: Some(method),
+                scatter_only: true,
+                ..render_args(scene, scatter.clone())
+            }));
+            let (w, h, l) = exr(&linear);
+            let (_, _, s) = exr(&scatter);
+            assert_eq!((w, h, l.len(), s.len()), (40, 30, 1200, 1200));
+            let mut scatter_sum = 0.0;
+            for (a, b) in l.iter().zip(&s) {
+                for c in 0..3 {
+                    assert!(a[c].is_finite() && b[c].is_finite() && b[c] >= 0.0, "{tag}");
+                    // I_c = I_o β + I_s, and I_o β ≥ 0.
+                    assert!(a[c] >= b[c] * (1.0 - 1e-5) - 1e-7, "{tag}: linear {} below scatter {}", a[c], b[c]);
+                }
+                scatter_sum += f64::from(b[1]);
+            }
+            assert!(scatter_sum > 0.0, "{tag}: no in-scattering");
+        }
+    }
+    // A scatter-only PNG is I_s through the display curve: darker than the full display image, never brighter.
+    let full = dir.path().join("full.png");
+    let only = dir.path().join("only.png");
+    ok(shafts_cli::render::render(&render_args("benchmark", full.clone())));
+    ok(shafts_cli::render::render(&RenderArgs { scatter_only: true, ..render_args("benchmark", only.clone()) }));
+    let (full, only) = (image::open(full).unwrap().to_rgba8(), image::open(only).unwrap().to_rgba8());
+    let (sf, so): (u64, u64) =
+        full.pixels().zip(only.pixels()).fold((0, 0), |(a, b), (p, q)| (a + u64::from(p[1]), b + u64::from(q[1])));
+    assert!(so > 0 && so < sf, "scatter-only {so} vs full {sf}");
+    // Built-in scene names work, bad extensions are refused before any work.
+    let named = dir.path().join("named.png");
+    ok(shafts_cli::render::render(&RenderArgs { scene: "default".into(), ..render_args("default", named.clone()) }));
+    assert!(named.exists());
+    assert!(shafts_cli::render::render(&render_args("benchmark", dir.path().join("x.jpg"))).is_err());
+}
+
+#[test]
+fn reference_writes_the_ground_truth_and_agrees_with_the_renderer() {
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (24, 18);
+    let args = |output: PathBuf, scatter_only| ReferenceArgs {
+        scene: scene_file("no-occluder"),
+        output,
+        width: Some(w),
+        height: Some(h),
+        scatter_only,
+        tolerance: 1e-6,
+        visibility_samples: 64,
+    };
+    let linear_path = dir.path().join("reference.exr");
+    let scatter_path = dir.path().join("reference-scatter.exr");
+    let out = ok(shafts_cli::reference::reference(&args(linear_path.clone(), false)));
+    ok(shafts_cli::reference::reference(&args(scatter_path.clone(), true)));
+    assert_eq!(out.image.stats.not_converged, 0);
+    assert!(out.image.stats.hits > 0);
+    let (ew, eh, linear) = exr(&linear_path);
+    let (_, _, scatter) = exr(&scatter_path);
+    assert_eq!((ew, eh), (w, h));
+    assert!(scatter.iter().any(|p| p[1] > 0.0));
+    for (l, s) in linear.iter().zip(&scatter) {
+        assert!(l[1] >= s[1] && s[1] >= 0.0);
+    }
+    let png = dir.path().join("reference.png");
+    ok(shafts_cli::reference::reference(&args(png.clone(), false)));
+    assert_eq!(image::open(png).unwrap().to_rgba8().dimensions(), (w, h));
+
+    // The renderer against it. The floor's surface term is the same model: it agrees to f32 precision.
+    let scene = ok(shafts_cli::scenes::load(&scene_file("no-occluder")));
+    let reference = out.image;
+    let mut renderer = Renderer::new(gpu(), wgpu::TextureFormat::Rgba8UnormSrgb);
+    renderer.set_scene(&scene).unwrap();
+    let camera = camera_for(&scene.camera, w, h);
+    let options = FrameOptions {
+        method: ScatterMethod::Raymarch,
+        raymarch_steps: 512,
+        ..FrameOptions::from_settings(&scene.render)
+    };
+    renderer.render(&camera, w, h, &options).unwrap();
+    let gpu_linear = renderer.read_linear().unwrap();
+    let gpu_scatter = renderer.read_scatter().unwrap();
+    let gpu_surface: Vec<[f32; 3]> =
+        gpu_linear.iter().zip(&gpu_scatter).map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2]]).collect();
+    let surface = compare(&gpu_surface, &reference.surface);
+    assert!(surface.rel_rmse < 1e-4, "surface term: {surface:?}");
+    // A 512-step ray march of an unshadowed beam is close to the ground truth.
+    let scatter = compare(&gpu_scatter, &reference.scatter);
+    assert!(scatter.rel_rmse < 0.02, "I_s: {scatter:?}");
+    // And a coarse one is measurably worse: the metric sees the difference.
+    let coarse = FrameOptions { raymarch_steps: 2, ..options };
+    renderer.render(&camera, w, h, &coarse).unwrap();
+    let worse = compare(&renderer.read_scatter().unwrap(), &reference.scatter);
+    assert!(worse.rel_rmse > 2.0 * scatter.rel_rmse, "{worse:?} vs {scatter:?}");
+}
+
+#[test]
+fn ray_cast_visibility_matches_the_exact_sphere() {
+    // The benchmark scene's sphere (radius 0.5 at (0, 2.5, 0)) as triangles, against the exact ball.
+    let scene = ok(shafts_cli::scenes::load(&scene_file("benchmark")));
+    let reference = Reference::new(&scene, ReferenceOptions { progress: false, ..ReferenceOptions::default() });
+    let light = scene.lights[0].light.position().as_dvec3();
+    let rays = ShadowRays { tracer: reference.tracer(), light };
+    let exact = SphereOccluder { light, center: DVec3::new(0.0, 2.5, 0.0), radius: 0.5 };
+    let (mut agree, mut total) = (0, 0);
+    for i in 0..40 {
+        for j in 0..40 {
+            let p = DVec3::new(-2.0 + 0.1 * f64::from(i), 0.01 + 0.05 * f64::from(j), 0.3);
+            total += 1;
+            agree += usize::from(rays.is_lit(p) == exact.is_lit(p));
+        }
+    }
+    // Only points within the tessellation's few millimetres of the shadow cone's surface may differ.
+    assert!(agree as f64 >= 0.98 * total as f64, "{agree} of {total}");
+    assert!(!rays.is_lit(DVec3::new(0.0, 1.0, 0.0)) && rays.is_lit(DVec3::new(2.0, 1.0, 0.0)));
+    // I_s along rays through the shadow volume, by ray casting and by the exact transitions.
+    let lit = LitMedium { light: &scene.lights[0].light, map: None, medium: scene.medium, phase: scene.phase };
+    let settings = ReferenceSettings { visibility_samples: 128, ..ReferenceSettings::default() };
+    for y in [0.5, 1.0, 1.5] {
+        let ray = shafts_model::Ray::between(DVec3::new(-3.0, y, 2.0), DVec3::new(3.0, y, -2.0));
+        let a = in_scattering(&ray, &lit, &rays, &settings).unwrap().value.x;
+        let b = in_scattering(&ray, &lit, &exact, &settings).unwrap().value.x;
+        let open = in_scattering(&ray, &lit, &shafts_model::Unoccluded, &settings).unwrap().value.x;
+        assert!(b < 0.95 * open, "the ray at y = {y} does cross the shadow");
+        assert!((a - b).abs() <= 0.01 * b, "y = {y}: ray cast {a} vs exact {b}");
+    }
+}
+
+#[test]
+fn validate_reports_the_position_and_field_of_each_error() {
+    let all: Vec<PathBuf> = shafts_scene::embedded::scene_names().map(scene_file).collect();
+    assert!(all.len() >= 9);
+    let report = shafts_cli::validate::validate(&ValidateArgs { scenes: all });
+    assert!(report.is_ok(), "{:?}", report.errors);
+    assert!(report.warnings.iter().any(|w| w.contains("figure6c.ron") && w.contains("lights[0].map")));
+
+    let dir = tempfile::tempdir().unwrap();
+    let broken = dir.path().join("broken.ron");
+    std::fs::write(
+        &broken,
+        "(\n    version: 1,\n    medium: (\n        extinction: -0.5,\n    ),\n    lights: [(kind: Spot(inner_angle_degrees: 40, outer_angle_degrees: 30))],\n)\n",
+    )
+    .unwrap();
+    let report = shafts_cli::validate::validate(&ValidateArgs { scenes: vec![broken.clone()] });
+    assert!(!report.is_ok());
+    let text = report.errors.join("\n");
+    let file = broken.display().to_string();
+    // Positions point at the offending field: line 4 column 9, line 6 column 26.
+    assert!(text.contains(&format!("{file}:4:9, field `medium.extinction`")), "{text}");
+    assert!(text.contains(&format!("{file}:6:26, field `lights[0].kind.inner_angle_degrees`")), "{text}");
+    assert!(report.errors.len() >= 2, "every error, not the first: {text}");
+
+    let syntax = dir.path().join("syntax.ron");
+    std::fs::write(&syntax, "(\n    version: 1,\n    camera: (fov_y_degrees: 45.0,, ),\n)\n").unwrap();
+    let report = shafts_cli::validate::validate(&ValidateArgs { scenes: vec![syntax.clone()] });
+    assert!(report.errors.iter().any(|e| e.starts_with(&format!("{}:3:", syntax.display()))), "{:?}", report.errors);
+
+    let missing = dir.path().join("missing-asset.ron");
+    std::fs::write(&missing, "(version: 1, geometry: [(path: \"nowhere.gltf\")])\n").unwrap();
+    let report = shafts_cli::validate::validate(&ValidateArgs { scenes: vec![missing] });
+    assert!(
+        report.errors.iter().any(|e| e.contains("nowhere.gltf") && e.contains("geometry[0].path")),
+        "{:?}",
+        report.errors
+    );
+
+    // Through the command line: a non-zero exit.
+    use clap::Parser;
+    let code = shafts_cli::run(Cli::parse_from(["shafts", "validate", broken.to_str().unwrap()])).unwrap();
+    assert_eq!(code, std::process::ExitCode::FAILURE);
+}
+
+#[test]
+fn bench_writes_its_table_plot_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bench");
+    let report = ok(shafts_cli::bench::bench(&BenchArgs {
+        quick: true,
+        out: out.clone(),
+        scenes: vec![scene_file("benchmark")],
+        width: Some(20),
+        height: Some(16),
+        frames: Some(1),
+        in_process: true,
+        worker_reference: None,
+        worker_range: None,
+        worker_out: None,
+    }));
+    for file in ["bench.csv", "bench.json", "pareto.png", "bench.md"] {
+        assert!(out.join(file).exists(), "{file}");
+    }
+    let csv = std::fs::read_to_string(out.join("bench.csv")).unwrap();
+    assert_eq!(csv.lines().count(), report.rows.len() + 1);
+    for method in ["planes", "planes-fragment", "raymarch"] {
+        assert!(report.rows.iter().any(|r| r.config.method == method));
+    }
+    for r in &report.rows {
+        assert!(r.cpu_ms > 0.0 && r.scatter.rel_rmse.is_finite() && r.linear.rel_rmse.is_finite(), "{r:?}");
+        assert_eq!(r.scatter.compared, 20 * 16);
+    }
+    // More ray-march steps are never much worse, and far better than 8 at 128.
+    let rm = |steps| report.rows.iter().find(|r| r.config.steps == Some(steps) && r.config.jitter == Some(false));
+    assert!(rm(128).unwrap().scatter.rel_rmse < rm(8).unwrap().scatter.rel_rmse);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
+    assert_eq!(json["rows"].as_array().unwrap().len(), report.rows.len());
+    assert!(json["memory"]["figures"].as_array().unwrap().len() >= 3);
+    let plot = image::open(out.join("pareto.png")).unwrap().to_rgb8();
+    assert!(plot.width() >= 600 && plot.height() >= 400);
+    // Text and three colours of fronts are drawn: far from a blank canvas.
+    let ink = plot.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+    assert!(ink > 5000, "{ink} non-white pixels");
+    let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
+    assert!(md.contains("### benchmark") && md.contains("raymarch") && md.contains("MiB"));
+    let scene = &report.scenes[0];
+    assert!(scene.equal_error.is_some());
+    assert_eq!(scene.equal_error_away.is_some(), scene.near_light_pixels > 0);
+    for r in &report.rows {
+        // Leaving pixels out can only shrink the compared set.
+        assert_eq!(r.scatter_away.compared + r.scatter_away.skipped, r.scatter.compared + r.scatter.skipped);
+    }
+    assert!(report.memory.figures.iter().all(|f| f.bytes > f.targets_bytes));
+}
+
+/// The reduced sweep passes, but for the failures of the renderer listed in `KNOWN_FAILURES` (which
+/// `shafts stress` still reports, exiting non-zero): no other failure may occur, and each listed one that belongs
+/// to a case of this level must still occur, so that the list is kept true when the renderer is fixed.
+/// The binary measures the sweep in worker processes; the rows they hand back make the same files.
+#[test]
+fn the_bench_binary_measures_in_worker_processes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bench");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_shafts"))
+        .args(["bench", "--quick", "--width", "12", "--height", "10", "--frames", "1", "--out"])
+        .arg(&out)
+        .arg("benchmark")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&output.stderr));
+    let (scene, _) = shafts_scene::embedded::load("benchmark").unwrap();
+    let camera = camera_for(&scene.camera, 12, 10);
+    let configs = shafts_cli::bench::sweep(
+        &FrameOptions::from_settings(&scene.render),
+        true,
+        shafts_cli::bench::scene_depth(&scene, &camera),
+    );
+    let csv = std::fs::read_to_string(out.join("bench.csv")).unwrap();
+    assert_eq!(csv.lines().count(), configs.len() + 1);
+    for (line, config) in csv.lines().skip(1).zip(&configs) {
+        assert!(line.starts_with(&format!("benchmark,{},\"{}\",", config.method, config.label)), "{line}");
+    }
+    assert!(stdout.contains("benchmark: planes") && stdout.contains("renderer GPU memory at 1920×1080"), "{stdout}");
+    assert!(out.join("pareto.png").exists() && out.join("bench.md").exists() && out.join("bench.json").exists());
+}
+
+#[test]
+fn the_reduced_stress_sweep_passes_but_for_known_renderer_failures() {
+    let report = ok(shafts_cli::stress::run_level(&gpu(), StressLevel::Test));
+    let cases = ok(shafts_cli::stress::cases(StressLevel::Test));
+    assert_eq!(report.renders.len(), 4 * cases.len());
+    for variant in shafts_cli::stress::Variant::ALL {
+        assert!(report.renders.iter().any(|r| r.variant == variant));
+        assert!(report.convergence.iter().any(|c| c.variant == variant && !c.errors.is_empty()));
+    }
+    // The sweep really renders something to check: most cases have in-scattering.
+    assert!(report.renders.iter().filter(|r| r.max_scatter > 0.0).count() > report.renders.len() / 2);
+    let unexpected: Vec<&str> = report.unexpected().iter().map(|f| f.line.as_str()).collect();
+    assert!(unexpected.is_empty(), "stress failures:\n{}", unexpected.join("\n"));
+    let fixed: Vec<String> = report.known_but_absent().iter().map(|k| format!("{} {:?}", k.case, k.variant)).collect();
+    assert!(fixed.is_empty(), "known failures that no longer occur (remove them from KNOWN_FAILURES): {fixed:?}");
+}
+
+#[test]
+fn command_lines_parse() {
+    use clap::Parser;
+    let cli =
+        Cli::parse_from(["shafts", "render", "a.ron", "-o", "b.exr", "--method", "planes-fragment", "--scatter-only"]);
+    match cli.command {
+        shafts_cli::args::Command::Render(a) => {
+            assert_eq!(a.method, Some(MethodArg::PlanesFragment));
+            assert!(a.scatter_only && a.width.is_none());
+        }
+        other => panic!("{other:?}"),
+    }
+    let cli = Cli::parse_from(["shafts", "bench", "--quick", "--out", "d", "x.ron", "y.ron"]);
+    assert!(matches!(cli.command, shafts_cli::args::Command::Bench(ref b) if b.quick && b.scenes.len() == 2));
+    let cli = Cli::parse_from(["shafts", "stress", "--quick"]);
+    assert!(matches!(cli.command, shafts_cli::args::Command::Stress(ref s) if s.level() == StressLevel::Quick));
+    assert!(Cli::try_parse_from(["shafts", "validate"]).is_err());
+}
