@@ -144,7 +144,7 @@ pub struct BenchArgs {
 }
 
 /// How much of the stress sweep to run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize)]
 pub enum StressLevel {
     /// Everything, up to 4096×4096.
     Full,

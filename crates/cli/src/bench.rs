@@ -12,6 +12,12 @@
 //!    1/distance, can dominate the whole image's RMSE.
 //! 4. The scene's own settings (the paper's, for the Figure 6 scenes) are compared with the ray march at equal
 //!    I_s error ([`EqualError`]).
+//!
+//! The binary measures in child processes of itself, [`WORKER_CHUNK`] configurations each, unless
+//! `--in-process` is given: on lavapipe every frame of a scene with geometry leaves about 10 MB behind that is
+//! not given back even when the renderer and the device are dropped (`docs/benchmarks.md`), and a full sweep of a
+//! Figure 6 scene in one process runs out of memory. The reference is computed once in the parent and handed to
+//! the workers in a file.
 
 use crate::args::BenchArgs;
 use crate::metrics::{ErrorMetrics, compare};
@@ -754,7 +760,7 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
 }
 
 /// How many configurations one worker process measures.
-const WORKER_CHUNK: usize = 24;
+pub const WORKER_CHUNK: usize = 24;
 
 /// The bench resolution of `scene` for `args`.
 fn bench_size(scene: &LoadedScene, args: &BenchArgs) -> (u32, u32) {
@@ -912,7 +918,8 @@ pub fn run_worker(args: &BenchArgs) -> Result<()> {
     };
     let (a, b) = range.split_once("..").context("--worker-range is START..END")?;
     let (start, end): (usize, usize) = (a.parse()?, b.parse()?);
-    let scene = scenes::load(scene_arg)?;
+    // The parent has printed the scene's warnings already.
+    let (scene, _warnings) = scenes::load_with_warnings(scene_arg)?;
     let (size, scatter, linear) = read_reference(reference)?;
     anyhow::ensure!(
         size == bench_size(&scene, args),
@@ -1064,7 +1071,8 @@ pub fn markdown(report: &BenchReport) -> String {
         let _ = writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
         let rows: Vec<&BenchRow> = report.rows.iter().filter(|r| r.scene == s.scene).collect();
         for method in ["planes", "planes-fragment", "raymarch"] {
-            let mine: Vec<&&BenchRow> = rows.iter().filter(|r| r.config.method == method).collect();
+            let mut mine: Vec<&&BenchRow> = rows.iter().filter(|r| r.config.method == method).collect();
+            mine.sort_by(|a, b| a.time_ms().total_cmp(&b.time_ms()));
             let front = pareto_front(&mine.iter().map(|r| (r.time_ms(), r.scatter.rel_rmse)).collect::<Vec<_>>());
             for r in mine {
                 let on_front = front.iter().any(|&(t, e)| t == r.time_ms() && e == r.scatter.rel_rmse);

@@ -235,9 +235,13 @@ pub struct KnownFailure {
     pub variant: Option<Variant>,
     /// What fails.
     pub kind: FailureKind,
+    /// The sweep levels at which it shows (the sizes differ between levels).
+    pub levels: &'static [StressLevel],
     /// Why, in the renderer.
     pub cause: &'static str,
 }
+
+const ALL_LEVELS: &[StressLevel] = &[StressLevel::Test, StressLevel::Quick, StressLevel::Full];
 
 /// The failures of the renderer as it stands (see `docs/benchmarks.md`).
 pub const KNOWN_FAILURES: &[KnownFailure] = &[
@@ -245,6 +249,7 @@ pub const KNOWN_FAILURES: &[KnownFailure] = &[
         case: "near=1e-4,far=1e5",
         variant: Some(Variant::Raymarch),
         kind: FailureKind::Convergence,
+        levels: ALL_LEVELS,
         cause: "raymarch.wgsl writes I_s = 0 at every pixel (the reference has up to 0.2 cd/m²) with far/near = 1e9; \
                 far/near = 1e7 (1e-3, 1e4) and 2e6 (0.05, 1e5) work, so the likely cause is the f32 \
                 inv_view_proj · (ndc, depth) it rebuilds the ray from, beyond f32's 1/ε ≈ 1.7e7",
@@ -253,6 +258,7 @@ pub const KNOWN_FAILURES: &[KnownFailure] = &[
         case: "camera-in-cone",
         variant: Some(Variant::PlanesPoint),
         kind: FailureKind::Convergence,
+        levels: ALL_LEVELS,
         cause: "no plane lies in front of the near plane: the first slab starts at near = 0.05 m, and with the camera \
                 in the beam the slice [0, 0.05] m of every view ray holds about 6% of I_s, which no plane count \
                 recovers (the ray march, which starts at the camera, converges to 0.06%); the first slab could \
@@ -262,13 +268,42 @@ pub const KNOWN_FAILURES: &[KnownFailure] = &[
         case: "camera-in-cone",
         variant: Some(Variant::PlanesSlab),
         kind: FailureKind::Convergence,
+        levels: ALL_LEVELS,
         cause: "as planes/point",
     },
     KnownFailure {
         case: "camera-in-cone",
         variant: Some(Variant::PlanesFragment),
         kind: FailureKind::Convergence,
+        levels: ALL_LEVELS,
         cause: "as planes/point",
+    },
+    KnownFailure {
+        case: "light-on-plane-and-vertex",
+        variant: Some(Variant::PlanesPoint),
+        kind: FailureKind::OverBound,
+        levels: &[StressLevel::Full],
+        cause: "the paper's point-sampled plane sum next to the light: at 192×192 one pixel beside the vertex on the \
+                light reaches 1.06 × the unattenuated integral's bound (Poisson: a plane sum of 1/r² can exceed the \
+                integral by coth(πh/Δt) for a ray h from the light); slab weights stay under it",
+    },
+    KnownFailure {
+        case: "light-on-plane-and-vertex",
+        variant: Some(Variant::PlanesSlab),
+        kind: FailureKind::Convergence,
+        levels: &[StressLevel::Full],
+        cause: "at 48×48 the error goes 273% → 30% → 56% from 96 planes of 16² quads to 512 planes of 32²: with a \
+                vertex exactly on the light, the slab weight of that vertex (its ray clamped to pass min_ray_distance \
+                = 1e-4 m from the light) is spread over the neighbouring quads",
+    },
+    KnownFailure {
+        case: "cone=0.1deg",
+        variant: Some(Variant::Raymarch),
+        kind: FailureKind::Convergence,
+        levels: &[StressLevel::Full],
+        cause: "at 48×48 the error stays at 3.9% → 4.2% → 4.2% from 16 to 1024 steps while the planes converge; the \
+                likely cause is clip_to_cone in raymarch.wgsl, which squares cos(outer) in f32 (1 − cos² = 3e-6 here, \
+                against f32's 6e-8 precision), so the clipped segment is off by a few percent of the beam's width",
     },
 ];
 
@@ -287,6 +322,8 @@ pub struct StressReport {
     pub convergence: Vec<ConvergenceCheck>,
     /// Every failure.
     pub failures: Vec<Failure>,
+    /// The level that ran.
+    pub level: Option<StressLevel>,
 }
 
 impl StressReport {
@@ -300,10 +337,11 @@ impl StressReport {
         self.failures.iter().filter(|f| !KNOWN_FAILURES.iter().any(|k| k.matches(f))).collect()
     }
 
-    /// The known failures that did not occur, among those whose case was run.
+    /// The known failures that did not occur, among those listed for this level whose case was run.
     pub fn known_but_absent(&self) -> Vec<&'static KnownFailure> {
         KNOWN_FAILURES
             .iter()
+            .filter(|k| self.level.is_some_and(|l| k.levels.contains(&l)))
             .filter(|k| {
                 self.convergence.iter().any(|c| c.case == k.case) || self.renders.iter().any(|r| r.case == k.case)
             })
@@ -575,7 +613,7 @@ fn convergence(
 /// Only if the built-in scene does not load or the reference fails; render failures are reported as failures.
 pub fn run_level(gpu: &GpuContext, level: StressLevel) -> Result<StressReport> {
     let cases = cases(level)?;
-    let mut report = StressReport::default();
+    let mut report = StressReport { level: Some(level), ..StressReport::default() };
     let conv_size = match level {
         StressLevel::Test => 12,
         StressLevel::Quick => 24,
