@@ -8,6 +8,11 @@ use shafts_scene::{Camera, LoadedScene};
 /// The format of the renderer's display image: sRGB RGBA8, which egui samples as it samples its own textures.
 pub const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 
+/// The viewport's HDR format: half floats blend faster than `Rgba32Float` and keep a 1920×1080 frame with a 2048²
+/// shadow map under 64 MiB (`shafts memory`); the editor never reads I_s back alone, so it is added to the
+/// surfaces.
+pub const EDITOR_HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
 /// A renderer on `render_state`'s device and queue (the window's, or a test harness's).
 pub fn create(render_state: &egui_wgpu::RenderState) -> Result<Box<dyn SceneRenderer>, String> {
     let gpu = GpuContext::from_parts(
@@ -17,7 +22,7 @@ pub fn create(render_state: &egui_wgpu::RenderState) -> Result<Box<dyn SceneRend
     );
     let measure = gpu.has_timestamps();
     let renderer = gpu
-        .capture("creating the renderer", || Renderer::new(gpu.clone(), DISPLAY_FORMAT))
+        .capture("creating the renderer", || Renderer::with_hdr_format(gpu.clone(), DISPLAY_FORMAT, EDITOR_HDR_FORMAT))
         .map_err(|e| e.to_string())?;
     Ok(Box::new(ViewportRenderer { renderer, options: FrameOptions::default(), measure }))
 }

@@ -378,11 +378,14 @@ fn median(values: &mut [f64]) -> f64 {
 pub struct MemoryFigure {
     /// The method of the frame.
     pub method: &'static str,
-    /// The HDR target format (`Rgba32Float` is the renderer's default where the device blends it).
+    /// The HDR target format.
     pub hdr_format: String,
+    /// Whether I_s had a target of its own ([`FrameOptions::separate_scatter`], as the bench and the stress sweep
+    /// render) or was added to the surfaces (the default, and what the editor does).
+    pub separate_scatter: bool,
     /// [`Renderer::memory_bytes`] after the frame.
     pub bytes: u64,
-    /// Of which the four frame targets (surface and scattering HDR, depth, display), from their formats.
+    /// Of which the frame targets (the HDR target or two, depth, display), from their formats.
     pub targets_bytes: u64,
     /// Of which the shadow map (one 32-bit depth layer).
     pub shadow_bytes: u64,
@@ -397,7 +400,7 @@ pub struct MemoryReport {
     pub height: u32,
     /// Shadow-map resolution.
     pub shadow_resolution: u32,
-    /// Per method and HDR format.
+    /// Per configuration and method; the first configuration is the editor's.
     pub figures: Vec<MemoryFigure>,
     /// The adapter.
     pub adapter: String,
@@ -405,10 +408,19 @@ pub struct MemoryReport {
 
 const MIB: f64 = 1024.0 * 1024.0;
 
+/// The issue's memory target.
+pub const MEMORY_TARGET_BYTES: u64 = 64 << 20;
+
 impl MemoryReport {
-    /// The renderer's default configuration's largest figure over the methods, bytes.
-    pub fn default_bytes(&self) -> u64 {
-        self.figures.iter().filter(|f| f.hdr_format == self.figures[0].hdr_format).map(|f| f.bytes).max().unwrap_or(0)
+    /// The editor's configuration's largest figure over the methods, bytes.
+    pub fn editor_bytes(&self) -> u64 {
+        let first = &self.figures[0];
+        self.figures
+            .iter()
+            .filter(|f| f.hdr_format == first.hdr_format && f.separate_scatter == first.separate_scatter)
+            .map(|f| f.bytes)
+            .max()
+            .unwrap_or(0)
     }
 
     /// A summary for the terminal and the docs.
@@ -417,33 +429,38 @@ impl MemoryReport {
             "renderer GPU memory at {}×{}, one spot light, {}² shadow map, meshes not counted:",
             self.width, self.height, self.shadow_resolution
         );
-        let mut formats: Vec<&str> = self.figures.iter().map(|f| f.hdr_format.as_str()).collect();
-        formats.dedup();
-        for format in formats {
-            let figures: Vec<&MemoryFigure> = self.figures.iter().filter(|f| f.hdr_format == format).collect();
+        let mut configurations: Vec<(&str, bool)> =
+            self.figures.iter().map(|f| (f.hdr_format.as_str(), f.separate_scatter)).collect();
+        configurations.dedup();
+        for (i, (format, separate)) in configurations.into_iter().enumerate() {
+            let figures: Vec<&MemoryFigure> =
+                self.figures.iter().filter(|f| f.hdr_format == format && f.separate_scatter == separate).collect();
             let per: Vec<String> =
                 figures.iter().map(|f| format!("{} {:.1} MiB", f.method, f.bytes as f64 / MIB)).collect();
             let f = figures[0];
             let max = figures.iter().map(|f| f.bytes).max().unwrap_or(0);
             let _ = write!(
                 out,
-                " [{format} HDR targets{}: {} — of which frame targets {:.1} MiB, shadow map {:.1} MiB, bloom chain, \
-                 maps and plane buffers {:.1} MiB; target <= 64 MiB {}]",
-                if std::ptr::eq(f, &self.figures[0]) { ", the default" } else { "" },
+                " [{format}, {}{}: {} — of which frame targets {:.1} MiB, shadow map {:.1} MiB, bloom chain, maps and \
+                 plane buffers {:.1} MiB; target <= 64 MiB {}]",
+                if separate { "I_s in its own target" } else { "I_s added to the surfaces" },
+                if i == 0 { " (the editor)" } else { "" },
                 per.join(", "),
                 f.targets_bytes as f64 / MIB,
                 f.shadow_bytes as f64 / MIB,
                 (max - f.targets_bytes - f.shadow_bytes) as f64 / MIB,
-                if max <= 64 << 20 { "met" } else { "NOT met" }
+                if max <= MEMORY_TARGET_BYTES { "met" } else { "NOT met" }
             );
         }
         out
     }
 }
 
-/// Renders the benchmark scene at 1920×1080 with a 2048² shadow map by each method, with the renderer's default
-/// HDR format and with `Rgba16Float`, and reads [`Renderer::memory_bytes`] (render targets, bloom chain, shadow
-/// map, illumination map, plane buffers; the scene's meshes and textures are not counted).
+/// Renders the benchmark scene at 1920×1080 with a 2048² shadow map by each method and reads
+/// [`Renderer::memory_bytes`] (render targets, bloom chain, shadow map, illumination map, plane buffers; the
+/// scene's meshes and textures are not counted), in three configurations: the editor's (`Rgba16Float`, I_s added
+/// to the surfaces), the same in the renderer's default, most precise format, and the measuring one of the bench
+/// (that format, I_s in its own target).
 ///
 /// # Errors
 ///
@@ -452,30 +469,33 @@ pub fn measure_memory(gpu: &GpuContext) -> Result<MemoryReport> {
     let (mut scene, _) = shafts_scene::embedded::load("benchmark")?;
     let (width, height, shadow_resolution) = (1920u32, 1080u32, 2048u32);
     scene.render.shadow_map_resolution = shadow_resolution;
-    let default_hdr = if gpu.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE) {
-        wgpu::TextureFormat::Rgba32Float
-    } else {
-        wgpu::TextureFormat::Rgba16Float
-    };
-    let mut formats = vec![default_hdr];
-    if default_hdr != wgpu::TextureFormat::Rgba16Float {
-        formats.push(wgpu::TextureFormat::Rgba16Float);
+    let precise = shafts_render::hdr_format(&gpu.device);
+    let mut configurations = vec![(wgpu::TextureFormat::Rgba16Float, false)];
+    if precise != wgpu::TextureFormat::Rgba16Float {
+        configurations.push((precise, false));
     }
+    configurations.push((precise, true));
     let mut figures = Vec::new();
-    for hdr in formats {
+    for (hdr, separate_scatter) in configurations {
         let texel = u64::from(hdr.block_copy_size(None).unwrap_or(8));
         let pixels = u64::from(width) * u64::from(height);
         for method in [ScatterMethod::Planes, ScatterMethod::PlanesFragment, ScatterMethod::Raymarch] {
             let mut renderer = Renderer::with_hdr_format(gpu.clone(), wgpu::TextureFormat::Rgba8UnormSrgb, hdr);
             renderer.set_scene(&scene)?;
-            let options = FrameOptions { method, shadow_resolution, ..FrameOptions::from_settings(&scene.render) };
+            let options = FrameOptions {
+                method,
+                shadow_resolution,
+                separate_scatter,
+                ..FrameOptions::from_settings(&scene.render)
+            };
             renderer.render(&camera_for(&scene.camera, width, height), width, height, &options)?;
             renderer.read_display()?;
             figures.push(MemoryFigure {
                 method: method.name(),
                 hdr_format: format!("{hdr:?}"),
+                separate_scatter,
                 bytes: renderer.memory_bytes(),
-                targets_bytes: pixels * (2 * texel + 4 + 4),
+                targets_bytes: pixels * ((1 + u64::from(separate_scatter)) * texel + 4 + 4),
                 shadow_bytes: u64::from(shadow_resolution).pow(2) * 4,
             });
         }
@@ -551,7 +571,7 @@ fn measure_inner(renderer: &mut Renderer, setup: &SceneSetup<'_>, config: &Confi
     let (camera, (width, height), (warmup, frames)) = (setup.camera, setup.size, setup.frames);
     let (reference_scatter, reference_linear, near_lights) =
         (setup.reference_scatter, setup.reference_linear, setup.near_lights);
-    let options = FrameOptions { measure: true, ..config.options };
+    let options = FrameOptions { measure: true, separate_scatter: true, ..config.options };
     for _ in 0..warmup {
         renderer.render(camera, width, height, &options)?;
     }

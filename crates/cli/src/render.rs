@@ -52,6 +52,7 @@ pub fn render(args: &RenderArgs) -> Result<RenderOutcome> {
         options.method = method.into();
     }
     options.measure = true;
+    options.separate_scatter = args.scatter_only;
     let mut renderer = Renderer::new(gpu, wgpu::TextureFormat::Rgba8UnormSrgb);
     renderer.set_scene(&scene)?;
     let camera = camera_for(&scene.camera, width, height);

@@ -119,6 +119,7 @@ impl Variant {
     pub fn options(self, base: &FrameOptions, quality: Option<u32>, odd_planes: bool) -> FrameOptions {
         let mut o = *base;
         o.measure = false;
+        o.separate_scatter = true;
         let count = |n: u32| if odd_planes { n | 1 } else { n };
         match self {
             Variant::Raymarch => {

@@ -131,6 +131,7 @@ fn reference_writes_the_ground_truth_and_agrees_with_the_renderer() {
     renderer.set_scene(&scene).unwrap();
     let camera = camera_for(&scene.camera, w, h);
     let options = FrameOptions {
+        separate_scatter: true,
         method: ScatterMethod::Raymarch,
         raymarch_steps: 512,
         ..FrameOptions::from_settings(&scene.render)

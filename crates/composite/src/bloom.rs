@@ -178,8 +178,12 @@ impl BloomPass {
             g
         };
         let texel = |width: u32, height: u32| [1.0 / width as f32, 1.0 / height as f32];
-        let mut down_groups =
-            vec![group(&targets.surface.view, &targets.scatter.view, texel(targets.width, targets.height), true)];
+        let mut down_groups = vec![group(
+            &targets.surface.view,
+            &targets.scatter_target().view,
+            texel(targets.width, targets.height),
+            targets.scatter.is_some(),
+        )];
         for mip in 1..levels as usize {
             let (sw, sh) = ((w >> (mip - 1)).max(1), (h >> (mip - 1)).max(1));
             down_groups.push(group(&views[mip - 1], &views[mip - 1], texel(sw, sh), false));

@@ -2,7 +2,7 @@
 //!
 //! - [`surface`]: scene meshes lit by each light, shadowed, masked by its illumination map and attenuated by the
 //!   medium — the first term of eq. (1), I_o β(T).
-//! - [`scatter`]: the paper's sampling planes (`shafts-planes`), drawn additively into the in-scattering target
+//! - [`scatter`]: the paper's sampling planes (`shafts-planes`), drawn additively into the in-scattering target (or onto
 //!   and depth-tested against the scene, with per-vertex or per-fragment ξ — the second term, I_s.
 //! - [`raymarch`]: the per-pixel ray march of I_s, the baseline.
 //! - [`bloom`] and [`tonemap`]: the optional bloom chain, the tone curve and sRGB output.
@@ -17,7 +17,7 @@
 //! let layouts = SharedLayouts::new(&gpu.device);
 //! let shadow = shafts_shadow::ShadowPass::new(&gpu.device);
 //! let raymarch = shafts_composite::raymarch::RaymarchPass::new(&gpu.device, &layouts, &shadow, hdr_format(&gpu.device));
-//! let targets = FrameTargets::new(&gpu.device, 128, 128, hdr_format(&gpu.device));
+//! let targets = FrameTargets::new(&gpu.device, 128, 128, hdr_format(&gpu.device), true);
 //! let _depth = raymarch.depth_bind_group(&gpu.device, &targets);
 //! # Ok::<(), shafts_gpu::GpuError>(())
 //! ```

@@ -5,7 +5,13 @@
 
 struct Frame {
     view_proj: mat4x4<f32>,
-    inv_view_proj: mat4x4<f32>,
+    // The unnormalised view ray through NDC (x, y) is ray_centre + x ray_x + y ray_y (xyz), one metre deep along
+    // `forward`.
+    ray_centre: vec4<f32>,
+    ray_x: vec4<f32>,
+    ray_y: vec4<f32>,
+    // x, y: the projection's P[2][2] and P[3][2], so that view depth = y / (ndc depth + x).
+    depth_from_ndc: vec4<f32>,
     // xyz: camera position; w: exposure (a linear factor applied before writing HDR targets).
     camera: vec4<f32>,
     // x: σ_t; y: σ_s; z: phase kind (0 Nishita, 1 isotropic, 2 Henyey–Greenstein); w: K or g.

@@ -94,8 +94,8 @@ impl RaymarchPass {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("raymarch"),
             color_attachments: &[crate::pipeline::color_attachment(
-                &targets.scatter.view,
-                clear.then_some(wgpu::Color::TRANSPARENT),
+                &targets.scatter_target().view,
+                (clear && targets.scatter.is_some()).then_some(wgpu::Color::TRANSPARENT),
             )],
             depth_stencil_attachment: None,
             timestamp_writes: timestamps,

@@ -5,24 +5,27 @@
 
 @group(3) @binding(0) var scene_depth: texture_depth_2d;
 
-fn in_forward_cone(p: vec3<f32>, axis: vec3<f32>, cos2: f32) -> bool {
+// Inside the forward cone of half-angle c about `axis`: |d × axis|² ≤ sin²c |d|² in front of the light. The
+// cross-product form keeps f32 precision for narrow cones, where 1 − cos²c would cancel.
+fn in_forward_cone(p: vec3<f32>, axis: vec3<f32>, sin2: f32) -> bool {
     let d = p - light.position.xyz;
-    let along = dot(d, axis);
-    return along > 0.0 && along * along >= cos2 * dot(d, d);
+    let across = cross(d, axis);
+    return dot(d, axis) > 0.0 && dot(across, across) <= sin2 * dot(d, d);
 }
 
 // The part of [t0, t1] along the ray where it is inside the spot's cone (one interval: the cone is convex), padded
-// by 1% against rounding; an empty interval has x > y.
+// by 1% against rounding; an empty interval has x > y. The quadratic (d·a)² − cos²c |d|² = 0 of the double cone is
+// written as sin²c |d|² − |d × a|² = 0, again so that narrow cones keep their precision.
 fn clip_to_cone(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) -> vec2<f32> {
     let axis = -light.to_local_z.xyz;
-    let cos_outer = 1.0 - light.cone.y;
-    let cos2 = cos_outer * cos_outer;
+    let one_minus_cos = light.cone.y;
+    let sin2 = one_minus_cos * (2.0 - one_minus_cos);
     let w = origin - light.position.xyz;
-    let wa = dot(w, axis);
-    let da = dot(dir, axis);
-    let a = da * da - cos2;
-    let b = 2.0 * (wa * da - cos2 * dot(w, dir));
-    let c = wa * wa - cos2 * dot(w, w);
+    let wx = cross(w, axis);
+    let dx = cross(dir, axis);
+    let a = sin2 * dot(dir, dir) - dot(dx, dx);
+    let b = 2.0 * (sin2 * dot(w, dir) - dot(wx, dx));
+    let c = sin2 * dot(w, w) - dot(wx, wx);
     var points = array<f32, 4>(t0, t1, t1, t1);
     var n = 2;
     let disc = b * b - 4.0 * a * c;
@@ -53,7 +56,7 @@ fn clip_to_cone(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) -> vec2<f32
     for (var i = 0; i < 3; i++) {
         let lo = points[i];
         let hi = points[i + 1];
-        if hi > lo && in_forward_cone(origin + dir * (0.5 * (lo + hi)), axis, cos2) {
+        if hi > lo && in_forward_cone(origin + dir * (0.5 * (lo + hi)), axis, sin2) {
             start = min(start, lo);
             end = max(end, hi);
         }
@@ -73,10 +76,17 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     let ndc = vec2<f32>(pixel.x / frame.viewport.x * 2.0 - 1.0, 1.0 - pixel.y / frame.viewport.y * 2.0);
     let depth = textureLoad(scene_depth, vec2<i32>(pixel), 0);
     let camera = frame.camera.xyz;
-    let far_h = frame.inv_view_proj * vec4<f32>(ndc, 1.0, 1.0);
-    let dir = normalize(far_h.xyz / far_h.w - camera);
-    let end_h = frame.inv_view_proj * vec4<f32>(ndc, depth, 1.0);
-    var t1 = distance(end_h.xyz / end_h.w, camera);
+    let ray = frame.ray_centre.xyz + ndc.x * frame.ray_x.xyz + ndc.y * frame.ray_y.xyz;
+    let stretch = length(ray);
+    let dir = ray / stretch;
+    // View depth of the scene (the far plane where nothing was drawn), then distance along the ray.
+    let far = frame.viewport.w;
+    let denominator = depth + frame.depth_from_ndc.x;
+    var view_depth = far;
+    if depth < 1.0 && denominator < 0.0 {
+        view_depth = min(frame.depth_from_ndc.y / denominator, far);
+    }
+    var t1 = view_depth * stretch;
     var t0 = 0.0;
     // Clip to the light's bounding sphere.
     let bound = light.extra.w;

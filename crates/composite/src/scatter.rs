@@ -163,8 +163,8 @@ impl ScatterPass {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scattering planes"),
             color_attachments: &[crate::pipeline::color_attachment(
-                &targets.scatter.view,
-                clear.then_some(wgpu::Color::TRANSPARENT),
+                &targets.scatter_target().view,
+                (clear && targets.scatter.is_some()).then_some(wgpu::Color::TRANSPARENT),
             )],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &targets.depth.view,

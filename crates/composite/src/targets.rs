@@ -52,17 +52,21 @@ impl Target {
     }
 }
 
-/// The targets of one frame: lit surfaces (I_o β(T)), in-scattering (I_s), scene depth, and the display image.
+/// The targets of one frame: the HDR image (lit surfaces I_o β(T), with the in-scattering I_s added on top unless
+/// it is kept apart), scene depth, and the display image.
+///
+/// Keeping I_s in a target of its own ([`FrameTargets::new`]'s `separate_scatter`) lets it be read back alone,
+/// for error measurements, at the cost of one more HDR target (31.6 MiB at 1920×1080 in `Rgba32Float`).
 #[derive(Debug)]
 pub struct FrameTargets {
     /// Width in pixels.
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// Surfaces, exposed, HDR.
+    /// Surfaces (and, without a separate scatter target, in-scattering), exposed, HDR.
     pub surface: Target,
-    /// In-scattering, exposed, HDR.
-    pub scatter: Target,
+    /// In-scattering alone, exposed, HDR, when kept apart.
+    pub scatter: Option<Target>,
     /// Scene depth.
     pub depth: Target,
     /// Tone-mapped, sRGB-encoded display image.
@@ -71,20 +75,35 @@ pub struct FrameTargets {
 
 impl FrameTargets {
     /// Allocates the targets, with HDR targets of `hdr` format ([`hdr_format`] for the most precise the device
-    /// blends; `Rgba16Float` is faster to blend).
-    pub fn new(device: &wgpu::Device, width: u32, height: u32, hdr: wgpu::TextureFormat) -> Self {
+    /// blends; `Rgba16Float` is faster to blend and half the memory) and I_s in a target of its own or not.
+    pub fn new(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        hdr: wgpu::TextureFormat,
+        separate_scatter: bool,
+    ) -> Self {
         Self {
             width,
             height,
             surface: Target::new(device, "surface", width, height, hdr),
-            scatter: Target::new(device, "scatter", width, height, hdr),
+            scatter: separate_scatter.then(|| Target::new(device, "scatter", width, height, hdr)),
             depth: Target::new(device, "depth", width, height, DEPTH_FORMAT),
             display: Target::new(device, "display", width, height, DISPLAY_FORMAT),
         }
     }
 
+    /// The target the scattering passes write: the separate one, or the surface target they add to.
+    pub fn scatter_target(&self) -> &Target {
+        self.scatter.as_ref().unwrap_or(&self.surface)
+    }
+
     /// Bytes of GPU memory held.
     pub fn memory_bytes(&self) -> u64 {
-        [&self.surface, &self.scatter, &self.depth, &self.display].iter().map(|t| t.memory_bytes()).sum()
+        [Some(&self.surface), self.scatter.as_ref(), Some(&self.depth), Some(&self.display)]
+            .into_iter()
+            .flatten()
+            .map(Target::memory_bytes)
+            .sum()
     }
 }

@@ -57,7 +57,7 @@ impl TonemapPass {
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Uniform,
                         has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(16),
+                        min_binding_size: wgpu::BufferSize::new(32),
                     },
                     count: None,
                 },
@@ -103,7 +103,7 @@ impl TonemapPass {
             device,
             queue,
             "tonemap params",
-            &[0; 16],
+            &[0; 32],
             wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         );
         Self { pipeline, layout, sampler, params, encode_srgb: !output.is_srgb() }
@@ -122,7 +122,7 @@ impl TonemapPass {
                 },
                 wgpu::BindGroupEntry {
                     binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&targets.scatter.view),
+                    resource: wgpu::BindingResource::TextureView(&targets.scatter_target().view),
                 },
                 wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(bloom.result()) },
                 wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&self.sampler) },
@@ -130,13 +130,18 @@ impl TonemapPass {
         })
     }
 
-    /// Uploads the settings.
-    pub fn prepare(&self, queue: &wgpu::Queue, settings: &ToneSettings, bloom_levels: u32) {
+    /// Uploads the settings, for targets whose I_s is in a separate target (`separate_scatter`) or already added
+    /// to the surfaces.
+    pub fn prepare(&self, queue: &wgpu::Queue, settings: &ToneSettings, bloom_levels: u32, separate_scatter: bool) {
         let values = [
             settings.bloom.clamp(0.0, 1.0),
             1.0 / bloom_levels.max(1) as f32,
             f32::from(u8::from(self.encode_srgb)),
             f32::from(u8::from(!settings.filmic)),
+            f32::from(u8::from(separate_scatter)),
+            0.0,
+            0.0,
+            0.0,
         ];
         queue.write_buffer(&self.params, 0, bytemuck::cast_slice(&values));
     }

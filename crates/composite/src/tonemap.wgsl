@@ -4,6 +4,8 @@
 struct TonemapParams {
     // x: bloom strength (0 = off); y: 1 / bloom levels; z: 1 to encode sRGB in the shader; w: 1 for no tone curve.
     settings: vec4<f32>,
+    // x: 1 when I_s is in its own target (otherwise the scattering passes added it to the surfaces).
+    inputs: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> params: TonemapParams;
@@ -30,7 +32,10 @@ fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
 @fragment
 fn fs_tonemap(in: FullscreenOut) -> @location(0) vec4<f32> {
     let pixel = vec2<i32>(in.clip.xy);
-    var hdr = textureLoad(surface_color, pixel, 0).rgb + textureLoad(scatter_color, pixel, 0).rgb;
+    var hdr = textureLoad(surface_color, pixel, 0).rgb;
+    if params.inputs.x != 0.0 {
+        hdr += textureLoad(scatter_color, pixel, 0).rgb;
+    }
     if params.settings.x > 0.0 {
         let bloom = textureSampleLevel(bloom_color, linear_sampler, in.uv, 0.0).rgb * params.settings.y;
         hdr = mix(hdr, bloom, params.settings.x);

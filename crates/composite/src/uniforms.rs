@@ -54,7 +54,10 @@ impl Default for FrameParams {
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FrameUniform {
     view_proj: [f32; 16],
-    inv_view_proj: [f32; 16],
+    ray_centre: [f32; 4],
+    ray_x: [f32; 4],
+    ray_y: [f32; 4],
+    depth_from_ndc: [f32; 4],
     camera: [f32; 4],
     medium: [f32; 4],
     viewport: [f32; 4],
@@ -71,9 +74,26 @@ impl FrameUniform {
             Phase::Isotropic => (1.0, 0.0),
             Phase::HenyeyGreenstein { g } => (2.0, g),
         };
+        // View rays without inverting view_proj, which loses f32 precision when far/near is beyond ~1e7: the
+        // unnormalised direction through NDC (x, y) is ray_centre + x ray_x + y ray_y, one unit deep along the
+        // camera's forward axis.
+        let p = camera.projection;
+        let to_world = camera.view.inverse();
+        let (right, up, forward) = (
+            to_world.transform_vector3(Vec3::X).normalize_or_zero(),
+            to_world.transform_vector3(Vec3::Y).normalize_or_zero(),
+            to_world.transform_vector3(Vec3::NEG_Z).normalize_or_zero(),
+        );
+        let (sx, sy) = (1.0 / p.x_axis.x, 1.0 / p.y_axis.y);
+        let centre = forward + right * (p.z_axis.x * sx) + up * (p.z_axis.y * sy);
+        let ray_x = right * sx;
+        let ray_y = up * sy;
         Self {
             view_proj: view_proj.to_cols_array(),
-            inv_view_proj: view_proj.inverse().to_cols_array(),
+            ray_centre: [centre.x, centre.y, centre.z, 0.0],
+            ray_x: [ray_x.x, ray_x.y, ray_x.z, 0.0],
+            ray_y: [ray_y.x, ray_y.y, ray_y.z, 0.0],
+            depth_from_ndc: [p.z_axis.z, p.w_axis.z, 0.0, 0.0],
             camera: [camera.position.x, camera.position.y, camera.position.z, params.exposure],
             medium: [params.medium.extinction, params.medium.scattering, kind, parameter],
             viewport: [width as f32, height as f32, camera.near, camera.far],
@@ -83,10 +103,7 @@ impl FrameUniform {
                 params.frame_index as f32,
                 0.0,
             ],
-            forward: {
-                let f = camera.view.inverse().transform_vector3(Vec3::NEG_Z).normalize_or_zero();
-                [f.x, f.y, f.z, 0.0]
-            },
+            forward: [forward.x, forward.y, forward.z, 0.0],
         }
     }
 }

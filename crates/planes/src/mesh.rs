@@ -304,6 +304,13 @@ impl PlaneMesh {
         let light_depth = (light_pos - view.eye).dot(view.forward);
         let mut lattice = std::mem::take(&mut self.scratch.lattice);
         let built = build_lattice(&settings.spacing, z0, z1, near, light_depth, &mut lattice);
+        // The medium between the camera and the near plane is in front of every plane: when the light's volume
+        // reaches the near plane, the first slab starts at the camera (its plane stays where it was).
+        if z0 <= near
+            && let Some(first) = lattice.first_mut()
+        {
+            first[0] = 0.0;
+        }
         let result = built.and_then(|()| {
             self.stats.depth_range = Some([z0 as f32, z1 as f32]);
             self.stats.lattice_planes = lattice.len() as u32;

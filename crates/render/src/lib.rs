@@ -36,6 +36,7 @@
 mod options;
 
 pub use options::{FrameOptions, ScatterMethod};
+pub use shafts_composite::targets::hdr_format;
 pub use shafts_gpu::{GpuContext, GpuError, PassTiming};
 
 use glam::{Mat4, Vec3};
@@ -43,7 +44,7 @@ use shafts_composite::bloom::{BloomChain, BloomPass};
 use shafts_composite::raymarch::RaymarchPass;
 use shafts_composite::scatter::{PlaneBuffers, PlaneDraw, ScatterPass};
 use shafts_composite::surface::{BaseColorTexture, SurfaceInstance, SurfacePass};
-use shafts_composite::targets::{FrameTargets, hdr_format};
+use shafts_composite::targets::FrameTargets;
 use shafts_composite::tonemap::{ToneSettings, TonemapPass};
 use shafts_composite::uniforms::{
     FrameBinding, FrameCamera, FrameParams, FrameUniform, LightBinding, LightParams, SharedLayouts,
@@ -80,6 +81,9 @@ pub enum RenderError {
     /// Nothing has been rendered yet.
     #[error("nothing has been rendered yet")]
     NothingRendered,
+    /// I_s alone was asked for, but the last frame added it to the surfaces.
+    #[error("the last frame did not keep the in-scattering apart: render with FrameOptions::separate_scatter")]
+    ScatterNotKept,
 }
 
 /// What the frame did and skipped.
@@ -389,12 +393,16 @@ impl Renderer {
             .map_err(RenderError::from)
     }
 
-    fn ensure_size(&mut self, width: u32, height: u32) {
-        if self.sized.as_ref().is_some_and(|s| s.targets.width == width && s.targets.height == height) {
+    fn ensure_size(&mut self, width: u32, height: u32, separate_scatter: bool) {
+        if self.sized.as_ref().is_some_and(|s| {
+            s.targets.width == width && s.targets.height == height && s.targets.scatter.is_some() == separate_scatter
+        }) {
             return;
         }
+        // Free the old targets before allocating the new ones.
+        self.sized = None;
         let device = &self.gpu.device;
-        let targets = FrameTargets::new(device, width, height, self.hdr);
+        let targets = FrameTargets::new(device, width, height, self.hdr, separate_scatter);
         let bloom = self.bloom.create_chain(device, &self.gpu.queue, &targets);
         let tonemap = self.tonemap.bind_group(device, &targets, &bloom);
         let depth = self.raymarch.depth_bind_group(device, &targets);
@@ -431,7 +439,7 @@ impl Renderer {
         options: &FrameOptions,
         start: Instant,
     ) -> Result<FrameReport, RenderError> {
-        self.ensure_size(width, height);
+        self.ensure_size(width, height, options.separate_scatter);
         let device = self.gpu.device.clone();
         let queue = self.gpu.queue.clone();
         let Some(scene) = self.scene.as_mut() else {
@@ -623,7 +631,8 @@ impl Renderer {
         if options.bloom > 0.0 {
             self.bloom.record(&mut encoder, &sized.bloom);
         }
-        self.tonemap.prepare(&queue, &ToneSettings { bloom: options.bloom, filmic: true }, bloom_levels);
+        let tone = ToneSettings { bloom: options.bloom, filmic: true };
+        self.tonemap.prepare(&queue, &tone, bloom_levels, sized.targets.scatter.is_some());
         self.tonemap.record(
             &mut encoder,
             &sized.tonemap,
@@ -661,11 +670,13 @@ impl Renderer {
         Ok(shafts_gpu::read_rgba8(&self.gpu.device, &self.gpu.queue, &t.display.texture)?)
     }
 
-    /// The last frame's in-scattered radiance I_s, linear and scene-referred (before exposure), RGBA f32.
+    /// The last frame's in-scattered radiance I_s, linear and scene-referred (before exposure), RGBA f32. Needs a
+    /// frame rendered with [`FrameOptions::separate_scatter`] ([`RenderError::ScatterNotKept`] otherwise).
     pub fn read_scatter(&self) -> Result<Vec<[f32; 4]>, RenderError> {
         let t = self.targets()?;
+        let scatter = t.scatter.as_ref().ok_or(RenderError::ScatterNotKept)?;
         let e = self.last_exposure;
-        let pixels = shafts_gpu::read_rgba32f_or_16f(&self.gpu.device, &self.gpu.queue, &t.scatter.texture)?;
+        let pixels = shafts_gpu::read_rgba32f_or_16f(&self.gpu.device, &self.gpu.queue, &scatter.texture)?;
         Ok(pixels.into_iter().map(|p| [p[0] / e, p[1] / e, p[2] / e, 1.0]).collect())
     }
 
@@ -673,13 +684,16 @@ impl Renderer {
     pub fn read_linear(&self) -> Result<Vec<[f32; 4]>, RenderError> {
         let t = self.targets()?;
         let e = self.last_exposure;
-        let surface = shafts_gpu::read_rgba32f_or_16f(&self.gpu.device, &self.gpu.queue, &t.surface.texture)?;
-        let scatter = shafts_gpu::read_rgba32f_or_16f(&self.gpu.device, &self.gpu.queue, &t.scatter.texture)?;
-        Ok(surface
-            .iter()
-            .zip(&scatter)
-            .map(|(a, b)| [(a[0] + b[0]) / e, (a[1] + b[1]) / e, (a[2] + b[2]) / e, 1.0])
-            .collect())
+        let mut pixels = shafts_gpu::read_rgba32f_or_16f(&self.gpu.device, &self.gpu.queue, &t.surface.texture)?;
+        if let Some(scatter) = &t.scatter {
+            let scatter = shafts_gpu::read_rgba32f_or_16f(&self.gpu.device, &self.gpu.queue, &scatter.texture)?;
+            for (a, b) in pixels.iter_mut().zip(&scatter) {
+                for c in 0..3 {
+                    a[c] += b[c];
+                }
+            }
+        }
+        Ok(pixels.into_iter().map(|p| [p[0] / e, p[1] / e, p[2] / e, 1.0]).collect())
     }
 
     /// GPU memory held by the renderer's own resources (targets, shadow maps, maps, plane buffers), bytes; the

@@ -48,6 +48,10 @@ pub struct FrameOptions {
     pub ambient: f32,
     /// Read GPU timestamps back after the frame (waits for the GPU).
     pub measure: bool,
+    /// Keep the in-scattering I_s in an HDR target of its own, so that [`crate::Renderer::read_scatter`] can read
+    /// it alone (error measurements). Off by default: I_s is added to the surfaces' target, which saves one
+    /// full-size HDR target.
+    pub separate_scatter: bool,
 }
 
 impl Default for FrameOptions {
@@ -100,6 +104,7 @@ impl FrameOptions {
             pcf_radius: 1,
             ambient: 0.02,
             measure: false,
+            separate_scatter: false,
         }
     }
 

@@ -55,7 +55,7 @@ pub fn raymarch_image(
     let hdr = hdr_format(device);
     let surface = SurfacePass::new(device, &gpu.queue, &layouts, &shadow, hdr);
     let raymarch = RaymarchPass::new(device, &layouts, &shadow, hdr);
-    let targets = FrameTargets::new(device, width, height, hdr);
+    let targets = FrameTargets::new(device, width, height, hdr, true);
     let frame = FrameBinding::new(device, &layouts);
     frame.write(&gpu.queue, &FrameUniform::new(camera, params, width, height));
     let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);
@@ -69,7 +69,7 @@ pub fn raymarch_image(
     surface.record(&mut encoder, &targets, &frame, &[], &[], &[], None);
     raymarch.record(&mut encoder, &targets, &depth, &frame, &lights, true, None);
     gpu.queue.submit([encoder.finish()]);
-    let pixels = shafts_gpu::read_rgba32f(device, &gpu.queue, &targets.scatter.texture).unwrap();
+    let pixels = shafts_gpu::read_rgba32f(device, &gpu.queue, &targets.scatter_target().texture).unwrap();
     pixels.into_iter().map(|p| p.map(|v| v / params.exposure)).collect()
 }
 
@@ -113,7 +113,7 @@ pub fn planes_image(
     let hdr = hdr_format(device);
     let surface = SurfacePass::new(device, &gpu.queue, &layouts, &shadow, hdr);
     let scatter = ScatterPass::new(device, &layouts, &shadow, hdr);
-    let targets = FrameTargets::new(device, width, height, hdr);
+    let targets = FrameTargets::new(device, width, height, hdr, true);
     let frame = FrameBinding::new(device, &layouts);
     frame.write(&gpu.queue, &FrameUniform::new(&frame_camera(camera), params, width, height));
     let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);
@@ -133,6 +133,6 @@ pub fn planes_image(
     surface.record(&mut encoder, &targets, &frame, &[], &[], &[], None);
     scatter.record(&mut encoder, &targets, &frame, &draws, true, None);
     gpu.queue.submit([encoder.finish()]);
-    let pixels = shafts_gpu::read_rgba32f(device, &gpu.queue, &targets.scatter.texture).unwrap();
+    let pixels = shafts_gpu::read_rgba32f(device, &gpu.queue, &targets.scatter_target().texture).unwrap();
     pixels.into_iter().map(|p| p.map(|v| v / params.exposure)).collect()
 }

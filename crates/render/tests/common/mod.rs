@@ -26,5 +26,5 @@ pub fn renderer(gpu: &GpuContext, scene: &LoadedScene) -> Renderer {
 }
 
 pub fn options(scene: &LoadedScene) -> FrameOptions {
-    FrameOptions { shadow_resolution: 256, ..FrameOptions::from_settings(&scene.render) }
+    FrameOptions { shadow_resolution: 256, separate_scatter: true, ..FrameOptions::from_settings(&scene.render) }
 }
