@@ -124,7 +124,7 @@ pub struct BenchArgs {
     /// Override the image height (default: the scene's, a quarter of it with --quick).
     #[arg(long)]
     pub height: Option<u32>,
-    /// Measured frames per configuration, after the warm-up (default 15, 5 with --quick).
+    /// Measured frames per configuration, after the warm-up (default 15, 3 with --quick).
     #[arg(long)]
     pub frames: Option<u32>,
     /// Measure in this process instead of in child processes of at most 24 configurations each. On lavapipe

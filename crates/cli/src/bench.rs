@@ -161,11 +161,13 @@ impl Config {
 /// - raymarch: steps × jitter off or on.
 pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) -> Vec<Config> {
     let (counts, grids, fragment_counts, steps): (&[u32], &[u32], &[u32], &[u32]) = if quick {
-        (&[20, 40, 80], &[10, 30], &[20, 40, 80], &[8, 16, 32, 64, 128])
+        (&[20, 60], &[10, 30], &[20, 60], &[8, 16, 32, 64])
     } else {
         (&[10, 20, 40, 80, 160], &[10, 30], &[10, 20, 40, 80, 160], &[8, 16, 32, 64, 128, 256])
     };
     let mut configs = vec![Config::new(*base, true)];
+    // The scene's depth range is a third spacing in the full sweep only.
+    let scene_depth = scene_depth.filter(|_| !quick);
     let ranges: Vec<(bool, Option<(f32, f32)>)> =
         [(false, None), (true, None)].into_iter().chain(scene_depth.map(|d| (false, Some(d)))).collect();
     for (near_light, depth) in ranges {
@@ -973,7 +975,7 @@ pub fn run_worker(args: &BenchArgs) -> Result<()> {
 
 /// (warm-up, measured) frames per configuration.
 fn bench_frames(args: &BenchArgs) -> (u32, u32) {
-    if args.quick { (2, args.frames.unwrap_or(5)) } else { (3, args.frames.unwrap_or(15)) }
+    if args.quick { (1, args.frames.unwrap_or(3)) } else { (3, args.frames.unwrap_or(15)) }
 }
 
 fn fmt_opt(v: Option<f64>, digits: usize) -> String {
@@ -1232,14 +1234,18 @@ mod tests {
             }
             assert!(planes.iter().any(|c| c.spacing.as_deref() == Some("uniform")));
             assert!(planes.iter().any(|c| c.spacing.as_deref().is_some_and(|s| s.starts_with("near-light"))));
-            assert!(planes.iter().any(|c| c.spacing.as_deref() == Some("uniform z=1.00..9.00")));
-            assert_eq!(sweep(&base, quick, None).len() + planes.len() / 3, configs.len());
+            if quick {
+                assert_eq!(sweep(&base, quick, None).len(), configs.len());
+            } else {
+                assert!(planes.iter().any(|c| c.spacing.as_deref() == Some("uniform z=1.00..9.00")));
+                assert_eq!(sweep(&base, quick, None).len() + planes.len() / 3, configs.len());
+            }
             for i in ["xi", "g/fragment"] {
                 assert!(planes.iter().any(|c| c.interpolation == Some(i)));
             }
             let grids: std::collections::BTreeSet<_> = planes.iter().map(|c| c.grid).collect();
             let counts: std::collections::BTreeSet<_> = planes.iter().map(|c| c.planes).collect();
-            assert!(grids.len() >= 2 && counts.len() >= 3);
+            assert!(grids.len() >= 2 && counts.len() >= 2);
             let raymarch: Vec<&Config> = configs.iter().filter(|c| c.method == "raymarch").collect();
             assert!(
                 raymarch.iter().any(|c| c.jitter == Some(true)) && raymarch.iter().any(|c| c.jitter == Some(false))

@@ -247,39 +247,6 @@ const ALL_LEVELS: &[StressLevel] = &[StressLevel::Test, StressLevel::Quick, Stre
 /// The failures of the renderer as it stands (see `docs/benchmarks.md`).
 pub const KNOWN_FAILURES: &[KnownFailure] = &[
     KnownFailure {
-        case: "near=1e-4,far=1e5",
-        variant: Some(Variant::Raymarch),
-        kind: FailureKind::Convergence,
-        levels: ALL_LEVELS,
-        cause: "raymarch.wgsl writes I_s = 0 at every pixel (the reference has up to 0.2 cd/m²) with far/near = 1e9; \
-                far/near = 1e7 (1e-3, 1e4) and 2e6 (0.05, 1e5) work, so the likely cause is the f32 \
-                inv_view_proj · (ndc, depth) it rebuilds the ray from, beyond f32's 1/ε ≈ 1.7e7",
-    },
-    KnownFailure {
-        case: "camera-in-cone",
-        variant: Some(Variant::PlanesPoint),
-        kind: FailureKind::Convergence,
-        levels: ALL_LEVELS,
-        cause: "no plane lies in front of the near plane: the first slab starts at near = 0.05 m, and with the camera \
-                in the beam the slice [0, 0.05] m of every view ray holds about 6% of I_s, which no plane count \
-                recovers (the ray march, which starts at the camera, converges to 0.06%); the first slab could \
-                start at the camera",
-    },
-    KnownFailure {
-        case: "camera-in-cone",
-        variant: Some(Variant::PlanesSlab),
-        kind: FailureKind::Convergence,
-        levels: ALL_LEVELS,
-        cause: "as planes/point",
-    },
-    KnownFailure {
-        case: "camera-in-cone",
-        variant: Some(Variant::PlanesFragment),
-        kind: FailureKind::Convergence,
-        levels: ALL_LEVELS,
-        cause: "as planes/point",
-    },
-    KnownFailure {
         case: "light-on-plane-and-vertex",
         variant: Some(Variant::PlanesPoint),
         kind: FailureKind::OverBound,
