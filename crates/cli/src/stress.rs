@@ -242,8 +242,6 @@ pub struct KnownFailure {
     pub cause: &'static str,
 }
 
-const ALL_LEVELS: &[StressLevel] = &[StressLevel::Test, StressLevel::Quick, StressLevel::Full];
-
 /// The failures of the renderer as it stands (see `docs/benchmarks.md`).
 pub const KNOWN_FAILURES: &[KnownFailure] = &[
     KnownFailure {
@@ -263,15 +261,6 @@ pub const KNOWN_FAILURES: &[KnownFailure] = &[
         cause: "at 48×48 the error goes 273% → 30% → 56% from 96 planes of 16² quads to 512 planes of 32²: with a \
                 vertex exactly on the light, the slab weight of that vertex (its ray clamped to pass min_ray_distance \
                 = 1e-4 m from the light) is spread over the neighbouring quads",
-    },
-    KnownFailure {
-        case: "cone=0.1deg",
-        variant: Some(Variant::Raymarch),
-        kind: FailureKind::Convergence,
-        levels: &[StressLevel::Full],
-        cause: "at 48×48 the error stays at 3.9% → 4.2% → 4.2% from 16 to 1024 steps while the planes converge; the \
-                likely cause is clip_to_cone in raymarch.wgsl, which squares cos(outer) in f32 (1 − cos² = 3e-6 here, \
-                against f32's 6e-8 precision), so the clipped segment is off by a few percent of the beam's width",
     },
 ];
 
