@@ -226,8 +226,9 @@ pub struct Failure {
 }
 
 /// A failure the sweep finds in the renderer as it stands, with its cause. `shafts stress` reports known failures
-/// like any other and exits non-zero; the test suite requires that no other failure occurs, and that each known
-/// one still does (so that the list is updated when the renderer is fixed).
+/// like any other, with the cause beneath, and exits non-zero; [`StressReport::known_but_absent`] lists the ones
+/// that no longer occur, so that the list can be kept true. Both belong to the full sweep; the reduced one of the
+/// test suite must pass with no failure at all.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct KnownFailure {
     /// The case.
@@ -258,7 +259,7 @@ pub const KNOWN_FAILURES: &[KnownFailure] = &[
         variant: Some(Variant::PlanesSlab),
         kind: FailureKind::Convergence,
         levels: &[StressLevel::Full],
-        cause: "at 48×48 the error goes 273% → 30% → 56% from 96 planes of 16² quads to 512 planes of 32²: with a \
+        cause: "at 48×48 the error goes 273% → 30% → 56% from 16 to 512 planes on the case's fixed 20×20 grid: with a \
                 vertex exactly on the light, the slab weight of that vertex (its ray clamped to pass min_ray_distance \
                 = 1e-4 m from the light) is spread over the neighbouring quads",
     },
@@ -699,6 +700,9 @@ pub fn run_level(gpu: &GpuContext, level: StressLevel) -> Result<StressReport> {
         if let Some(k) = known {
             println!("        known: {}", k.cause);
         }
+    }
+    for k in report.known_but_absent() {
+        println!("no longer fails (remove it from KNOWN_FAILURES): {} {:?} {:?}", k.case, k.variant, k.kind);
     }
     Ok(report)
 }

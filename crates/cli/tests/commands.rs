@@ -257,9 +257,9 @@ fn bench_writes_its_table_plot_and_summary() {
         assert!(r.cpu_ms > 0.0 && r.scatter.rel_rmse.is_finite() && r.linear.rel_rmse.is_finite(), "{r:?}");
         assert_eq!(r.scatter.compared, 20 * 16);
     }
-    // More ray-march steps are never much worse, and far better than 8 at 128.
+    // More ray-march steps are far better: 64 against 8.
     let rm = |steps| report.rows.iter().find(|r| r.config.steps == Some(steps) && r.config.jitter == Some(false));
-    assert!(rm(128).unwrap().scatter.rel_rmse < rm(8).unwrap().scatter.rel_rmse);
+    assert!(rm(64).unwrap().scatter.rel_rmse < rm(8).unwrap().scatter.rel_rmse);
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
     assert_eq!(json["rows"].as_array().unwrap().len(), report.rows.len());
@@ -281,9 +281,6 @@ fn bench_writes_its_table_plot_and_summary() {
     assert!(report.memory.figures.iter().all(|f| f.bytes > f.targets_bytes));
 }
 
-/// The reduced sweep passes, but for the failures of the renderer listed in `KNOWN_FAILURES` (which
-/// `shafts stress` still reports, exiting non-zero): no other failure may occur, and each listed one that belongs
-/// to a case of this level must still occur, so that the list is kept true when the renderer is fixed.
 /// The binary measures the sweep in worker processes; the rows they hand back make the same files.
 #[test]
 fn the_bench_binary_measures_in_worker_processes() {
@@ -313,8 +310,9 @@ fn the_bench_binary_measures_in_worker_processes() {
     assert!(out.join("pareto.png").exists() && out.join("bench.md").exists() && out.join("bench.json").exists());
 }
 
+/// The reduced sweep passes with no failure at all (the two `KNOWN_FAILURES` belong to the full sweep).
 #[test]
-fn the_reduced_stress_sweep_passes_but_for_known_renderer_failures() {
+fn the_reduced_stress_sweep_passes() {
     let report = ok(shafts_cli::stress::run_level(&gpu(), StressLevel::Test));
     let cases = ok(shafts_cli::stress::cases(StressLevel::Test));
     assert_eq!(report.renders.len(), 4 * cases.len());
@@ -324,10 +322,8 @@ fn the_reduced_stress_sweep_passes_but_for_known_renderer_failures() {
     }
     // The sweep really renders something to check: most cases have in-scattering.
     assert!(report.renders.iter().filter(|r| r.max_scatter > 0.0).count() > report.renders.len() / 2);
-    let unexpected: Vec<&str> = report.unexpected().iter().map(|f| f.line.as_str()).collect();
-    assert!(unexpected.is_empty(), "stress failures:\n{}", unexpected.join("\n"));
-    let fixed: Vec<String> = report.known_but_absent().iter().map(|k| format!("{} {:?}", k.case, k.variant)).collect();
-    assert!(fixed.is_empty(), "known failures that no longer occur (remove them from KNOWN_FAILURES): {fixed:?}");
+    let failures: Vec<&str> = report.failures.iter().map(|f| f.line.as_str()).collect();
+    assert!(failures.is_empty(), "stress failures:\n{}", failures.join("\n"));
 }
 
 #[test]
