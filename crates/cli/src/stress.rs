@@ -244,26 +244,15 @@ pub struct KnownFailure {
 }
 
 /// The failures of the renderer as it stands (see `docs/benchmarks.md`).
-pub const KNOWN_FAILURES: &[KnownFailure] = &[
-    KnownFailure {
-        case: "light-on-plane-and-vertex",
-        variant: Some(Variant::PlanesPoint),
-        kind: FailureKind::OverBound,
-        levels: &[StressLevel::Full],
-        cause: "the paper's point-sampled plane sum next to the light: at 192×192 one pixel beside the vertex on the \
+pub const KNOWN_FAILURES: &[KnownFailure] = &[KnownFailure {
+    case: "light-on-plane-and-vertex",
+    variant: Some(Variant::PlanesPoint),
+    kind: FailureKind::OverBound,
+    levels: &[StressLevel::Full],
+    cause: "the paper's point-sampled plane sum next to the light: at 192×192 one pixel beside the vertex on the \
                 light reaches 1.06 × the unattenuated integral's bound (Poisson: a plane sum of 1/r² can exceed the \
-                integral by coth(πh/Δt) for a ray h from the light); slab weights stay under it",
-    },
-    KnownFailure {
-        case: "light-on-plane-and-vertex",
-        variant: Some(Variant::PlanesSlab),
-        kind: FailureKind::Convergence,
-        levels: &[StressLevel::Full],
-        cause: "at 48×48 the error goes 273% → 30% → 56% from 16 to 512 planes on the case's fixed 20×20 grid: with a \
-                vertex exactly on the light, the slab weight of that vertex (its ray clamped to pass min_ray_distance \
-                = 1e-4 m from the light) is spread over the neighbouring quads",
-    },
-];
+                integral by coth(πh/Δt) for a ray h from the light); slab weights stay under it and converge",
+}];
 
 impl KnownFailure {
     fn matches(&self, f: &Failure) -> bool {

@@ -44,7 +44,52 @@ fn geometry_factor(world: vec3<f32>, slab: vec2<f32>) -> f32 {
     let hp = max(sqrt(dot(c, c) + eps2), light.to_local_y.w);
     let u0 = (slab.x * stretch - b) / hp;
     let u1 = (slab.y * stretch - b) / hp;
-    return atan2(u1 - u0, 1.0 + u0 * u1) / hp;
+    let width = atan2(u1 - u0, 1.0 + u0 * u1);
+    // Slab weights under a Nishita or isotropic phase carry the phase here too (shafts_planes::geometry_factor).
+    let kind = frame.medium.z;
+    if kind == 2.0 {
+        return width / hp;
+    }
+    let xi0 = 0.7853982 + 0.5 * atan(u0);
+    return 2.0 * slab_phase_integral(kind, frame.medium.w, xi0, 0.5 * width) / hp;
+}
+
+// ∫₀^ξ cos¹⁶ by the reduction formula I_n = cⁿ⁻¹s/n + (n − 1)/n I_{n−2}.
+fn cos16_antiderivative(xi: f32) -> f32 {
+    let s = sin(xi);
+    let c = cos(xi);
+    var integral = xi;
+    var c_pow = c;
+    for (var n = 2.0; n <= 16.0; n += 2.0) {
+        integral = c_pow * s / n + (n - 1.0) / n * integral;
+        c_pow *= c * c;
+    }
+    return integral;
+}
+
+// ∫ F(2ξ) dξ over [ξ0, ξ0 + width]: closed form from a width of 0.05, 3-point Gauss–Legendre below.
+fn slab_phase_integral(kind: f32, k: f32, xi0: f32, width: f32) -> f32 {
+    if kind == 1.0 {
+        return width / (4.0 * 3.1415927);
+    }
+    if width >= 0.05 {
+        return k * (width + 9.0 * (cos16_antiderivative(xi0 + width) - cos16_antiderivative(xi0)));
+    }
+    let mid = xi0 + 0.5 * width;
+    let half = 0.5 * width;
+    let lobe = vec3<f32>(
+        pow16(cos(mid - 0.7745967 * half)),
+        pow16(cos(mid)),
+        pow16(cos(mid + 0.7745967 * half)),
+    );
+    return k * half * dot(vec3<f32>(0.5555556, 0.8888889, 0.5555556), vec3<f32>(1.0) + 9.0 * lobe);
+}
+
+fn pow16(x: f32) -> f32 {
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    return x8 * x8;
 }
 
 @vertex

@@ -30,7 +30,7 @@ use crate::{Camera, PlaneMesh, WeightMode};
 use glam::{Vec2, Vec3};
 use shafts_model::reference::LitMedium;
 use shafts_model::terms::MIN_DISTANCE_SQUARED;
-use shafts_model::{Light, Visibility, sample_weight};
+use shafts_model::{Light, Phase, Visibility, sample_weight};
 
 /// The interpolated attributes of one fragment of one plane.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,6 +56,10 @@ pub struct FragmentStage {
     pub inverse_square_per_fragment: bool,
     /// [`SlabSettings::min_ray_distance`](crate::SlabSettings::min_ray_distance), for the slab geometry factor.
     pub min_ray_distance: f32,
+    /// The phase function the slab geometry factor integrates as well, in closed form: the medium's, for slab
+    /// weights restored per fragment with a Nishita or isotropic phase; `None` otherwise (Henyey–Greenstein has
+    /// no closed form, and its lobe stays in the interpolated part of the weight).
+    pub phase: Option<Phase>,
 }
 
 /// The inverse-square geometry of a fragment's stretch of view ray, G, in f32 as a shader computes it. With
@@ -63,9 +67,15 @@ pub struct FragmentStage {
 ///
 /// - [`WeightMode::Point`]: G = Δt / max(r² + ε², 10⁻¹²), Δt = Δz·t/z, r = |position − light|: the 1/r² and
 ///   the slab length of eq. (7).
-/// - [`WeightMode::Slab`]: G = ∫ dt / ((t − b)² + h'²) over the fragment's ray through the slab,
-///   [t₀, t₁] = slab·t/z, which is [atan2(u₁ − u₀, 1 + u₀u₁)] / h' with uᵢ = (tᵢ − b)/h', b = d·(light − camera),
-///   h = |(light − camera) × d| and h' = max(√(h² + ε²), min_ray_distance).
+/// - [`WeightMode::Slab`]: G = ∫ F(α) dt / ((t − b)² + h'²) over the fragment's ray through the slab,
+///   [t₀, t₁] = slab·t/z, with b = d·(light − camera), h = |(light − camera) × d|,
+///   h' = max(√(h² + ε²), min_ray_distance) and F the [`FragmentStage::phase`] (1 without one). In the angular
+///   variable ξ = π/4 + ½ atan((t − b)/h'), where α = 2ξ, this is (2/h') ∫ F(2ξ) dξ over
+///   [ξ₀, ξ₀ + Δξ], 2Δξ = atan2(u₁ − u₀, 1 + u₀u₁), uᵢ = (tᵢ − b)/h': 2Δξ/h' without a phase, the closed form
+///   of `shafts_model::phase::angular_integral` for Δξ ≥ 0.05, and 3-point Gauss–Legendre below, where the
+///   closed form's difference of antiderivatives would cancel in f32. The phase angle turns by half a turn along
+///   a ray that passes the light; integrating it here, per fragment, leaves only the attenuation to be
+///   interpolated.
 /// - [`WeightMode::Fragment`], or a fragment not in front of the camera: 1 and 0 respectively.
 ///
 /// ε is the light's radius. G is the factor of the weight that varies fastest near the light; dividing it out
@@ -91,10 +101,55 @@ pub fn geometry_factor(camera: &Camera, light: &Light, stage: &FragmentStage, po
             let h2 = w.cross(d).length_squared();
             let hp = (h2 + eps2).sqrt().max(stage.min_ray_distance);
             let (u0, u1) = ((slab[0] * stretch - b) / hp, (slab[1] * stretch - b) / hp);
-            (u1 - u0).atan2(1.0 + u0 * u1) / hp
+            let width = (u1 - u0).atan2(1.0 + u0 * u1);
+            match stage.phase {
+                None => width / hp,
+                Some(phase) => {
+                    let xi0 = std::f32::consts::FRAC_PI_4 + 0.5 * u0.atan();
+                    2.0 * slab_phase_integral(&phase, xi0, 0.5 * width) / hp
+                }
+            }
         }
         WeightMode::Fragment => 1.0,
     }
+}
+
+/// Below this width in ξ, [`slab_phase_integral`] uses Gauss–Legendre instead of the closed form.
+const PHASE_CLOSED_FORM_WIDTH: f32 = 0.05;
+
+/// ∫ F(2ξ) dξ over [ξ₀, ξ₀ + Δξ] in f32, as `scatter.wgsl` computes it: the closed form for Δξ ≥ 0.05, 3-point
+/// Gauss–Legendre below (error below 10⁻⁸ relative for Nishita's lobe there). Henyey–Greenstein gives Δξ.
+fn slab_phase_integral(phase: &Phase, xi0: f32, width: f32) -> f32 {
+    match *phase {
+        Phase::Nishita { k } => {
+            if width >= PHASE_CLOSED_FORM_WIDTH {
+                k * (width + 9.0 * (cos16_antiderivative(xi0 + width) - cos16_antiderivative(xi0)))
+            } else {
+                const NODES: [f32; 3] = [-0.774_596_7, 0.0, 0.774_596_7];
+                const WEIGHTS: [f32; 3] = [0.555_555_6, 0.888_888_9, 0.555_555_6];
+                let (mid, half) = (xi0 + 0.5 * width, 0.5 * width);
+                let sum: f32 =
+                    NODES.iter().zip(WEIGHTS).map(|(x, w)| w * (1.0 + 9.0 * (mid + half * x).cos().powi(16))).sum();
+                k * half * sum
+            }
+        }
+        Phase::Isotropic => width / (4.0 * std::f32::consts::PI),
+        Phase::HenyeyGreenstein { .. } => width,
+    }
+}
+
+/// ∫₀^ξ cos¹⁶ in f32 by the reduction formula I_n = cⁿ⁻¹s/n + (n − 1)/n I_{n−2}.
+fn cos16_antiderivative(xi: f32) -> f32 {
+    let (s, c) = xi.sin_cos();
+    let mut integral = xi;
+    let mut c_pow = c;
+    let mut n = 2.0f32;
+    while n <= 16.0 {
+        integral = c_pow * s / n + (n - 1.0) / n * integral;
+        c_pow *= c * c;
+        n += 2.0;
+    }
+    integral
 }
 
 /// The fragment shader's output for `fragment`, without visibility: I(θ,Φ)·ξ per channel (steps 2 and 4 of the

@@ -277,6 +277,9 @@ impl PlaneMesh {
             inverse_square_per_fragment: settings.inverse_square_per_fragment
                 && settings.weights != WeightMode::Fragment,
             min_ray_distance: settings.slab.min_ray_distance,
+            phase: (settings.weights == WeightMode::Slab && settings.inverse_square_per_fragment)
+                .then_some(lit.phase)
+                .filter(|p| !matches!(p, shafts_model::Phase::HenyeyGreenstein { .. })),
         });
 
         let view = View::new(camera);
@@ -517,7 +520,9 @@ impl PlaneMesh {
             }
             if let Some((camera, light, stage)) = &divide {
                 for v in out.iter_mut() {
-                    v.weight /= geometry_factor(camera, light, stage, Vec3::from(v.position), slab);
+                    // G is 0 where the weight is (a phase of K = 0): the fragment's own G is then 0 too.
+                    let ratio = v.weight / geometry_factor(camera, light, stage, Vec3::from(v.position), slab);
+                    v.weight = if ratio.is_finite() { ratio } else { 0.0 };
                 }
             }
         }
