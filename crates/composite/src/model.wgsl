@@ -183,3 +183,63 @@ fn direction_from_light(point: vec3<f32>) -> vec3<f32> {
     }
     return vec3<f32>(-light.to_local_z.x, -light.to_local_z.y, -light.to_local_z.z);
 }
+
+// Inside the forward cone of half-angle c about `axis`: |d × axis|² ≤ sin²c |d|² in front of the light. The
+// cross-product form keeps f32 precision for narrow cones, where 1 − cos²c would cancel.
+fn in_forward_cone(p: vec3<f32>, axis: vec3<f32>, sin2: f32) -> bool {
+    let d = p - light.position.xyz;
+    let across = cross(d, axis);
+    return dot(d, axis) > 0.0 && dot(across, across) <= sin2 * dot(d, d);
+}
+
+// The part of [t0, t1] along the ray where it is inside the spot's cone (one interval: the cone is convex), each
+// end moved out by pad_fraction of its length; an empty interval has x > y. shafts_planes::clip_to_cone in Rust. The quadratic (d·a)² − cos²c |d|² = 0 of the double cone is
+// written as sin²c |d|² − |d × a|² = 0, again so that narrow cones keep their precision.
+fn clip_to_cone(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, pad_fraction: f32) -> vec2<f32> {
+    let axis = -light.to_local_z.xyz;
+    let one_minus_cos = light.cone.y;
+    let sin2 = one_minus_cos * (2.0 - one_minus_cos);
+    let w = origin - light.position.xyz;
+    let wx = cross(w, axis);
+    let dx = cross(dir, axis);
+    let a = sin2 * dot(dir, dir) - dot(dx, dx);
+    let b = 2.0 * (sin2 * dot(w, dir) - dot(wx, dx));
+    let c = sin2 * dot(w, w) - dot(wx, wx);
+    var points = array<f32, 4>(t0, t1, t1, t1);
+    var n = 2;
+    let disc = b * b - 4.0 * a * c;
+    if abs(a) > 1e-12 && disc >= 0.0 {
+        let q = -0.5 * (b + select(-1.0, 1.0, b >= 0.0) * sqrt(disc));
+        let r0 = q / a;
+        let r1 = select(r0, c / q, q != 0.0);
+        let lo = min(r0, r1);
+        let hi = max(r0, r1);
+        if lo > t0 && lo < t1 { points[n] = lo; n += 1; }
+        if hi > t0 && hi < t1 { points[n] = hi; n += 1; }
+    } else if abs(a) <= 1e-12 && b != 0.0 {
+        let r = -c / b;
+        if r > t0 && r < t1 { points[n] = r; n += 1; }
+    }
+    // Sort the (at most four) points.
+    for (var i = 0; i < 4; i++) {
+        for (var j = i + 1; j < 4; j++) {
+            if points[j] < points[i] {
+                let tmp = points[i];
+                points[i] = points[j];
+                points[j] = tmp;
+            }
+        }
+    }
+    var start = t1;
+    var end = t0;
+    for (var i = 0; i < 3; i++) {
+        let lo = points[i];
+        let hi = points[i + 1];
+        if hi > lo && in_forward_cone(origin + dir * (0.5 * (lo + hi)), axis, sin2) {
+            start = min(start, lo);
+            end = max(end, hi);
+        }
+    }
+    let pad = pad_fraction * (end - start);
+    return vec2<f32>(max(t0, start - pad), min(t1, end + pad));
+}

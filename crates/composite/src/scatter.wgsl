@@ -22,30 +22,58 @@ struct PlaneOut {
     @location(2) @interpolate(flat) slab: vec2<f32>,
 }
 
-// G for this fragment's stretch of view ray: the 1/r² and slab length that vary fastest near the light.
-// The slab form's min ray distance is in light.to_local_y.w.
-fn geometry_factor(world: vec3<f32>, slab: vec2<f32>) -> f32 {
+// G for this fragment's stretch of view ray: the 1/r² and slab length that vary fastest near the light, and for
+// slab weights under a Nishita or isotropic phase the phase too (shafts_planes::geometry_factor). The slab form's
+// min ray distance is in light.to_local_y.w. Slab weights under a spot integrate G over the part of the stretch
+// inside the cone only, and sample I and H at that part's midpoint when the plane's point is outside the cone
+// (shafts_planes::fragment_sample): a ray crossing the beam near its apex between two planes keeps its light.
+struct FragmentSample {
+    point: vec3<f32>,
+    g: f32,
+}
+
+fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
+    var out = FragmentSample(world, 0.0);
     let v = world - frame.camera.xyz;
     let t = length(v);
     let z = dot(v, frame.forward.xyz);
     if !(z > 0.0) {
-        return 0.0;
+        return out;
     }
     let stretch = t / z;
-    let eps2 = light.extra.y;
     if GEOMETRY == 1u {
         let d = world - light.position.xyz;
-        return (slab.y - slab.x) * stretch / max(dot(d, d) + eps2, MIN_DISTANCE_SQUARED);
+        out.g = (slab.y - slab.x) * stretch / max(dot(d, d) + light.extra.y, MIN_DISTANCE_SQUARED);
+        return out;
     }
     let d = v / t;
+    var t0 = slab.x * stretch;
+    var t1 = slab.y * stretch;
+    if light.position.w == 0.0 {
+        let clipped = clip_to_cone(frame.camera.xyz, d, t0, t1, 0.0);
+        if !(clipped.y > clipped.x) {
+            return out;
+        }
+        t0 = clipped.x;
+        t1 = clipped.y;
+        let one_minus_cos = light.cone.y;
+        if !in_forward_cone(world, -light.to_local_z.xyz, one_minus_cos * (2.0 - one_minus_cos)) {
+            out.point = frame.camera.xyz + d * (0.5 * (t0 + t1));
+        }
+    }
+    out.g = slab_geometry(d, t0, t1);
+    return out;
+}
+
+// G of slab weights over [t0, t1] along the view ray with unit direction d.
+fn slab_geometry(d: vec3<f32>, t0: f32, t1: f32) -> f32 {
     let w = light.position.xyz - frame.camera.xyz;
     let b = dot(d, w);
     let c = cross(w, d);
-    let hp = max(sqrt(dot(c, c) + eps2), light.to_local_y.w);
-    let u0 = (slab.x * stretch - b) / hp;
-    let u1 = (slab.y * stretch - b) / hp;
+    let hp = max(sqrt(dot(c, c) + light.extra.y), light.to_local_y.w);
+    let u0 = (t0 - b) / hp;
+    let u1 = (t1 - b) / hp;
     let width = atan2(u1 - u0, 1.0 + u0 * u1);
-    // Slab weights under a Nishita or isotropic phase carry the phase here too (shafts_planes::geometry_factor).
     let kind = frame.medium.z;
     if kind == 2.0 {
         return width / hp;
@@ -104,11 +132,14 @@ fn vs_plane(in: PlaneIn) -> PlaneOut {
 
 @fragment
 fn fs_plane(in: PlaneOut) -> @location(0) vec4<f32> {
-    let intensity = intensity_towards(direction_from_light(in.world));
+    var point = in.world;
     var xi = in.weight;
     if !FRAGMENT_WEIGHTS && GEOMETRY != 0u {
-        xi *= geometry_factor(in.world, in.slab);
+        let sample = fragment_sample(in.world, in.slab);
+        point = sample.point;
+        xi *= sample.g;
     }
+    let intensity = intensity_towards(direction_from_light(point));
     if FRAGMENT_WEIGHTS {
         let v = in.world - frame.camera.xyz;
         let z = dot(v, frame.forward.xyz);
@@ -120,7 +151,7 @@ fn fs_plane(in: PlaneOut) -> @location(0) vec4<f32> {
     }
     var h = 1.0;
     if light.extra.z != 0.0 {
-        h = shadow_visibility_tap(in.world);
+        h = shadow_visibility_tap(point);
     }
     return vec4<f32>(intensity * (xi * h * light.emission.w * frame.camera.w), 1.0);
 }

@@ -289,6 +289,18 @@ impl Volume {
         Self { apex, cone, radius, apex_margin: APEX_MARGIN_REL * scale }
     }
 
+    /// The volume grown to hold every point within `distance` of it: a spot's cone with its apex moved back along
+    /// the axis by `distance / sin(angle)` (a cone holds the points within that distance of the cone of the same
+    /// angle whose apex is that far ahead), the ball by as much again. A slab's fragments under a spot sample the
+    /// beam anywhere along their ray through the slab, up to `distance` from their plane.
+    pub fn grown(&self, distance: f64) -> Self {
+        let Some(cone) = self.cone else {
+            return Self { radius: self.radius + distance, ..*self };
+        };
+        let back = distance / cone.angle.sin().max(1e-9);
+        Self { apex: self.apex - cone.axis * back, radius: self.radius + distance + back, ..*self }
+    }
+
     /// Whether the volume reaches everywhere (a point light with no bound): nothing can be culled.
     pub fn is_everywhere(&self, radius: f64) -> bool {
         self.cone.is_none() && radius.is_infinite()

@@ -13,7 +13,9 @@
 //! 2. `towards = normalize(position − light.position)` (the light's axis when they coincide), and
 //!    I(θ,Φ) = [`Light::intensity_towards`]`(towards, map)`: emission × cone falloff × illumination map, all per
 //!    fragment, so cone edges and map detail stay sharp within a quad.
-//! 3. H = visibility of `position` from the light (shadow map), 0 or 1 here.
+//!    With slab weights restored per fragment under a spot light, I (and H) are taken at the
+//!    [`fragment_sample`] point instead, and G over the part of the slab inside the cone.
+//! 3. H = visibility of that point from the light (shadow map), 0 or 1 here.
 //! 4. ξ = the interpolated `weight` in [`WeightMode::Point`] and [`WeightMode::Slab`], times the fragment's own
 //!    [`geometry_factor`] when the mesh was made with
 //!    [`inverse_square_per_fragment`](crate::PlaneSettings::inverse_square_per_fragment); in
@@ -94,23 +96,26 @@ pub fn geometry_factor(camera: &Camera, light: &Light, stage: &FragmentStage, po
             let r2 = (position - light.position()).length_squared();
             (slab[1] - slab[0]) * stretch / (r2 + eps2).max(MIN_DISTANCE_SQUARED)
         }
-        WeightMode::Slab => {
-            let d = v / t;
-            let w = light.position() - camera.position;
-            let b = d.dot(w);
-            let h2 = w.cross(d).length_squared();
-            let hp = (h2 + eps2).sqrt().max(stage.min_ray_distance);
-            let (u0, u1) = ((slab[0] * stretch - b) / hp, (slab[1] * stretch - b) / hp);
-            let width = (u1 - u0).atan2(1.0 + u0 * u1);
-            match stage.phase {
-                None => width / hp,
-                Some(phase) => {
-                    let xi0 = std::f32::consts::FRAC_PI_4 + 0.5 * u0.atan();
-                    2.0 * slab_phase_integral(&phase, xi0, 0.5 * width) / hp
-                }
-            }
-        }
+        WeightMode::Slab => slab_geometry(camera, light, stage, v / t, [slab[0] * stretch, slab[1] * stretch]),
         WeightMode::Fragment => 1.0,
+    }
+}
+
+/// G of slab weights for the stretch `[t0, t1]` of the view ray with unit direction `d` ([`geometry_factor`]).
+fn slab_geometry(camera: &Camera, light: &Light, stage: &FragmentStage, d: Vec3, [t0, t1]: [f32; 2]) -> f32 {
+    let eps2 = light.radius() * light.radius();
+    let w = light.position() - camera.position;
+    let b = d.dot(w);
+    let h2 = w.cross(d).length_squared();
+    let hp = (h2 + eps2).sqrt().max(stage.min_ray_distance);
+    let (u0, u1) = ((t0 - b) / hp, (t1 - b) / hp);
+    let width = (u1 - u0).atan2(1.0 + u0 * u1);
+    match stage.phase {
+        None => width / hp,
+        Some(phase) => {
+            let xi0 = std::f32::consts::FRAC_PI_4 + 0.5 * u0.atan();
+            2.0 * slab_phase_integral(&phase, xi0, 0.5 * width) / hp
+        }
     }
 }
 
@@ -152,18 +157,112 @@ fn cos16_antiderivative(xi: f32) -> f32 {
     integral
 }
 
+/// The part of `[t0, t1]` of the ray `origin + t·dir` (`dir` a unit vector) inside a spot light's cone, as
+/// `clip_to_cone` in `shafts-composite`'s `model.wgsl` computes it in f32, each end moved out by `pad` × its
+/// length; `None` where the ray misses the cone in that stretch, and `[t0, t1]` for a point light.
+///
+/// The double cone's quadratic (d·a)² − cos²c |d|² = 0 is written sin²c |d|² − |d × a|² = 0, which keeps f32
+/// precision for narrow cones (1 − cos²c cancels below a degree), and of its roots only the stretches whose
+/// midpoint is inside the forward cone count (the cone is convex, so they form one interval).
+pub fn clip_to_cone(light: &Light, origin: Vec3, dir: Vec3, t0: f32, t1: f32, pad: f32) -> Option<[f32; 2]> {
+    let Light::Spot(spot) = light else {
+        return (t1 > t0).then_some([t0, t1]);
+    };
+    let (axis, sin2) = cone_axis_and_sin2(light, spot);
+    let w = origin - light.position();
+    let (wx, dx) = (w.cross(axis), dir.cross(axis));
+    let a = sin2 * dir.length_squared() - dx.length_squared();
+    let b = 2.0 * (sin2 * w.dot(dir) - wx.dot(dx));
+    let c = sin2 * w.length_squared() - wx.length_squared();
+    let mut points = [t0, t1, t1, t1];
+    let mut n = 2;
+    let disc = b * b - 4.0 * a * c;
+    let mut push = |r: f32| {
+        if r > t0 && r < t1 {
+            points[n] = r;
+            n += 1;
+        }
+    };
+    if a.abs() > 1e-12 && disc >= 0.0 {
+        let q = -0.5 * (b + if b >= 0.0 { 1.0 } else { -1.0 } * disc.sqrt());
+        let r0 = q / a;
+        let r1 = if q != 0.0 { c / q } else { r0 };
+        push(r0.min(r1));
+        push(r0.max(r1));
+    } else if a.abs() <= 1e-12 && b != 0.0 {
+        push(-c / b);
+    }
+    points.sort_by(f32::total_cmp);
+    let (mut start, mut end) = (t1, t0);
+    for pair in points.windows(2) {
+        let (lo, hi) = (pair[0], pair[1]);
+        if hi > lo && cone_contains(light, origin + dir * (0.5 * (lo + hi))) {
+            start = start.min(lo);
+            end = end.max(hi);
+        }
+    }
+    let margin = pad * (end - start);
+    let (start, end) = (t0.max(start - margin), t1.min(end + margin));
+    (end > start).then_some([start, end])
+}
+
+/// Where a fragment samples I(θ,Φ) and H, and the geometry factor it restores: with slab weights restored per
+/// fragment ([`FragmentStage::inverse_square_per_fragment`]) under a spot light, the fragment's stretch of ray
+/// through its slab is first clipped to the cone ([`clip_to_cone`]): G is integrated over the clipped stretch
+/// only, and when the plane's point is outside the cone, I and H are sampled at the clipped stretch's midpoint.
+/// Near the cone's apex a ray can cross the beam between two planes; this is what keeps that light. Otherwise the
+/// plane's point and [`geometry_factor`].
+pub fn fragment_sample(camera: &Camera, light: &Light, stage: &FragmentStage, fragment: &Fragment) -> (Vec3, f32) {
+    let position = fragment.position;
+    if !stage.inverse_square_per_fragment {
+        return (position, 1.0);
+    }
+    if stage.weights != WeightMode::Slab || !matches!(light, Light::Spot(_)) {
+        return (position, geometry_factor(camera, light, stage, position, fragment.slab));
+    }
+    let v = position - camera.position;
+    let (t, z) = (v.length(), v.dot(camera.forward()));
+    if !(z > 0.0) {
+        return (position, 0.0);
+    }
+    let stretch = t / z;
+    let d = v / t;
+    let slab = fragment.slab;
+    let Some([c0, c1]) = clip_to_cone(light, camera.position, d, slab[0] * stretch, slab[1] * stretch, 0.0) else {
+        return (position, 0.0);
+    };
+    let sample = if cone_contains(light, position) { position } else { camera.position + d * (0.5 * (c0 + c1)) };
+    (sample, slab_geometry(camera, light, stage, d, [c0, c1]))
+}
+
+/// Whether `p` is inside `light`'s cone, in the form `clip_to_cone` uses (every point for a point light).
+fn cone_contains(light: &Light, p: Vec3) -> bool {
+    let Light::Spot(spot) = light else {
+        return true;
+    };
+    let (axis, sin2) = cone_axis_and_sin2(light, spot);
+    let d = p - light.position();
+    d.dot(axis) > 0.0 && d.cross(axis).length_squared() <= sin2 * d.length_squared()
+}
+
+/// A spot's axis and sin² of its outer half-angle, from 1 − cos as the light's uniform block stores it.
+fn cone_axis_and_sin2(light: &Light, spot: &shafts_model::SpotLight) -> (Vec3, f32) {
+    let one_minus_cos = 2.0 * (0.5 * spot.outer_angle).sin().powi(2);
+    (light.orientation() * Vec3::NEG_Z, one_minus_cos * (2.0 - one_minus_cos))
+}
+
 /// The fragment shader's output for `fragment`, without visibility: I(θ,Φ)·ξ per channel (steps 2 and 4 of the
-/// [module docs](self)). This is the function a WGSL port must match.
+/// [module docs](self)), I(θ,Φ) taken at the [`fragment_sample`] point. This is the function a WGSL port must
+/// match.
 pub fn shade_fragment(lit: &LitMedium<'_>, camera: &Camera, stage: &FragmentStage, fragment: &Fragment) -> Vec3 {
     let light = lit.light;
-    let to_point = fragment.position - light.position();
+    let (sample, g) = fragment_sample(camera, light, stage, fragment);
+    let to_point = sample - light.position();
     let r = to_point.length();
     let towards = if r > 0.0 { to_point / r } else { light.orientation() * Vec3::NEG_Z };
     let intensity = light.intensity_towards(towards, lit.map);
     let xi = match stage.weights {
-        WeightMode::Point | WeightMode::Slab if stage.inverse_square_per_fragment => {
-            fragment.weight * geometry_factor(camera, light, stage, fragment.position, fragment.slab)
-        }
+        WeightMode::Point | WeightMode::Slab if stage.inverse_square_per_fragment => fragment.weight * g,
         WeightMode::Point | WeightMode::Slab => fragment.weight,
         WeightMode::Fragment => {
             let v = fragment.position - camera.position;
@@ -238,7 +337,8 @@ impl PlaneMesh {
             let Some(fragment) = self.fragment(k, ndc) else {
                 continue;
             };
-            if !visibility.is_lit(fragment.position.as_dvec3()) {
+            let (sample, _) = fragment_sample(camera, lit.light, &stage, &fragment);
+            if !visibility.is_lit(sample.as_dvec3()) {
                 continue;
             }
             sum += shade_fragment(lit, camera, &stage, &fragment);

@@ -91,14 +91,17 @@
 //! | point, the light halfway between planes | 91% | 58% | 25% | 4.0% | 0.10% |
 //! | ξ per fragment, a plane through the light | 738% | 82% | 12% | 6.3% | 0.26% |
 //! | slab | 47% | 7.5% | 2.0% | 0.49% | 0.06% |
-//! | slab, inverse square per fragment | 1.8% | 0.38% | 0.18% | 0.04% | 0.02% |
-//! | [`PlaneSettings::accurate`] (the above and a vertex at the light) | 0.73% | 0.38% | 0.18% | 0.04% | 0.02% |
+//! | slab, inverse square (and phase) per fragment | 0.04% | 0.01% | < 0.01% | < 0.01% | < 0.01% |
+//! | [`PlaneSettings::accurate`] (the above and a vertex at the light) | 0.01% | 0.01% | < 0.01% | < 0.01% | < 0.01% |
 //! | point, [`Spacing::NearLight`] with a 5 cm core | 82% | 4.6% | 2.5% | 0.66% | 0.23% |
 //!
 //! Point sampling errs within the Poisson bound of `shafts_model::poisson` (coth(πh/Δt) − 1 for an isotropic
 //! phase; the forward lobe of Nishita's lessens it), and the error changes sign as the planes move past the light. Slab weights remove that error; what remains is Gouraud interpolation of a 1/h
-//! peak across quads, which restoring the inverse square per fragment removes in turn (with 32×32 quads the
-//! accurate setting errs by 0.8–1%, with 128×128 by 0.3% at h = 1 mm and 0.1% from 5 mm).
+//! peak, and of the phase angle that turns by half a turn as the ray passes the light, across quads much wider
+//! than h. Restoring the inverse square per fragment, with the phase integrated in closed form over the
+//! fragment's own stretch of ray ([`geometry_factor`]), removes both and leaves only the attenuation to be
+//! interpolated: with 32×32 quads the accurate setting errs by at most 0.02% (0.11% at h = 1 mm without the
+//! vertex at the light); before the phase moved into the fragment it erred by 0.8–1% there.
 //!
 //! **Far from the light.** The notes' benchmark scene (a 30° spot with a 6 m range, the apex out of view,
 //! σ = 0.5), 36 pixels across the beam, mean (worst) relative error: with the paper's 40 planes of 30×30, 0.096%
@@ -138,7 +141,7 @@ pub mod slab;
 
 pub use camera::Camera;
 pub use cull::{cutoff_radius, influence_radius};
-pub use eval::{Fragment, FragmentStage, geometry_factor, shade_fragment};
+pub use eval::{Fragment, FragmentStage, clip_to_cone, fragment_sample, geometry_factor, shade_fragment};
 pub use mesh::{PlaneInfo, PlaneMesh, PlaneStats, PlaneVertex, VertexAttribute, generate};
 pub use settings::{DepthRange, MAX_GRID, MAX_PLANES, PlaneSettings, SlabSettings, Spacing, WeightMode};
 pub use slab::slab_weight;

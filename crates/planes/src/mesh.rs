@@ -432,9 +432,18 @@ impl PlaneMesh {
         for (k, &[lo, mid, hi]) in lattice.iter().enumerate() {
             if settings.cull {
                 let pad = if settings.weights == WeightMode::Slab { (mid - lo).max(hi - mid) * stretch } else { 0.0 };
-                let radius = volume.radius + pad;
+                // Fragments of slab weights restored per fragment sample the cone anywhere in their slab
+                // (`fragment_sample`), so their plane's footprint is that of the grown cone.
+                let grown;
+                let plane_volume = if settings.weights == WeightMode::Slab && settings.inverse_square_per_fragment {
+                    grown = volume.grown(pad);
+                    &grown
+                } else {
+                    volume
+                };
+                let radius = plane_volume.radius + pad;
                 let grid = (scratch.xs64.as_slice(), scratch.ys64.as_slice());
-                if !volume.footprint(view, mid, radius, grid, &mut scratch.spans, &mut scratch.footprint) {
+                if !plane_volume.footprint(view, mid, radius, grid, &mut scratch.spans, &mut scratch.footprint) {
                     continue;
                 }
             } else {

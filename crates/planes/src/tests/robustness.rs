@@ -55,8 +55,11 @@ fn no_nan_or_inf_with_the_light_on_a_plane_and_on_a_vertex() {
                     }
                     let probes = [Vec2::ZERO, Vec2::new(1e-7, 0.0), Vec2::new(0.01, -0.02), Vec2::new(0.5, 0.5)];
                     assert_finite(&mesh, &lit, &probes);
-                    // Along the ray through a point light every plane is lit (behind the spot's apex, only its own).
-                    if matches!(light, Light::Point(_)) || planes < 40 {
+                    // Along the ray through a point light every plane is lit (behind the spot's apex, only its own,
+                    // where the fragment samples the plane's point: this ray is 45° off the spot's axis, outside its
+                    // 34° cone but for the apex, and slab weights restored per fragment clip it to nothing).
+                    let clipped = matches!(light, Light::Spot(_)) && weights == WeightMode::Slab && isq;
+                    if matches!(light, Light::Point(_)) || (planes < 40 && !clipped) {
                         assert!(mesh.radiance_unshadowed(&lit, Vec2::ZERO).x > 0.0, "{weights:?} {planes}");
                     }
                 }
