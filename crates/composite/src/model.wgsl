@@ -196,49 +196,51 @@ fn in_forward_cone(p: vec3<f32>, axis: vec3<f32>, sin2: f32) -> bool {
 // end moved out by pad_fraction of its length; an empty interval has x > y. shafts_planes::clip_to_cone in Rust. The quadratic (d·a)² − cos²c |d|² = 0 of the double cone is
 // written as sin²c |d|² − |d × a|² = 0, again so that narrow cones keep their precision.
 fn clip_to_cone(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, pad_fraction: f32) -> vec2<f32> {
+    return clip_to_cone_of(light.cone.y, origin, dir, t0, t1, pad_fraction);
+}
+
+// clip_to_cone for the light's cone of half-angle c, given 1 − cos c (light.cone.y: outer; .x: inner).
+fn clip_to_cone_of(one_minus_cos: f32, origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, pad_fraction: f32)
+    -> vec2<f32> {
     let axis = -light.to_local_z.xyz;
-    let one_minus_cos = light.cone.y;
     let sin2 = one_minus_cos * (2.0 - one_minus_cos);
+    // Both ends inside: so is the whole stretch (the forward cone is convex).
+    if in_forward_cone(origin + dir * t0, axis, sin2) && in_forward_cone(origin + dir * t1, axis, sin2) {
+        return vec2<f32>(t0, t1);
+    }
     let w = origin - light.position.xyz;
     let wx = cross(w, axis);
     let dx = cross(dir, axis);
     let a = sin2 * dot(dir, dir) - dot(dx, dx);
     let b = 2.0 * (sin2 * dot(w, dir) - dot(wx, dx));
     let c = sin2 * dot(w, w) - dot(wx, wx);
-    var points = array<f32, 4>(t0, t1, t1, t1);
-    var n = 2;
+    // The roots, clamped to [t0, t1], split it into three stretches (some empty) that are each wholly in or out.
+    var p1 = t1;
+    var p2 = t1;
     let disc = b * b - 4.0 * a * c;
     if abs(a) > 1e-12 && disc >= 0.0 {
         let q = -0.5 * (b + select(-1.0, 1.0, b >= 0.0) * sqrt(disc));
         let r0 = q / a;
         let r1 = select(r0, c / q, q != 0.0);
-        let lo = min(r0, r1);
-        let hi = max(r0, r1);
-        if lo > t0 && lo < t1 { points[n] = lo; n += 1; }
-        if hi > t0 && hi < t1 { points[n] = hi; n += 1; }
+        p1 = clamp(min(r0, r1), t0, t1);
+        p2 = clamp(max(r0, r1), t0, t1);
     } else if abs(a) <= 1e-12 && b != 0.0 {
-        let r = -c / b;
-        if r > t0 && r < t1 { points[n] = r; n += 1; }
-    }
-    // Sort the (at most four) points.
-    for (var i = 0; i < 4; i++) {
-        for (var j = i + 1; j < 4; j++) {
-            if points[j] < points[i] {
-                let tmp = points[i];
-                points[i] = points[j];
-                points[j] = tmp;
-            }
-        }
+        p1 = clamp(-c / b, t0, t1);
+        p2 = p1;
     }
     var start = t1;
     var end = t0;
-    for (var i = 0; i < 3; i++) {
-        let lo = points[i];
-        let hi = points[i + 1];
-        if hi > lo && in_forward_cone(origin + dir * (0.5 * (lo + hi)), axis, sin2) {
-            start = min(start, lo);
-            end = max(end, hi);
-        }
+    if p1 > t0 && in_forward_cone(origin + dir * (0.5 * (t0 + p1)), axis, sin2) {
+        start = t0;
+        end = p1;
+    }
+    if p2 > p1 && in_forward_cone(origin + dir * (0.5 * (p1 + p2)), axis, sin2) {
+        start = min(start, p1);
+        end = p2;
+    }
+    if t1 > p2 && in_forward_cone(origin + dir * (0.5 * (p2 + t1)), axis, sin2) {
+        start = min(start, p2);
+        end = t1;
     }
     let pad = pad_fraction * (end - start);
     return vec2<f32>(max(t0, start - pad), min(t1, end + pad));

@@ -22,18 +22,23 @@ struct PlaneOut {
     @location(2) @interpolate(flat) slab: vec2<f32>,
 }
 
-// G for this fragment's stretch of view ray: the 1/r² and slab length that vary fastest near the light, and for
-// slab weights under a Nishita or isotropic phase the phase too (shafts_planes::geometry_factor). The slab form's
-// min ray distance is in light.to_local_y.w. Slab weights under a spot integrate G over the part of the stretch
-// inside the cone only, and sample I and H at that part's midpoint when the plane's point is outside the cone
-// (shafts_planes::fragment_sample): a ray crossing the beam near its apex between two planes keeps its light.
+// What a fragment multiplies its interpolated weight by (shafts_planes::fragment_sample): G for its stretch of
+// view ray, the 1/r² and slab length that vary fastest near the light (and for slab weights under a Nishita or
+// isotropic phase the phase too; the slab form's min ray distance is in light.to_local_y.w), and I(θ,Φ). Slab
+// weights under a spot whose stretch is not wholly inside the inner cone clip it to the outer cone and integrate
+// I·ξ over the part inside, in place of the interpolated weight: 3-point Gauss–Legendre in the angle seen from the light, on either
+// side of the inner cone's crossings, H at the part's midpoint. The cone's edge stays where it is along each ray,
+// and a ray crossing the beam near its apex between two planes keeps its light.
 struct FragmentSample {
     point: vec3<f32>,
     g: f32,
+    intensity: vec3<f32>,
+    // Whether `intensity` is already the whole of I·ξ over the stretch, the interpolated weight unused.
+    replaces_weight: bool,
 }
 
 fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
-    var out = FragmentSample(world, 0.0);
+    var out = FragmentSample(world, 0.0, vec3<f32>(0.0), false);
     let v = world - frame.camera.xyz;
     let t = length(v);
     let z = dot(v, frame.forward.xyz);
@@ -44,33 +49,75 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
     if GEOMETRY == 1u {
         let d = world - light.position.xyz;
         out.g = (slab.y - slab.x) * stretch / max(dot(d, d) + light.extra.y, MIN_DISTANCE_SQUARED);
+        out.intensity = intensity_towards(direction_from_light(world));
         return out;
     }
     let d = v / t;
-    var t0 = slab.x * stretch;
-    var t1 = slab.y * stretch;
-    if light.position.w == 0.0 {
-        let clipped = clip_to_cone(frame.camera.xyz, d, t0, t1, 0.0);
-        if !(clipped.y > clipped.x) {
-            return out;
+    let origin = frame.camera.xyz;
+    let t0 = slab.x * stretch;
+    let t1 = slab.y * stretch;
+    // Wholly inside the inner cone, where I(θ,Φ) has no falloff, the plane's point stands for the stretch.
+    let one_minus_cos = light.cone.x;
+    let sin2 = one_minus_cos * (2.0 - one_minus_cos);
+    let axis = -light.to_local_z.xyz;
+    let in_inner = one_minus_cos > 0.0 && in_forward_cone(origin + d * t0, axis, sin2)
+        && in_forward_cone(origin + d * t1, axis, sin2);
+    if light.position.w != 0.0 || in_inner {
+        out.g = slab_geometry(d, t0, t1);
+        out.intensity = intensity_towards(direction_from_light(world));
+        return out;
+    }
+    let clipped = clip_to_cone(origin, d, t0, t1, 0.0);
+    if !(clipped.y > clipped.x) {
+        return out;
+    }
+    let g = ray_light_geometry(d);
+    // The falloff between the inner and outer cones has kinks at both: integrate on either side of each.
+    var cuts = vec4<f32>(clipped.x, clipped.y, clipped.y, clipped.y);
+    let inner = clip_to_cone_of(light.cone.x, origin, d, clipped.x, clipped.y, 0.0);
+    if inner.y > inner.x {
+        cuts = vec4<f32>(clipped.x, inner.x, inner.y, clipped.y);
+    }
+    var sum = vec3<f32>(0.0);
+    for (var piece = 0; piece < 3; piece++) {
+        let lo = cuts[piece];
+        let hi = cuts[piece + 1];
+        if !(hi > lo) {
+            continue;
         }
-        t0 = clipped.x;
-        t1 = clipped.y;
-        let one_minus_cos = light.cone.y;
-        if !in_forward_cone(world, -light.to_local_z.xyz, one_minus_cos * (2.0 - one_minus_cos)) {
-            out.point = frame.camera.xyz + d * (0.5 * (t0 + t1));
+        let a0 = atan((lo - g.x) / g.y);
+        let a1 = atan((hi - g.x) / g.y);
+        let mid = 0.5 * (a0 + a1);
+        let half = 0.5 * (a1 - a0);
+        for (var i = 0; i < 3; i++) {
+            let x = select(select(0.7745967, 0.0, i == 1), -0.7745967, i == 0);
+            let w = select(0.5555556, 0.8888889, i == 1);
+            let tan_a = tan(mid + half * x);
+            let p = origin + d * (g.x + g.y * tan_a);
+            // dt = h' sec²a da.
+            let dt = half * w * g.y * (1.0 + tan_a * tan_a);
+            sum += intensity_towards(direction_from_light(p)) * (sample_weight_density(p) * dt);
         }
     }
-    out.g = slab_geometry(d, t0, t1);
+    out.point = origin + d * (0.5 * (clipped.x + clipped.y));
+    out.g = 1.0;
+    out.intensity = sum;
+    out.replaces_weight = true;
     return out;
+}
+
+// b and h' of the view ray with unit direction d.
+fn ray_light_geometry(d: vec3<f32>) -> vec2<f32> {
+    let w = light.position.xyz - frame.camera.xyz;
+    let c = cross(w, d);
+    return vec2<f32>(dot(d, w), max(sqrt(dot(c, c) + light.extra.y), light.to_local_y.w));
 }
 
 // G of slab weights over [t0, t1] along the view ray with unit direction d.
 fn slab_geometry(d: vec3<f32>, t0: f32, t1: f32) -> f32 {
-    let w = light.position.xyz - frame.camera.xyz;
-    let b = dot(d, w);
-    let c = cross(w, d);
-    let hp = max(sqrt(dot(c, c) + light.extra.y), light.to_local_y.w);
+    let g = ray_light_geometry(d);
+    let b = g.x;
+    let hp = g.y;
     let u0 = (t0 - b) / hp;
     let u1 = (t1 - b) / hp;
     let width = atan2(u1 - u0, 1.0 + u0 * u1);
@@ -134,12 +181,15 @@ fn vs_plane(in: PlaneIn) -> PlaneOut {
 fn fs_plane(in: PlaneOut) -> @location(0) vec4<f32> {
     var point = in.world;
     var xi = in.weight;
+    var intensity: vec3<f32>;
     if !FRAGMENT_WEIGHTS && GEOMETRY != 0u {
         let sample = fragment_sample(in.world, in.slab);
         point = sample.point;
-        xi *= sample.g;
+        xi = select(xi * sample.g, 1.0, sample.replaces_weight);
+        intensity = sample.intensity;
+    } else {
+        intensity = intensity_towards(direction_from_light(in.world));
     }
-    let intensity = intensity_towards(direction_from_light(point));
     if FRAGMENT_WEIGHTS {
         let v = in.world - frame.camera.xyz;
         let z = dot(v, frame.forward.xyz);

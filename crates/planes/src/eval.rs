@@ -13,8 +13,9 @@
 //! 2. `towards = normalize(position − light.position)` (the light's axis when they coincide), and
 //!    I(θ,Φ) = [`Light::intensity_towards`]`(towards, map)`: emission × cone falloff × illumination map, all per
 //!    fragment, so cone edges and map detail stay sharp within a quad.
-//!    With slab weights restored per fragment under a spot light, I (and H) are taken at the
-//!    [`fragment_sample`] point instead, and G over the part of the slab inside the cone.
+//!    With slab weights restored per fragment under a spot light, a fragment whose stretch of ray crosses the
+//!    cone's edge takes I as its mean over the part inside the cone, H at that part's midpoint, and G over that
+//!    part ([`fragment_sample`]).
 //! 3. H = visibility of that point from the light (shadow map), 0 or 1 here.
 //! 4. ξ = the interpolated `weight` in [`WeightMode::Point`] and [`WeightMode::Slab`], times the fragment's own
 //!    [`geometry_factor`] when the mesh was made with
@@ -103,11 +104,7 @@ pub fn geometry_factor(camera: &Camera, light: &Light, stage: &FragmentStage, po
 
 /// G of slab weights for the stretch `[t0, t1]` of the view ray with unit direction `d` ([`geometry_factor`]).
 fn slab_geometry(camera: &Camera, light: &Light, stage: &FragmentStage, d: Vec3, [t0, t1]: [f32; 2]) -> f32 {
-    let eps2 = light.radius() * light.radius();
-    let w = light.position() - camera.position;
-    let b = d.dot(w);
-    let h2 = w.cross(d).length_squared();
-    let hp = (h2 + eps2).sqrt().max(stage.min_ray_distance);
+    let (b, hp) = ray_light_geometry(camera, light, stage, d);
     let (u0, u1) = ((t0 - b) / hp, (t1 - b) / hp);
     let width = (u1 - u0).atan2(1.0 + u0 * u1);
     match stage.phase {
@@ -165,74 +162,177 @@ fn cos16_antiderivative(xi: f32) -> f32 {
 /// precision for narrow cones (1 − cos²c cancels below a degree), and of its roots only the stretches whose
 /// midpoint is inside the forward cone count (the cone is convex, so they form one interval).
 pub fn clip_to_cone(light: &Light, origin: Vec3, dir: Vec3, t0: f32, t1: f32, pad: f32) -> Option<[f32; 2]> {
+    if !(t1 > t0) {
+        return None;
+    }
     let Light::Spot(spot) = light else {
-        return (t1 > t0).then_some([t0, t1]);
+        return Some([t0, t1]);
     };
-    let (axis, sin2) = cone_axis_and_sin2(light, spot);
+    clip_to_spot_cone(light, spot.outer_angle, origin, dir, t0, t1, pad)
+}
+
+/// [`clip_to_cone`] for the cone of half-angle `angle` about `light`'s axis (`t0 < t1`).
+fn clip_to_spot_cone(
+    light: &Light,
+    angle: f32,
+    origin: Vec3,
+    dir: Vec3,
+    t0: f32,
+    t1: f32,
+    pad: f32,
+) -> Option<[f32; 2]> {
+    let (axis, sin2) = axis_and_sin2(light, angle);
+    let apex = light.position();
+    let inside = |p: Vec3| {
+        let d = p - apex;
+        d.dot(axis) > 0.0 && d.cross(axis).length_squared() <= sin2 * d.length_squared()
+    };
+    // Both ends inside: so is the whole stretch (the forward cone is convex).
+    if inside(origin + dir * t0) && inside(origin + dir * t1) {
+        return Some([t0, t1]);
+    }
     let w = origin - light.position();
     let (wx, dx) = (w.cross(axis), dir.cross(axis));
     let a = sin2 * dir.length_squared() - dx.length_squared();
     let b = 2.0 * (sin2 * w.dot(dir) - wx.dot(dx));
     let c = sin2 * w.length_squared() - wx.length_squared();
-    let mut points = [t0, t1, t1, t1];
-    let mut n = 2;
+    // The roots, clamped to [t0, t1], split it into three stretches (some empty) that are each wholly in or out.
+    let (mut p1, mut p2) = (t1, t1);
     let disc = b * b - 4.0 * a * c;
-    let mut push = |r: f32| {
-        if r > t0 && r < t1 {
-            points[n] = r;
-            n += 1;
-        }
-    };
     if a.abs() > 1e-12 && disc >= 0.0 {
         let q = -0.5 * (b + if b >= 0.0 { 1.0 } else { -1.0 } * disc.sqrt());
         let r0 = q / a;
         let r1 = if q != 0.0 { c / q } else { r0 };
-        push(r0.min(r1));
-        push(r0.max(r1));
+        p1 = r0.min(r1).clamp(t0, t1);
+        p2 = r0.max(r1).clamp(t0, t1);
     } else if a.abs() <= 1e-12 && b != 0.0 {
-        push(-c / b);
+        p1 = (-c / b).clamp(t0, t1);
+        p2 = p1;
     }
-    points.sort_by(f32::total_cmp);
     let (mut start, mut end) = (t1, t0);
-    for pair in points.windows(2) {
-        let (lo, hi) = (pair[0], pair[1]);
-        if hi > lo && cone_contains(light, origin + dir * (0.5 * (lo + hi))) {
-            start = start.min(lo);
-            end = end.max(hi);
-        }
+    let lit_stretch = |lo: f32, hi: f32| hi > lo && inside(origin + dir * (0.5 * (lo + hi)));
+    if lit_stretch(t0, p1) {
+        (start, end) = (t0, p1);
+    }
+    if lit_stretch(p1, p2) {
+        (start, end) = (start.min(p1), p2);
+    }
+    if lit_stretch(p2, t1) {
+        (start, end) = (start.min(p2), t1);
     }
     let margin = pad * (end - start);
     let (start, end) = (t0.max(start - margin), t1.min(end + margin));
     (end > start).then_some([start, end])
 }
 
-/// Where a fragment samples I(θ,Φ) and H, and the geometry factor it restores: with slab weights restored per
-/// fragment ([`FragmentStage::inverse_square_per_fragment`]) under a spot light, the fragment's stretch of ray
-/// through its slab is first clipped to the cone ([`clip_to_cone`]): G is integrated over the clipped stretch
-/// only, and when the plane's point is outside the cone, I and H are sampled at the clipped stretch's midpoint.
-/// Near the cone's apex a ray can cross the beam between two planes; this is what keeps that light. Otherwise the
-/// plane's point and [`geometry_factor`].
-pub fn fragment_sample(camera: &Camera, light: &Light, stage: &FragmentStage, fragment: &Fragment) -> (Vec3, f32) {
+/// What a fragment multiplies its interpolated weight by: [`fragment_sample`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FragmentSample {
+    /// Where H (the shadow map) is looked up.
+    pub point: Vec3,
+    /// The geometry factor restored per fragment (1 when the weights are used as they are).
+    pub geometry: f32,
+    /// I(θ,Φ) per channel, candela, at the plane's point; or, with `replaces_weight`, the whole of ∫ I ξ dt
+    /// over the fragment's stretch of ray.
+    pub intensity: Vec3,
+    /// Whether `intensity` is the whole integral, the interpolated vertex weight unused.
+    pub replaces_weight: bool,
+}
+
+/// Where and how a fragment samples I(θ,Φ) and H, and the geometry factor it restores. In general: I and H at
+/// the plane's point, and [`geometry_factor`]. With slab weights restored per fragment
+/// ([`FragmentStage::inverse_square_per_fragment`]) under a spot light, a fragment whose stretch of ray through
+/// its slab is not wholly inside the inner cone (where the falloff is flat) clips that stretch to the outer cone
+/// ([`clip_to_cone`]) and integrates I·ξ
+/// over the part inside, in place of its interpolated weight: 3-point Gauss–Legendre in the angle seen from the
+/// light (where the 1/r² peak is flat), on either side of the inner cone's crossings (where the falloff has
+/// kinks), with H at the part's midpoint. The cone's edge, which point sampling in depth would put at the nearest
+/// plane, stays where it is along each ray; near the apex, where a ray can cross the whole beam between two
+/// planes, this is what keeps the light.
+pub fn fragment_sample(
+    lit: &LitMedium<'_>,
+    camera: &Camera,
+    stage: &FragmentStage,
+    fragment: &Fragment,
+) -> FragmentSample {
+    let light = lit.light;
     let position = fragment.position;
+    let at_plane = |geometry: f32| FragmentSample {
+        point: position,
+        geometry,
+        intensity: intensity_at(lit, position),
+        replaces_weight: false,
+    };
     if !stage.inverse_square_per_fragment {
-        return (position, 1.0);
+        return at_plane(1.0);
     }
-    if stage.weights != WeightMode::Slab || !matches!(light, Light::Spot(_)) {
-        return (position, geometry_factor(camera, light, stage, position, fragment.slab));
-    }
+    let (Light::Spot(spot), WeightMode::Slab) = (light, stage.weights) else {
+        return at_plane(geometry_factor(camera, light, stage, position, fragment.slab));
+    };
     let v = position - camera.position;
     let (t, z) = (v.length(), v.dot(camera.forward()));
     if !(z > 0.0) {
-        return (position, 0.0);
+        return at_plane(0.0);
     }
     let stretch = t / z;
     let d = v / t;
-    let slab = fragment.slab;
-    let Some([c0, c1]) = clip_to_cone(light, camera.position, d, slab[0] * stretch, slab[1] * stretch, 0.0) else {
-        return (position, 0.0);
+    let (t0, t1) = (fragment.slab[0] * stretch, fragment.slab[1] * stretch);
+    let origin = camera.position;
+    // Wholly inside the inner cone, where I(θ,Φ) has no falloff: the plane's point stands for the stretch.
+    let (axis, inner_sin2) = axis_and_sin2(light, spot.inner_angle);
+    let in_inner = |p: Vec3| {
+        let v = p - light.position();
+        v.dot(axis) > 0.0 && v.cross(axis).length_squared() <= inner_sin2 * v.length_squared()
     };
-    let sample = if cone_contains(light, position) { position } else { camera.position + d * (0.5 * (c0 + c1)) };
-    (sample, slab_geometry(camera, light, stage, d, [c0, c1]))
+    if spot.inner_angle > 0.0 && in_inner(origin + d * t0) && in_inner(origin + d * t1) {
+        return at_plane(slab_geometry(camera, light, stage, d, [t0, t1]));
+    }
+    let Some([c0, c1]) = clip_to_cone(light, origin, d, t0, t1, 0.0) else {
+        return FragmentSample { point: position, geometry: 0.0, intensity: Vec3::ZERO, replaces_weight: true };
+    };
+    let (b, hp) = ray_light_geometry(camera, light, stage, d);
+    // The falloff between the inner and outer cones has kinks at both: integrate on either side of each.
+    let cuts = match clip_to_spot_cone(light, spot.inner_angle, origin, d, c0, c1, 0.0) {
+        Some([i0, i1]) if spot.inner_angle > 0.0 => [c0, i0, i1, c1],
+        _ => [c0, c1, c1, c1],
+    };
+    let mut sum = Vec3::ZERO;
+    for piece in cuts.windows(2) {
+        let (lo, hi) = (piece[0], piece[1]);
+        if !(hi > lo) {
+            continue;
+        }
+        let (a0, a1) = (((lo - b) / hp).atan(), ((hi - b) / hp).atan());
+        let (mid, half) = (0.5 * (a0 + a1), 0.5 * (a1 - a0));
+        for (x, w) in GAUSS_LEGENDRE_3 {
+            let tan_a = (mid + half * x).tan();
+            let p = origin + d * (b + hp * tan_a);
+            // dt = h' sec²a da.
+            let dt = half * w * hp * (1.0 + tan_a * tan_a);
+            sum += intensity_at(lit, p) * sample_weight(origin, p, light, &lit.medium, &lit.phase, dt);
+        }
+    }
+    FragmentSample { point: origin + d * (0.5 * (c0 + c1)), geometry: 1.0, intensity: sum, replaces_weight: true }
+}
+
+/// 3-point Gauss–Legendre nodes and weights on [−1, 1].
+const GAUSS_LEGENDRE_3: [(f32, f32); 3] = [(-0.774_596_7, 0.555_555_6), (0.0, 0.888_888_9), (0.774_596_7, 0.555_555_6)];
+
+/// I(θ,Φ) towards `p` (the light's axis at the light itself).
+fn intensity_at(lit: &LitMedium<'_>, p: Vec3) -> Vec3 {
+    let light = lit.light;
+    let to_point = p - light.position();
+    let r = to_point.length();
+    let towards = if r > 0.0 { to_point / r } else { light.orientation() * Vec3::NEG_Z };
+    light.intensity_towards(towards, lit.map)
+}
+
+/// b and h' of the view ray with unit direction `d` ([`geometry_factor`]).
+fn ray_light_geometry(camera: &Camera, light: &Light, stage: &FragmentStage, d: Vec3) -> (f32, f32) {
+    let eps2 = light.radius() * light.radius();
+    let w = light.position() - camera.position;
+    let hp = (w.cross(d).length_squared() + eps2).sqrt().max(stage.min_ray_distance);
+    (d.dot(w), hp)
 }
 
 /// Whether `p` is inside `light`'s cone, in the form `clip_to_cone` uses (every point for a point light).
@@ -247,7 +347,12 @@ fn cone_contains(light: &Light, p: Vec3) -> bool {
 
 /// A spot's axis and sin² of its outer half-angle, from 1 − cos as the light's uniform block stores it.
 fn cone_axis_and_sin2(light: &Light, spot: &shafts_model::SpotLight) -> (Vec3, f32) {
-    let one_minus_cos = 2.0 * (0.5 * spot.outer_angle).sin().powi(2);
+    axis_and_sin2(light, spot.outer_angle)
+}
+
+/// The light's axis and sin² of the half-angle `angle`, from 1 − cos as the light's uniform block stores it.
+fn axis_and_sin2(light: &Light, angle: f32) -> (Vec3, f32) {
+    let one_minus_cos = 2.0 * (0.5 * angle).sin().powi(2);
     (light.orientation() * Vec3::NEG_Z, one_minus_cos * (2.0 - one_minus_cos))
 }
 
@@ -256,13 +361,11 @@ fn cone_axis_and_sin2(light: &Light, spot: &shafts_model::SpotLight) -> (Vec3, f
 /// match.
 pub fn shade_fragment(lit: &LitMedium<'_>, camera: &Camera, stage: &FragmentStage, fragment: &Fragment) -> Vec3 {
     let light = lit.light;
-    let (sample, g) = fragment_sample(camera, light, stage, fragment);
-    let to_point = sample - light.position();
-    let r = to_point.length();
-    let towards = if r > 0.0 { to_point / r } else { light.orientation() * Vec3::NEG_Z };
-    let intensity = light.intensity_towards(towards, lit.map);
+    let sample = fragment_sample(lit, camera, stage, fragment);
+    let intensity = sample.intensity;
     let xi = match stage.weights {
-        WeightMode::Point | WeightMode::Slab if stage.inverse_square_per_fragment => fragment.weight * g,
+        _ if sample.replaces_weight => 1.0,
+        WeightMode::Point | WeightMode::Slab if stage.inverse_square_per_fragment => fragment.weight * sample.geometry,
         WeightMode::Point | WeightMode::Slab => fragment.weight,
         WeightMode::Fragment => {
             let v = fragment.position - camera.position;
@@ -337,8 +440,8 @@ impl PlaneMesh {
             let Some(fragment) = self.fragment(k, ndc) else {
                 continue;
             };
-            let (sample, _) = fragment_sample(camera, lit.light, &stage, &fragment);
-            if !visibility.is_lit(sample.as_dvec3()) {
+            let sample = fragment_sample(lit, camera, &stage, &fragment);
+            if !visibility.is_lit(sample.point.as_dvec3()) {
                 continue;
             }
             sum += shade_fragment(lit, camera, &stage, &fragment);
