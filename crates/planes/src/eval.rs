@@ -182,11 +182,7 @@ fn clip_to_spot_cone(
     pad: f32,
 ) -> Option<[f32; 2]> {
     let (axis, sin2) = axis_and_sin2(light, angle);
-    let apex = light.position();
-    let inside = |p: Vec3| {
-        let d = p - apex;
-        d.dot(axis) > 0.0 && d.cross(axis).length_squared() <= sin2 * d.length_squared()
-    };
+    let inside = |p: Vec3| in_cone(light.position(), axis, sin2, p);
     // Both ends inside: so is the whole stretch (the forward cone is convex).
     if inside(origin + dir * t0) && inside(origin + dir * t1) {
         return Some([t0, t1]);
@@ -280,10 +276,7 @@ pub fn fragment_sample(
     let origin = camera.position;
     // Wholly inside the inner cone, where I(θ,Φ) has no falloff: the plane's point stands for the stretch.
     let (axis, inner_sin2) = axis_and_sin2(light, spot.inner_angle);
-    let in_inner = |p: Vec3| {
-        let v = p - light.position();
-        v.dot(axis) > 0.0 && v.cross(axis).length_squared() <= inner_sin2 * v.length_squared()
-    };
+    let in_inner = |p: Vec3| in_cone(light.position(), axis, inner_sin2, p);
     if spot.inner_angle > 0.0 && in_inner(origin + d * t0) && in_inner(origin + d * t1) {
         return at_plane(slab_geometry(camera, light, stage, d, [t0, t1]));
     }
@@ -335,19 +328,11 @@ fn ray_light_geometry(camera: &Camera, light: &Light, stage: &FragmentStage, d: 
     (d.dot(w), hp)
 }
 
-/// Whether `p` is inside `light`'s cone, in the form `clip_to_cone` uses (every point for a point light).
-fn cone_contains(light: &Light, p: Vec3) -> bool {
-    let Light::Spot(spot) = light else {
-        return true;
-    };
-    let (axis, sin2) = cone_axis_and_sin2(light, spot);
-    let d = p - light.position();
-    d.dot(axis) > 0.0 && d.cross(axis).length_squared() <= sin2 * d.length_squared()
-}
-
-/// A spot's axis and sin² of its outer half-angle, from 1 − cos as the light's uniform block stores it.
-fn cone_axis_and_sin2(light: &Light, spot: &shafts_model::SpotLight) -> (Vec3, f32) {
-    axis_and_sin2(light, spot.outer_angle)
+/// Whether `p` is inside the forward cone with apex `apex`, unit `axis` and sin² of its half-angle `sin2`, in the
+/// cross-product form `in_forward_cone` of `model.wgsl` uses: |v × axis|² ≤ sin² |v|² with v·axis > 0.
+fn in_cone(apex: Vec3, axis: Vec3, sin2: f32, p: Vec3) -> bool {
+    let v = p - apex;
+    v.dot(axis) > 0.0 && v.cross(axis).length_squared() <= sin2 * v.length_squared()
 }
 
 /// The light's axis and sin² of the half-angle `angle`, from 1 − cos as the light's uniform block stores it.
