@@ -26,9 +26,9 @@ struct PlaneOut {
 // view ray, the 1/r² and slab length that vary fastest near the light (and for slab weights under a Nishita or
 // isotropic phase the phase too; the slab form's min ray distance is in light.to_local_y.w), and I(θ,Φ). Slab
 // weights under a spot whose stretch is not wholly inside the inner cone clip it to the outer cone and integrate
-// I·ξ over the part inside, in place of the interpolated weight: 3-point Gauss–Legendre in the angle seen from the light, on either
-// side of the inner cone's crossings, H at the part's midpoint. The cone's edge stays where it is along each ray,
-// and a ray crossing the beam near its apex between two planes keeps its light.
+// I·ξ over the part inside, in place of the interpolated weight: 2-point Gauss–Legendre in the angle seen from
+// the light, on either side of the inner cone's crossings, H at the part's midpoint. The cone's edge stays where
+// it is along each ray, and a ray crossing the beam near its apex between two planes keeps its light.
 struct FragmentSample {
     point: vec3<f32>,
     g: f32,
@@ -89,9 +89,9 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
         let a1 = atan((hi - g.x) / g.y);
         let mid = 0.5 * (a0 + a1);
         let half = 0.5 * (a1 - a0);
-        for (var i = 0; i < 3; i++) {
-            let x = select(select(0.7745967, 0.0, i == 1), -0.7745967, i == 0);
-            let w = select(0.5555556, 0.8888889, i == 1);
+        for (var i = 0; i < 2; i++) {
+            let x = select(0.5773503, -0.5773503, i == 0);
+            let w = 1.0;
             let tan_a = tan(mid + half * x);
             let p = origin + d * (g.x + g.y * tan_a);
             // dt = h' sec²a da.

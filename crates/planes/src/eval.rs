@@ -240,7 +240,7 @@ pub struct FragmentSample {
 /// ([`FragmentStage::inverse_square_per_fragment`]) under a spot light, a fragment whose stretch of ray through
 /// its slab is not wholly inside the inner cone (where the falloff is flat) clips that stretch to the outer cone
 /// ([`clip_to_cone`]) and integrates I·ξ
-/// over the part inside, in place of its interpolated weight: 3-point Gauss–Legendre in the angle seen from the
+/// over the part inside, in place of its interpolated weight: 2-point Gauss–Legendre in the angle seen from the
 /// light (where the 1/r² peak is flat), on either side of the inner cone's crossings (where the falloff has
 /// kinks), with H at the part's midpoint. The cone's edge, which point sampling in depth would put at the nearest
 /// plane, stays where it is along each ray; near the apex, where a ray can cross the whole beam between two
@@ -297,7 +297,7 @@ pub fn fragment_sample(
         }
         let (a0, a1) = (((lo - b) / hp).atan(), ((hi - b) / hp).atan());
         let (mid, half) = (0.5 * (a0 + a1), 0.5 * (a1 - a0));
-        for (x, w) in GAUSS_LEGENDRE_3 {
+        for (x, w) in GAUSS_LEGENDRE_2 {
             let tan_a = (mid + half * x).tan();
             let p = origin + d * (b + hp * tan_a);
             // dt = h' sec²a da.
@@ -308,8 +308,8 @@ pub fn fragment_sample(
     FragmentSample { point: origin + d * (0.5 * (c0 + c1)), geometry: 1.0, intensity: sum, replaces_weight: true }
 }
 
-/// 3-point Gauss–Legendre nodes and weights on [−1, 1].
-const GAUSS_LEGENDRE_3: [(f32, f32); 3] = [(-0.774_596_7, 0.555_555_6), (0.0, 0.888_888_9), (0.774_596_7, 0.555_555_6)];
+/// 2-point Gauss–Legendre nodes and weights on [−1, 1].
+const GAUSS_LEGENDRE_2: [(f32, f32); 2] = [(-0.577_350_3, 1.0), (0.577_350_3, 1.0)];
 
 /// I(θ,Φ) towards `p` (the light's axis at the light itself).
 fn intensity_at(lit: &LitMedium<'_>, p: Vec3) -> Vec3 {
