@@ -259,10 +259,10 @@ pub const KNOWN_FAILURES: &[KnownFailure] = &[
         variant: Some(Variant::PlanesSlab),
         kind: FailureKind::Convergence,
         levels: &[StressLevel::Full],
-        cause: "at 48×48 the error goes 3.3% → 4.3% → 1.1% from 16 to 512 planes (the paper's point weights: 71% → \
-                66% → 5.4%): it converges, but not monotonically, by 0.2 points more than the sweep allows; in a cone \
-                this narrow every fragment integrates its stretch of ray by Gauss–Legendre, and which of the ladder's \
-                grids and shadow maps causes the step is not isolated",
+        cause: "at 48×48 the error goes 3.7% → 5.6% → 0.49% from 16 to 512 planes (the paper's point weights: 71% \
+                → 66% → 5.4%): it converges, but not monotonically; in a cone this narrow every fragment integrates \
+                its stretch of ray by Gauss–Legendre, and which of the ladder's grids and shadow maps causes the step \
+                is not isolated",
     },
 ];
 

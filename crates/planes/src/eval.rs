@@ -13,9 +13,9 @@
 //! 2. `towards = normalize(position − light.position)` (the light's axis when they coincide), and
 //!    I(θ,Φ) = [`Light::intensity_towards`]`(towards, map)`: emission × cone falloff × illumination map, all per
 //!    fragment, so cone edges and map detail stay sharp within a quad.
-//!    With slab weights restored per fragment under a spot light, a fragment whose stretch of ray crosses the
-//!    cone's edge takes I as its mean over the part inside the cone, H at that part's midpoint, and G over that
-//!    part ([`fragment_sample`]).
+//!    With slab weights restored per fragment under a spot light, a fragment whose stretch of ray through its
+//!    slab is not wholly inside the inner cone integrates I·ξ over the part of it inside the outer cone instead,
+//!    with H at that part's midpoint ([`fragment_sample`]).
 //! 3. H = visibility of that point from the light (shadow map), 0 or 1 here.
 //! 4. ξ = the interpolated `weight` in [`WeightMode::Point`] and [`WeightMode::Slab`], times the fragment's own
 //!    [`geometry_factor`] when the mesh was made with

@@ -108,7 +108,9 @@
 //! (0.29%) for point weights, 0.089% (0.28%) for slab weights and 0.088% (0.17%) for ξ per fragment; with 128 planes
 //! of 64×64, 0.12% (0.24%), 0.12% (0.24%) and 0.011% (0.025%). Here the plane sum is already accurate and what
 //! is left of the per-vertex modes is Gouraud interpolation of ξ, chiefly of glTF's range window near the end of
-//! the range; restoring the inverse square per fragment halves it (0.053%).
+//! the range; restoring the inverse square and the phase per fragment, with the cone's falloff integrated along
+//! the fragments that leave the inner cone ([`fragment_sample`]), gives 0.081% (0.13%) with 40 planes of 30×30
+//! and 0.033% (0.093%) with 128 of 64×64.
 //!
 //! # Performance
 //!
@@ -123,9 +125,12 @@
 //! # Limitations
 //!
 //! - A slab weight integrates the unshadowed F/r² and attenuation along the ray; I(θ,Φ) and H are taken at the
-//!   plane, as the GPU does per fragment. Where they vary within a slab — across a shadow edge, or near a spot
-//!   light's apex, where the direction from the light turns through the slab and part of it lies outside the
-//!   cone — the error is that of point-sampling them, O(Δt).
+//!   plane, as the GPU does per fragment. Where they vary within a slab — across a shadow edge, across a spot's
+//!   falloff, or near its apex, where the direction from the light turns through the slab and part of it lies
+//!   outside the cone — the error is that of point-sampling them, O(Δt). With the inverse square restored per
+//!   fragment ([`PlaneSettings::accurate`]) the cone is no longer point-sampled: fragments whose stretch of ray
+//!   leaves the inner cone integrate I·ξ along it ([`fragment_sample`]), at about twice the cost of a plain
+//!   fragment on lavapipe; H still is, and so is an illumination map inside the inner cone.
 //! - An intensity cutoff makes culling lossy by design, by at most the cutoff per metre of view ray.
 //! - Rays through an ideal point light are regularised at [`SlabSettings::min_ray_distance`].
 
