@@ -110,7 +110,7 @@ pub struct ValidateArgs {
 /// `shafts bench`.
 #[derive(Clone, Debug, Args)]
 pub struct BenchArgs {
-    /// A reduced sweep at a quarter of each scene's resolution (about five minutes on lavapipe).
+    /// A reduced sweep at a quarter of each scene's resolution (under two minutes on lavapipe, 2 cores).
     #[arg(long)]
     pub quick: bool,
     /// Where to write bench.csv, bench.json, pareto.png and bench.md.

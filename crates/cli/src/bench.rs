@@ -156,7 +156,7 @@ impl Config {
 ///   fragment with a vertex at the light × three spacings: uniform over the depth range the planes crate chooses
 ///   (where the light's volume meets the frustum), denser near the light over that range, and uniform over
 ///   `scene_depth` when given (the view depths of the scene's bounding box: where the light can meet visible
-///   geometry);
+///   geometry; the full sweep only);
 /// - planes-fragment: n, uniform spacing, the scene's grid;
 /// - raymarch: steps × jitter off or on.
 pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) -> Vec<Config> {
