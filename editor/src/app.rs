@@ -94,6 +94,8 @@ pub struct Automation {
     pub screenshot: Option<PathBuf>,
     /// The outcome, for the binary's exit status.
     pub result: Arc<Mutex<Option<Result<String, String>>>>,
+    /// A scripted drag of the first light, when asked for ([`Automation::with_drag`]).
+    pub drag: Option<ScriptedDrag>,
     frame: u64,
     requested: bool,
     image: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
@@ -106,10 +108,85 @@ impl Automation {
             frames: frames.max(1),
             screenshot,
             result: Arc::default(),
+            drag: None,
             frame: 0,
             requested: false,
             image: Arc::default(),
         }
+    }
+
+    /// Also drags the first light for `frames` frames, as a handle drag would (the preview quality, one undo
+    /// step), then releases it; the run lasts long enough for the release to be rendered at full quality, and
+    /// prints every drag frame's time and the refinement's ([`ScriptedDrag::summary`]).
+    pub fn with_drag(mut self, frames: u64) -> Self {
+        let drag = ScriptedDrag::new(frames);
+        self.frames = self.frames.max(drag.end() + 3);
+        self.drag = Some(drag);
+        self
+    }
+}
+
+/// A drag of the first light along +X, scripted for `--frames` runs, and the times it measured.
+#[derive(Clone, Debug, Default)]
+pub struct ScriptedDrag {
+    /// Frames the drag lasts.
+    pub frames: u64,
+    /// Wall time from one drag frame to the next (the whole editor frame: UI, render, present), ms.
+    pub frame_ms: Vec<f64>,
+    /// The render calls' own wall times during the drag, ms.
+    pub render_ms: Vec<f64>,
+    /// Wall time from the release to the end of the first full-quality render, ms.
+    pub refine_ms: Option<f64>,
+    last_frame: Option<std::time::Instant>,
+    released: Option<std::time::Instant>,
+}
+
+impl ScriptedDrag {
+    /// Frames of warm-up before the drag starts (the first renders build pipelines and shadow maps).
+    pub const WARMUP: u64 = 5;
+    /// Metres the light moves per frame.
+    pub const STEP: f32 = 0.01;
+
+    fn new(frames: u64) -> Self {
+        Self { frames: frames.max(1), ..Self::default() }
+    }
+
+    fn end(&self) -> u64 {
+        Self::WARMUP + self.frames
+    }
+
+    /// Whether frame `frame` (counted from 1) is part of the drag.
+    fn dragging(&self, frame: u64) -> bool {
+        frame > Self::WARMUP && frame <= self.end()
+    }
+
+    /// The lines a `--frames` run prints: each drag frame, the median and its rate, and the refinement.
+    pub fn summary(&self) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::new();
+        for (i, (frame, render)) in self.frame_ms.iter().zip(&self.render_ms).enumerate() {
+            let _ = writeln!(out, "drag frame {}: {frame:.1} ms (render {render:.1} ms, preview)", i + 1);
+        }
+        let median = |v: &[f64]| {
+            let mut v = v.to_vec();
+            v.sort_by(f64::total_cmp);
+            v.get(v.len() / 2).copied()
+        };
+        if let (Some(frame), Some(render)) = (median(&self.frame_ms), median(&self.render_ms)) {
+            let _ = writeln!(
+                out,
+                "drag: {} frames, median {frame:.1} ms per frame ({:.1} fps), render {render:.1} ms",
+                self.frame_ms.len(),
+                1e3 / frame
+            );
+        }
+        match self.refine_ms {
+            Some(ms) => {
+                let _ = writeln!(out, "refined to full quality {ms:.1} ms after the release");
+            }
+            None => out.push_str("the release was not rendered at full quality\n"),
+        }
+        out
     }
 }
 
@@ -562,6 +639,11 @@ impl EditorApp {
         let ctx = ui.ctx().clone();
         self.doc.begin_frame();
         self.handle_input(&ctx);
+        if self.scripted_drag_frame()
+            && let Some(light) = self.doc.scene.lights.first_mut()
+        {
+            light.position.x += ScriptedDrag::STEP;
+        }
         let mut frame_selection = false;
         egui::CentralPanel::no_frame().show(ui, |ui| {
             frame_selection = self.viewport.ui(ui, &mut self.doc).frame_selection;
@@ -572,10 +654,17 @@ impl EditorApp {
         self.end_frame(&ctx);
     }
 
+    /// Whether this frame is one of the scripted drag's (`--frames` with a drag).
+    fn scripted_drag_frame(&self) -> bool {
+        self.automation.as_ref().and_then(|a| a.drag.as_ref().map(|d| d.dragging(a.frame + 1))).unwrap_or(false)
+    }
+
     /// Closes the frame: records the undo step, renders if something changed, runs the automation.
     fn end_frame(&mut self, ctx: &egui::Context) {
-        // A drag, or typing into a field: the changes gather into one undo step until it ends.
-        let interacting = ctx.input(|i| i.pointer.any_down()) || ctx.egui_wants_keyboard_input();
+        // A drag, or typing into a field: the changes gather into one undo step until it ends, and the viewport
+        // renders its preview meanwhile.
+        let scripted = self.scripted_drag_frame();
+        let interacting = ctx.input(|i| i.pointer.any_down()) || ctx.egui_wants_keyboard_input() || scripted;
         self.doc.end_frame(interacting);
         if !ctx.input(|i| i.pointer.any_down()) && self.canvas.painting {
             self.canvas.painting = false;
@@ -585,14 +674,35 @@ impl EditorApp {
                 m.measure();
             }
         }
-        // Under --frames every counted frame is rendered, to exercise the renderer; otherwise only changes render.
-        if self.automation.is_some() {
+        // Under --frames every counted frame is rendered, to exercise the renderer (a scripted drag renders only
+        // what a real one would); otherwise only changes render.
+        if self.automation.as_ref().is_some_and(|a| a.drag.is_none()) {
             self.viewport.invalidate();
         }
         let (generation, source) = (self.doc.generation, self.doc.source.get());
         let (doc, assets) = (&self.doc, &mut self.assets);
-        self.viewport.render_if_needed(generation, || assets.update(doc, source));
+        let rendered = self.viewport.frames_rendered;
+        self.viewport.render_if_needed(generation, interacting, || assets.update(doc, source));
+        self.time_scripted_drag(scripted, self.viewport.frames_rendered > rendered);
         self.automate(ctx);
+    }
+
+    /// Records the scripted drag's frame times, and the time from its release to the full-quality render.
+    fn time_scripted_drag(&mut self, dragging: bool, rendered: bool) {
+        let Some(drag) = self.automation.as_mut().and_then(|a| a.drag.as_mut()) else { return };
+        let now = std::time::Instant::now();
+        if dragging {
+            if let Some(last) = drag.last_frame {
+                drag.frame_ms.push((now - last).as_secs_f64() * 1e3);
+                drag.render_ms.push(self.viewport.last_render_ms.unwrap_or(0.0));
+            }
+            drag.last_frame = Some(now);
+        } else if drag.last_frame.is_some() && drag.refine_ms.is_none() {
+            let released = *drag.released.get_or_insert(drag.last_frame.unwrap_or(now));
+            if rendered && !self.viewport.last_was_preview {
+                drag.refine_ms = Some((now - released).as_secs_f64() * 1e3);
+            }
+        }
     }
 
     fn handle_input(&mut self, ctx: &egui::Context) {
@@ -918,6 +1028,8 @@ impl EditorApp {
                 Some(path) => crate::save::write_screenshot(&image, path, Some(region)),
                 None => Ok(String::new()),
             };
+            let drag = auto.drag.as_ref().map_or_else(String::new, |d| format!("\n{}", d.summary()));
+            let outcome = outcome.map(|s| s + &drag);
             *auto.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
             self.allow_close = true;
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
@@ -932,8 +1044,9 @@ impl EditorApp {
                     ctx2.request_repaint();
                 });
             } else {
+                let drag = auto.drag.as_ref().map_or_else(String::new, |d| format!("\n{}", d.summary()));
                 *auto.result.lock().unwrap_or_else(|e| e.into_inner()) =
-                    Some(Ok(format!("{} frames", self.viewport.frames_rendered)));
+                    Some(Ok(format!("{} frames{drag}", self.viewport.frames_rendered)));
                 self.allow_close = true;
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             }

@@ -18,6 +18,11 @@ struct Args {
     /// screenshot or its viewport is blank.
     #[arg(long, value_name = "PNG")]
     screenshot: Option<PathBuf>,
+    /// With --frames: after a few frames, drag the first light for N frames as a handle drag would (the preview
+    /// quality), release it, and print each drag frame's time and how long the full-quality render took after
+    /// the release.
+    #[arg(long, value_name = "N")]
+    drag: Option<u64>,
     /// The window's size in points, WIDTHxHEIGHT.
     #[arg(long, value_name = "WxH", default_value = "1280x800", value_parser = parse_size)]
     size: [f32; 2],
@@ -36,9 +41,15 @@ fn main() -> anyhow::Result<()> {
     {
         bail!("{}: no such scene file", scene.display());
     }
-    let automation = match (args.frames, &args.screenshot) {
-        (None, None) => None,
-        (frames, screenshot) => Some(Automation::new(frames.unwrap_or(10), screenshot.clone())),
+    let automation = match (args.frames, &args.screenshot, args.drag) {
+        (None, None, None) => None,
+        (frames, screenshot, drag) => {
+            let automation = Automation::new(frames.unwrap_or(10), screenshot.clone());
+            Some(match drag {
+                Some(n) => automation.with_drag(n),
+                None => automation,
+            })
+        }
     };
     let result = automation.as_ref().map(|a| a.result.clone());
     let mut wgpu_options =

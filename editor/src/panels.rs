@@ -5,7 +5,9 @@ use crate::app::EditorApp;
 use crate::maps::{self, NEW_MAP_SIZE};
 use egui::{DragValue, RichText, Ui};
 use glam::Vec3;
-use shafts_scene::{Aim, LightKind, MapPreset, MapRef, Method, PhaseSettings, PlaneSpacing, SlabWeights};
+use shafts_scene::{
+    Aim, LightKind, MapPreset, MapRef, Method, PhaseSettings, PlaneSpacing, ScatterResolution, SlabWeights,
+};
 
 /// A label followed by inputs that it names.
 fn row<R>(ui: &mut Ui, label: &str, add: impl FnOnce(&mut Ui) -> R) -> R {
@@ -367,6 +369,15 @@ fn quality(app: &mut EditorApp, ui: &mut Ui) {
                 }
             })
     });
+    row(ui, "Scattering resolution", |ui| {
+        egui::ComboBox::from_id_salt("scatter resolution")
+            .selected_text(scatter_resolution_name(render.scatter_resolution))
+            .show_ui(ui, |ui| {
+                for r in ScatterResolution::ALL {
+                    ui.selectable_value(&mut render.scatter_resolution, r, scatter_resolution_name(r));
+                }
+            })
+    });
     value_row(ui, "Exposure", DragValue::new(&mut render.exposure_ev).speed(0.02).range(-20.0..=20.0).suffix(" EV"));
     ui.checkbox(&mut render.bloom, "Bloom");
     ui.horizontal(|ui| {
@@ -382,6 +393,14 @@ fn quality(app: &mut EditorApp, ui: &mut Ui) {
         }
         ui.checkbox(&mut app.prefs.render_scene_camera, "from scene camera");
     });
+}
+
+fn scatter_resolution_name(r: ScatterResolution) -> &'static str {
+    match r {
+        ScatterResolution::Full => "Full",
+        ScatterResolution::Half => "Half (¼ of the pixels)",
+        ScatterResolution::Quarter => "Quarter (1/16 of the pixels)",
+    }
 }
 
 fn preset_name(p: &MapPreset) -> &'static str {

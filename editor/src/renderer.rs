@@ -33,6 +33,30 @@ struct ViewportRenderer {
     measure: bool,
 }
 
+/// The reduced quality the viewport renders at while something is dragged: the in-scattering at a quarter of the
+/// resolution, at most 24 planes of 12×12 quads, at most 16 ray-march steps, a shadow map of at most 512².
+/// `docs/benchmarks.md` gives what it costs and how fast it draws.
+pub fn preview_options(full: &FrameOptions) -> FrameOptions {
+    use shafts_planes::Spacing;
+    let mut o = *full;
+    o.scatter_resolution = shafts_render::ScatterResolution::Quarter;
+    o.planes.spacing = match o.planes.spacing {
+        Spacing::Uniform { count } => Spacing::Uniform { count: count.min(PREVIEW_PLANES) },
+        Spacing::NearLight { count, core } => Spacing::NearLight { count: count.min(PREVIEW_PLANES), core },
+        // A fixed spacing becomes as many evenly spaced planes as the preview allows.
+        Spacing::Fixed { .. } => Spacing::Uniform { count: PREVIEW_PLANES },
+    };
+    o.planes.grid = o.planes.grid.map(|g| g.min(PREVIEW_GRID));
+    o.raymarch_steps = o.raymarch_steps.min(PREVIEW_STEPS);
+    o.shadow_resolution = o.shadow_resolution.min(PREVIEW_SHADOW);
+    o
+}
+
+const PREVIEW_PLANES: u32 = 24;
+const PREVIEW_GRID: u32 = 12;
+const PREVIEW_STEPS: u32 = 16;
+const PREVIEW_SHADOW: u32 = 512;
+
 /// The skipped passes of a frame, by name, for the status bar.
 pub fn skipped_passes(report: &FrameReport) -> Vec<String> {
     let s = &report.stats;
@@ -56,9 +80,10 @@ pub fn skipped_passes(report: &FrameReport) -> Vec<String> {
 }
 
 impl ViewportRenderer {
-    fn frame(&mut self, camera: &Camera, [width, height]: [u32; 2]) -> Result<FrameReport, String> {
+    fn frame(&mut self, camera: &Camera, [width, height]: [u32; 2], preview: bool) -> Result<FrameReport, String> {
         let camera = camera_for(&camera.view(), width, height);
-        self.renderer.render(&camera, width, height, &self.options).map_err(|e| e.to_string())
+        let options = if preview { preview_options(&self.options) } else { self.options };
+        self.renderer.render(&camera, width, height, &options).map_err(|e| e.to_string())
     }
 }
 
@@ -69,8 +94,8 @@ impl SceneRenderer for ViewportRenderer {
         self.renderer.set_scene(scene).map_err(|e| e.to_string())
     }
 
-    fn render(&mut self, camera: &Camera, size: [u32; 2]) -> Result<FrameStats, String> {
-        let report = self.frame(camera, size)?;
+    fn render(&mut self, camera: &Camera, size: [u32; 2], preview: bool) -> Result<FrameStats, String> {
+        let report = self.frame(camera, size, preview)?;
         Ok(FrameStats {
             cpu_ms: report.cpu_ms as f32,
             gpu_ms: report.gpu_ms().map(|g| g as f32),
@@ -86,7 +111,7 @@ impl SceneRenderer for ViewportRenderer {
     }
 
     fn render_image(&mut self, camera: &Camera, size: [u32; 2], linear: bool) -> Result<RenderedImage, String> {
-        self.frame(camera, size)?;
+        self.frame(camera, size, false)?;
         let [width, height] = size;
         if linear {
             let pixels = self.renderer.read_linear().map_err(|e| e.to_string())?;

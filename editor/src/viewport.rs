@@ -57,7 +57,8 @@ pub trait SceneRenderer {
     /// Takes a new version of the scene (lights, maps, medium, settings, geometry).
     fn set_scene(&mut self, scene: &LoadedScene) -> Result<(), String>;
     /// Renders a frame for `camera` at `size` pixels into the display texture.
-    fn render(&mut self, camera: &Camera, size: [u32; 2]) -> Result<FrameStats, String>;
+    /// Renders a frame; `preview` asks for the reduced quality the viewport shows while something is dragged.
+    fn render(&mut self, camera: &Camera, size: [u32; 2], preview: bool) -> Result<FrameStats, String>;
     /// The display texture, tone-mapped, in a format egui can sample (sRGB RGBA8); `None` before the first frame.
     fn display(&self) -> Option<wgpu::Texture>;
     /// Renders the current scene at `size` for a file: tone-mapped (`linear` false) or scene-referred.
@@ -172,6 +173,7 @@ struct RenderKey {
     generation: u64,
     camera: ViewCamera,
     size: [u32; 2],
+    preview: bool,
 }
 
 /// The viewport's state.
@@ -190,6 +192,10 @@ pub struct Viewport {
     pub error: Option<String>,
     /// Frames rendered so far.
     pub frames_rendered: u64,
+    /// Wall time of the last render call (recording, submission and, where the GPU is timed, the wait for it), ms.
+    pub last_render_ms: Option<f64>,
+    /// Whether the last frame rendered was a preview.
+    pub last_was_preview: bool,
     last: Option<RenderKey>,
     scene_generation: Option<u64>,
     size_px: [u32; 2],
@@ -214,6 +220,8 @@ impl Viewport {
             stats: None,
             error: None,
             frames_rendered: 0,
+            last_render_ms: None,
+            last_was_preview: false,
             last: None,
             scene_generation: None,
             size_px: [0, 0],
@@ -335,9 +343,16 @@ impl Viewport {
         }
     }
 
-    /// Renders a frame if the document, the view or the size changed since the last one. `scene` builds the
-    /// renderer's scene, called only when the document changed.
-    pub fn render_if_needed<'a>(&mut self, generation: u64, scene: impl FnOnce() -> Option<&'a LoadedScene>) {
+    /// Renders a frame if the document, the view, the size or `preview` changed since the last one. `scene` builds
+    /// the renderer's scene, called only when the document changed. `preview` (while a handle, the view or a field
+    /// is dragged) renders at the renderer's reduced preview quality; the first frame after it renders at full
+    /// quality again.
+    pub fn render_if_needed<'a>(
+        &mut self,
+        generation: u64,
+        preview: bool,
+        scene: impl FnOnce() -> Option<&'a LoadedScene>,
+    ) {
         let Some(gpu) = self.gpu.as_mut() else { return };
         if gpu.broken.is_none() {
             // Polling delivers a pending device-lost callback before anything is recorded on a dead device.
@@ -351,7 +366,7 @@ impl Viewport {
             self.error = Some(broken.clone());
             return;
         }
-        let key = RenderKey { generation, camera: self.camera.clone(), size: self.size_px };
+        let key = RenderKey { generation, camera: self.camera.clone(), size: self.size_px, preview };
         if self.last.as_ref() == Some(&key) || self.size_px[0] == 0 {
             return;
         }
@@ -366,14 +381,17 @@ impl Viewport {
         };
         let camera = self.camera.to_scene_camera();
         let size = self.size_px;
+        let started = std::time::Instant::now();
         // The renderer returns errors as values; a panic inside it (a wgpu call on a device that died mid-frame)
         // must not take the editor, and the unsaved scene, with it.
         let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             if let Some(loaded) = new_scene {
                 gpu.renderer.set_scene(loaded)?;
             }
-            gpu.renderer.render(&camera, size)
+            gpu.renderer.render(&camera, size, preview)
         }));
+        self.last_render_ms = Some(started.elapsed().as_secs_f64() * 1e3);
+        self.last_was_preview = preview;
         let result = match outcome {
             Ok(result) => result,
             Err(panic) => {

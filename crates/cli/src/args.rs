@@ -72,6 +72,91 @@ pub struct RenderArgs {
     /// Write the in-scattered radiance I_s alone (PNG: exposed and tone-mapped like the display image).
     #[arg(long)]
     pub scatter_only: bool,
+    /// Print each pass's GPU time: the median of `--frames` frames after one warm-up frame.
+    #[arg(long)]
+    pub timings: bool,
+    /// Frames measured for `--timings`.
+    #[arg(long, default_value_t = 5, requires = "timings")]
+    pub frames: u32,
+    /// Quality settings that override the scene's.
+    #[command(flatten)]
+    pub quality: QualityArgs,
+}
+
+/// Quality settings that override a scene's `render` block, to try a setting without editing the file.
+#[derive(Clone, Debug, Default, Args)]
+pub struct QualityArgs {
+    /// Sampling planes, evenly spaced over the light's depth range (`planes` methods).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub planes: Option<u32>,
+    /// Quads per plane: `N` or `NxM` (across × up).
+    #[arg(long, value_parser = parse_grid)]
+    pub grid: Option<[u32; 2]>,
+    /// Plane weights: `point` (eq. 7 at the plane, the paper's) or `slab` (integrated over each slab, with the
+    /// inverse square and phase restored per fragment).
+    #[arg(long, value_parser = ["point", "slab"])]
+    pub weights: Option<String>,
+    /// Ray-march steps (`raymarch`).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub steps: Option<u32>,
+    /// Jitter the ray march per pixel.
+    #[arg(long)]
+    pub jitter: bool,
+    /// Shadow-map width and height, texels.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(16..=16384))]
+    pub shadow_map: Option<u32>,
+    /// The resolution the in-scattering is drawn at: `full`, `half` or `quarter` of the image's width and height.
+    #[arg(long, value_parser = parse_scatter_resolution)]
+    pub scatter_resolution: Option<shafts_render::ScatterResolution>,
+}
+
+fn parse_grid(s: &str) -> Result<[u32; 2], String> {
+    let parse = |v: &str| match v.trim().parse::<u32>() {
+        Ok(n) if (1..=1024).contains(&n) => Ok(n),
+        _ => Err(format!("`{v}` is not a quad count in 1..=1024")),
+    };
+    match s.split_once(['x', 'X', '×']) {
+        Some((a, b)) => Ok([parse(a)?, parse(b)?]),
+        None => parse(s).map(|n| [n, n]),
+    }
+}
+
+fn parse_scatter_resolution(s: &str) -> Result<shafts_render::ScatterResolution, String> {
+    shafts_render::ScatterResolution::ALL.into_iter().find(|r| r.name() == s).ok_or_else(|| {
+        let names: Vec<&str> = shafts_render::ScatterResolution::ALL.iter().map(|r| r.name()).collect();
+        format!("`{s}` is not one of {}", names.join(", "))
+    })
+}
+
+impl QualityArgs {
+    /// Applies the overrides to `options`.
+    pub fn apply(&self, options: &mut shafts_render::FrameOptions) {
+        if let Some(count) = self.planes {
+            options.planes.spacing = shafts_planes::Spacing::Uniform { count };
+        }
+        if let Some(grid) = self.grid {
+            options.planes.grid = grid;
+        }
+        if let Some(weights) = self.weights.as_deref() {
+            let slab = weights == "slab";
+            options.planes.weights =
+                if slab { shafts_planes::WeightMode::Slab } else { shafts_planes::WeightMode::Point };
+            options.planes.inverse_square_per_fragment = slab;
+            options.planes.vertex_at_light = slab;
+        }
+        if let Some(steps) = self.steps {
+            options.raymarch_steps = steps;
+        }
+        if self.jitter {
+            options.raymarch_jitter = true;
+        }
+        if let Some(size) = self.shadow_map {
+            options.shadow_resolution = size;
+        }
+        if let Some(resolution) = self.scatter_resolution {
+            options.scatter_resolution = resolution;
+        }
+    }
 }
 
 /// `shafts reference`.

@@ -27,7 +27,7 @@ use crate::scenes;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use shafts_planes::{Spacing, WeightMode};
-use shafts_render::{FrameOptions, GpuContext, Renderer, ScatterMethod, camera_for};
+use shafts_render::{FrameOptions, GpuContext, Renderer, ScatterMethod, ScatterResolution, camera_for};
 use shafts_scene::LoadedScene;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -35,6 +35,9 @@ use std::path::{Path, PathBuf};
 /// The scenes benchmarked when none are named: the paper's three Figure 6 scenes and the scene on which a peer
 /// measured Bevy's volumetric fog (`shared/notes/model.md`).
 pub const DEFAULT_SCENES: [&str; 4] = ["figure6a", "figure6b", "figure6c", "benchmark"];
+
+/// The passes that make the in-scattering, as [`shafts_render::PassTiming`] names them.
+pub const SCATTERING_PASSES: [&str; 3] = ["downsample", "scatter", "upsample"];
 
 /// One configuration of the sweep.
 #[derive(Clone, Debug, Serialize)]
@@ -62,6 +65,8 @@ pub struct Config {
     pub steps: Option<u32>,
     /// Whether the ray march jitters.
     pub jitter: Option<bool>,
+    /// The resolution the in-scattering is drawn at: `full`, `half` or `quarter`.
+    pub resolution: &'static str,
     /// The frame options it renders with.
     #[serde(skip)]
     pub options: FrameOptions,
@@ -111,6 +116,7 @@ impl Config {
                     interpolation: None,
                     steps: Some(options.raymarch_steps),
                     jitter: Some(options.raymarch_jitter),
+                    resolution: options.scatter_resolution.name(),
                     options,
                 },
                 format!("{} steps{}", options.raymarch_steps, if options.raymarch_jitter { " jittered" } else { "" }),
@@ -139,11 +145,16 @@ impl Config {
                         interpolation,
                         steps: None,
                         jitter: None,
+                        resolution: options.scatter_resolution.name(),
                         options,
                     },
                     label.trim().to_owned(),
                 )
             }
+        };
+        let label = match options.scatter_resolution {
+            ScatterResolution::Full => label,
+            r => format!("{label} @{}", r.name()),
         };
         config.label = if paper { format!("{label} (scene's)") } else { label };
         config
@@ -158,7 +169,12 @@ impl Config {
 ///   `scene_depth` when given (the view depths of the scene's bounding box: where the light can meet visible
 ///   geometry; the full sweep only);
 /// - planes-fragment: n, uniform spacing, the scene's grid;
-/// - raymarch: steps × jitter off or on.
+/// - raymarch: steps × jitter off or on;
+/// - at half and quarter resolution ([`ScatterResolution`]): the ray march's steps (not jittered) and the planes
+///   with the inverse square restored per fragment, over n × grid × point or slab weights × uniform or
+///   near-light spacing.
+///
+/// Every configuration but the scene's own draws the in-scattering at the resolution it names.
 pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) -> Vec<Config> {
     let (counts, grids, fragment_counts, steps): (&[u32], &[u32], &[u32], &[u32]) = if quick {
         (&[20, 60], &[10, 30], &[20, 60], &[8, 16, 32, 64])
@@ -166,6 +182,7 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
         (&[10, 20, 40, 80, 160], &[10, 30], &[10, 20, 40, 80, 160], &[8, 16, 32, 64, 128, 256])
     };
     let mut configs = vec![Config::new(*base, true)];
+    let base = &FrameOptions { scatter_resolution: ScatterResolution::Full, ..*base };
     // The scene's depth range is a third spacing in the full sweep only.
     let scene_depth = scene_depth.filter(|_| !quick);
     let ranges: Vec<(bool, Option<(f32, f32)>)> =
@@ -212,6 +229,33 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
             configs.push(Config::new(o, false));
         }
     }
+    for resolution in [ScatterResolution::Half, ScatterResolution::Quarter] {
+        for near_light in [false, true] {
+            for (&count, &grid) in counts.iter().flat_map(|c| grids.iter().map(move |g| (c, g))) {
+                for weights in [WeightMode::Point, WeightMode::Slab] {
+                    let mut o = FrameOptions { scatter_resolution: resolution, method: ScatterMethod::Planes, ..*base };
+                    o.planes.spacing =
+                        if near_light { Spacing::NearLight { count, core: 1.0 } } else { Spacing::Uniform { count } };
+                    o.planes.depth_range = shafts_planes::DepthRange::Light;
+                    o.planes.grid = [grid, grid];
+                    o.planes.weights = weights;
+                    o.planes.inverse_square_per_fragment = true;
+                    o.planes.vertex_at_light = true;
+                    configs.push(Config::new(o, false));
+                }
+            }
+        }
+        for &s in steps {
+            let o = FrameOptions {
+                scatter_resolution: resolution,
+                method: ScatterMethod::Raymarch,
+                raymarch_steps: s,
+                raymarch_jitter: false,
+                ..*base
+            };
+            configs.push(Config::new(o, false));
+        }
+    }
     configs
 }
 
@@ -225,7 +269,8 @@ pub struct BenchRow {
     pub config: Config,
     /// Median GPU frame time (sum of the passes' timestamps), ms; `None` without timestamps.
     pub gpu_ms: Option<f64>,
-    /// Median GPU time of the scattering pass, ms.
+    /// Median GPU time of the scattering passes (at a reduced resolution: the depth downsample, the scattering and
+    /// the upsample), ms.
     pub scatter_ms: Option<f64>,
     /// Median CPU wall time of a frame, ms.
     pub cpu_ms: f64,
@@ -245,9 +290,10 @@ pub struct BenchRow {
 }
 
 impl BenchRow {
-    /// The time the comparisons use: the GPU frame time, or the CPU time without timestamps.
+    /// The time the comparisons use: the larger of the GPU frame time and the CPU wall time (so that plane
+    /// generation and submission count), or the CPU time without timestamps.
     pub fn time_ms(&self) -> f64 {
-        self.gpu_ms.unwrap_or(self.cpu_ms)
+        self.gpu_ms.map_or(self.cpu_ms, |gpu| gpu.max(self.cpu_ms))
     }
 }
 
@@ -259,8 +305,8 @@ pub enum Interpolation {
     Interpolated,
     /// Even the cheapest ray march is at least this accurate: its time is an upper bound, the ratio a lower one.
     CheapestIsBetter,
-    /// No ray march in the sweep is this accurate: its most accurate setting's time is a lower bound, the ratio an
-    /// upper one; the ray march's time is extrapolated from its last two front points.
+    /// Not reached in the sweep: no ray march in it is this accurate. Its most accurate setting's time is a lower
+    /// bound of the time it would need, and the ratio an upper bound. Nothing is extrapolated.
     BeyondSweep,
 }
 
@@ -318,10 +364,7 @@ pub fn time_at_error(front: &[(f64, f64)], error: f64) -> Option<(f64, Interpola
             return Some((log_interp(w[0], w[1]), Interpolation::Interpolated));
         }
     }
-    let n = front.len();
-    let last = front[n - 1];
-    let estimate = if n >= 2 { log_interp(front[n - 2], last).max(last.0) } else { last.0 };
-    Some((estimate, Interpolation::BeyondSweep))
+    Some((front[front.len() - 1].0, Interpolation::BeyondSweep))
 }
 
 /// The view depths of `scene`'s bounding box seen by `camera`, clamped to [near, far]: the depth range in which
@@ -522,6 +565,10 @@ pub struct SceneResult {
     pub equal_error: Option<EqualError>,
     /// The same, with the errors measured away from the lights ([`BenchRow::scatter_away`]).
     pub equal_error_away: Option<EqualError>,
+    /// Each method's fastest setting at [`ERROR_TARGET`].
+    pub fastest: FastestUnder,
+    /// The scene's own setting against the fastest at its error.
+    pub own_cost: Option<OwnSettingCost>,
     /// Pixels left out of the errors away from the lights.
     pub near_light_pixels: usize,
 }
@@ -584,8 +631,10 @@ fn measure_inner(renderer: &mut Renderer, setup: &SceneSetup<'_>, config: &Confi
         if let Some(ms) = report.gpu_ms() {
             gpu.push(ms);
         }
-        if let Some(p) = report.passes.iter().find(|p| p.name == "scatter") {
-            scatter.push(p.milliseconds);
+        let scattering: Vec<f64> =
+            report.passes.iter().filter(|p| SCATTERING_PASSES.contains(&p.name)).map(|p| p.milliseconds).collect();
+        if !scattering.is_empty() {
+            scatter.push(scattering.iter().sum());
         }
         cpu.push(report.cpu_ms);
         generation.push(report.plane_generation_ms);
@@ -645,12 +694,21 @@ impl EqualError {
         let (relation, how) = match self.interpolation {
             Interpolation::Interpolated => ("=", "interpolated on the ray march's Pareto front"),
             Interpolation::CheapestIsBetter => (">=", "even the cheapest ray march in the sweep is this accurate"),
-            Interpolation::BeyondSweep => {
-                ("<=", "no ray march in the sweep is this accurate; its time is extrapolated from its front")
-            }
+            Interpolation::BeyondSweep => (
+                "<=",
+                "the ray march's error is not reached in the sweep; its most accurate setting's time bounds it from \
+                 below",
+            ),
+        };
+        let goal = |bound: f64| match (self.interpolation, self.ratio <= bound) {
+            (Interpolation::CheapestIsBetter, false) => "unknown (lower bound above)",
+            (Interpolation::BeyondSweep, false) => "unknown (upper bound above)",
+            (_, true) => "met",
+            (Interpolation::Interpolated, false) => "not met",
         };
         format!(
-            "{}: {} {} {:.2} ms at {} error {:.2}% vs raymarch {:.2} ms: ratio {relation} {:.3}{} (goal <= 1/3: {}; {how})",
+            "{}: {} {} {:.2} ms at {} error {:.2}% vs raymarch {:.2} ms: ratio {relation} {:.3}{} (goal <= 1: {}; aim \
+             <= 1/3: {}; {how})",
             self.scene,
             self.method,
             self.label,
@@ -660,12 +718,132 @@ impl EqualError {
             self.raymarch_ms,
             self.ratio,
             self.scatter_ratio.map_or_else(String::new, |r| format!(", scattering passes alone {r:.3}")),
-            match (self.interpolation, self.ratio <= 1.0 / 3.0) {
-                (Interpolation::CheapestIsBetter, true) => "met",
-                (Interpolation::CheapestIsBetter, false) => "unknown (lower bound above)",
-                (_, true) => "met",
-                (_, false) => "not met",
+            goal(1.0),
+            goal(1.0 / 3.0),
+        )
+    }
+}
+
+/// The I_s error at which [`fastest_under`] compares the methods: the issue's 1%.
+pub const ERROR_TARGET: f64 = 0.01;
+
+/// Each method's fastest measured configuration whose I_s error is at most `target`, on one scene.
+#[derive(Clone, Debug, Serialize)]
+pub struct FastestUnder {
+    /// The scene.
+    pub scene: String,
+    /// The I_s relative RMSE target.
+    pub target: f64,
+    /// Per method (`planes`, `planes-fragment`, `raymarch`), its fastest setting at the target; `None` where no
+    /// configuration of the method reaches it.
+    pub methods: Vec<(&'static str, Option<Fastest>)>,
+}
+
+/// One method's fastest setting at an error target.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Fastest {
+    /// The configuration's label.
+    pub label: String,
+    /// Its time, ms ([`BenchRow::time_ms`]).
+    pub time_ms: f64,
+    /// Its I_s relative RMSE.
+    pub error: f64,
+}
+
+/// [`FastestUnder`] from the measured rows: no interpolation, no extrapolation.
+pub fn fastest_under(rows: &[BenchRow], scene: &str, target: f64) -> FastestUnder {
+    let methods = ["planes", "planes-fragment", "raymarch"]
+        .into_iter()
+        .map(|method| {
+            let best = rows
+                .iter()
+                .filter(|r| r.scene == scene && r.config.method == method && r.scatter.rel_rmse <= target)
+                .min_by(|a, b| a.time_ms().total_cmp(&b.time_ms()))
+                .map(|r| Fastest { label: r.config.label.clone(), time_ms: r.time_ms(), error: r.scatter.rel_rmse });
+            (method, best)
+        })
+        .collect();
+    FastestUnder { scene: scene.to_owned(), target, methods }
+}
+
+impl FastestUnder {
+    /// The line `bench` prints for the scene: each method's fastest setting at the target, and the planes'
+    /// time over the ray march's (the goal is at most 1).
+    pub fn line(&self) -> String {
+        let get = |m: &str| self.methods.iter().find(|(name, _)| *name == m).and_then(|(_, b)| b.as_ref());
+        let parts: Vec<String> = self
+            .methods
+            .iter()
+            .map(|(method, best)| match best {
+                Some(f) => format!("{method} {} {:.2} ms ({:.2}%)", f.label, f.time_ms, 100.0 * f.error),
+                None => format!("{method} not reached in the sweep"),
+            })
+            .collect();
+        let ratio = match (get("planes"), get("raymarch")) {
+            (Some(p), Some(r)) => {
+                let ratio = p.time_ms / r.time_ms;
+                format!("planes/raymarch {ratio:.3} (goal <= 1: {})", if ratio <= 1.0 { "met" } else { "not met" })
             }
+            (Some(_), None) => "planes/raymarch: the ray march does not reach it in the sweep".to_owned(),
+            (None, _) => "planes/raymarch: the planes do not reach it in the sweep".to_owned(),
+        };
+        format!("{}: fastest at I_s <= {:.0}%: {}; {ratio}", self.scene, 100.0 * self.target, parts.join("; "))
+    }
+}
+
+/// The scene's own setting against the fastest configuration of the sweep, of any method, that is at least as
+/// accurate in I_s.
+#[derive(Clone, Debug, Serialize)]
+pub struct OwnSettingCost {
+    /// The scene.
+    pub scene: String,
+    /// The scene's own setting.
+    pub label: String,
+    /// Its time, ms ([`BenchRow::time_ms`]).
+    pub time_ms: f64,
+    /// Its I_s relative RMSE.
+    pub error: f64,
+    /// The fastest configuration at or under that error: method and label.
+    pub fastest: String,
+    /// Its time, ms.
+    pub fastest_ms: f64,
+    /// time_ms / fastest_ms: at least 1; the goal is at most 1.25.
+    pub ratio: f64,
+}
+
+/// [`OwnSettingCost`] for `scene`, from the measured rows; `None` without the scene's own row.
+pub fn own_setting_cost(rows: &[BenchRow], scene: &str) -> Option<OwnSettingCost> {
+    let own = rows.iter().find(|r| r.scene == scene && r.config.paper)?;
+    let error = own.scatter.rel_rmse;
+    let fastest = rows
+        .iter()
+        .filter(|r| r.scene == scene && r.scatter.rel_rmse <= error)
+        .min_by(|a, b| a.time_ms().total_cmp(&b.time_ms()))?;
+    Some(OwnSettingCost {
+        scene: scene.to_owned(),
+        label: format!("{} {}", own.config.method, own.config.label),
+        time_ms: own.time_ms(),
+        error,
+        fastest: format!("{} {}", fastest.config.method, fastest.config.label),
+        fastest_ms: fastest.time_ms(),
+        ratio: own.time_ms() / fastest.time_ms(),
+    })
+}
+
+impl OwnSettingCost {
+    /// The line `bench` prints for the scene.
+    pub fn line(&self) -> String {
+        format!(
+            "{}: the scene's setting ({}) {:.2} ms at I_s {:.2}% costs {:.2}x the fastest at that error ({} {:.2} ms; \
+             goal <= 1.25: {})",
+            self.scene,
+            self.label,
+            self.time_ms,
+            100.0 * self.error,
+            self.ratio,
+            self.fastest,
+            self.fastest_ms,
+            if self.ratio <= 1.25 { "met" } else { "not met" }
         )
     }
 }
@@ -748,6 +926,12 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
         for e in equal.iter().chain(&equal_away) {
             println!("{}", e.line());
         }
+        let fastest = fastest_under(&rows, &name, ERROR_TARGET);
+        println!("{}", fastest.line());
+        let own_cost = own_setting_cost(&rows, &name);
+        if let Some(c) = &own_cost {
+            println!("{}", c.line());
+        }
         results.push(SceneResult {
             scene: name,
             path: scene.path.clone(),
@@ -756,6 +940,8 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
             reference: image.stats,
             equal_error: equal,
             equal_error_away: equal_away,
+            fastest,
+            own_cost,
             near_light_pixels: near_lights.iter().filter(|b| **b).count(),
         });
     }
@@ -772,8 +958,14 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
         memory,
     };
     println!();
-    for e in report.scenes.iter().flat_map(|s| s.equal_error.iter().chain(&s.equal_error_away)) {
-        println!("{}", e.line());
+    for s in &report.scenes {
+        for e in s.equal_error.iter().chain(&s.equal_error_away) {
+            println!("{}", e.line());
+        }
+        println!("{}", s.fastest.line());
+        if let Some(c) = &s.own_cost {
+            println!("{}", c.line());
+        }
     }
     println!("{}", report.memory.line());
     write_outputs(&report, &args.out)?;
@@ -1029,7 +1221,7 @@ pub fn table(rows: &[BenchRow]) -> String {
 /// `bench.csv`.
 pub fn csv(rows: &[BenchRow]) -> String {
     let mut out = String::from(
-        "scene,method,setting,scene_settings,planes,spacing,grid,weights,interpolation,steps,jitter,gpu_ms,scatter_ms,cpu_ms,\
+        "scene,method,setting,scene_settings,planes,spacing,grid,weights,interpolation,steps,jitter,scatter_resolution,gpu_ms,scatter_ms,cpu_ms,\
          plane_generation_ms,planes_drawn,quads_drawn,scatter_rel_rmse,scatter_max_error,scatter_psnr_db,\
          scatter_away_rel_rmse,linear_rel_rmse,linear_max_error,linear_psnr_db\n",
     );
@@ -1038,7 +1230,7 @@ pub fn csv(rows: &[BenchRow]) -> String {
         let c = &r.config;
         let _ = writeln!(
             out,
-            "{},{},\"{}\",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},\"{}\",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.scene,
             c.method,
             c.label,
@@ -1050,6 +1242,7 @@ pub fn csv(rows: &[BenchRow]) -> String {
             o(c.interpolation.map(str::to_owned)),
             o(c.steps.map(|v| v.to_string())),
             o(c.jitter.map(|v| v.to_string())),
+            c.resolution,
             o(r.gpu_ms.map(|v| format!("{v:.4}"))),
             o(r.scatter_ms.map(|v| format!("{v:.4}"))),
             format_args!("{:.4}", r.cpu_ms),
@@ -1122,6 +1315,10 @@ pub fn markdown(report: &BenchReport) -> String {
         let _ = writeln!(out);
         for e in s.equal_error.iter().chain(&s.equal_error_away) {
             let _ = writeln!(out, "- {}", e.line());
+        }
+        let _ = writeln!(out, "- {}", s.fastest.line());
+        if let Some(c) = &s.own_cost {
+            let _ = writeln!(out, "- {}", c.line());
         }
         let _ = writeln!(out);
     }
@@ -1213,9 +1410,8 @@ mod tests {
         // Error ∝ 1/t along this front, so error 0.2 is at t = 2.
         assert!((t - 2.0).abs() < 1e-12);
         assert_eq!(time_at_error(&front, 0.5), Some((1.0, Interpolation::CheapestIsBetter)));
-        let (t, how) = time_at_error(&front, 0.0125).unwrap();
-        assert_eq!(how, Interpolation::BeyondSweep);
-        assert!((t - 32.0).abs() < 1e-9);
+        // Beyond the sweep the most accurate setting's time is a bound, never an extrapolation.
+        assert_eq!(time_at_error(&front, 0.0125), Some((16.0, Interpolation::BeyondSweep)));
         assert!(time_at_error(&[], 0.1).is_none());
     }
 
@@ -1238,7 +1434,8 @@ mod tests {
                 assert_eq!(sweep(&base, quick, None).len(), configs.len());
             } else {
                 assert!(planes.iter().any(|c| c.spacing.as_deref() == Some("uniform z=1.00..9.00")));
-                assert_eq!(sweep(&base, quick, None).len() + planes.len() / 3, configs.len());
+                let full: Vec<&&Config> = planes.iter().filter(|c| c.resolution == "full").collect();
+                assert_eq!(sweep(&base, quick, None).len() + full.len() / 3, configs.len());
             }
             for i in ["xi", "g/fragment"] {
                 assert!(planes.iter().any(|c| c.interpolation == Some(i)));

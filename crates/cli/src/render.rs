@@ -51,12 +51,21 @@ pub fn render(args: &RenderArgs) -> Result<RenderOutcome> {
     if let Some(method) = args.method {
         options.method = method.into();
     }
+    args.quality.apply(&mut options);
     options.measure = true;
     options.separate_scatter = args.scatter_only;
     let mut renderer = Renderer::new(gpu, wgpu::TextureFormat::Rgba8UnormSrgb);
     renderer.set_scene(&scene)?;
     let camera = camera_for(&scene.camera, width, height);
-    let report = renderer.render(&camera, width, height, &options)?;
+    let mut report = renderer.render(&camera, width, height, &options)?;
+    if args.timings {
+        let mut frames = Vec::with_capacity(args.frames as usize);
+        for _ in 0..args.frames.max(1) {
+            frames.push(renderer.render(&camera, width, height, &options)?);
+        }
+        print!("{}", timings_table(&frames));
+        report = frames.pop().context("no frame rendered")?;
+    }
     let rgb = |p: Vec<[f32; 4]>| p.into_iter().map(|[r, g, b, _]| [r, g, b]).collect::<Vec<_>>();
     match (format, args.scatter_only) {
         (ImageFormat::Exr, false) => write_exr(&args.output, width, height, &rgb(renderer.read_linear()?))?,
@@ -77,4 +86,41 @@ pub fn render(args: &RenderArgs) -> Result<RenderOutcome> {
         report.cpu_ms
     );
     Ok(RenderOutcome { output: args.output.clone(), width, height, report, adapter })
+}
+
+/// Each pass's median GPU time over `frames`, the frame's total and its CPU wall time, as a table.
+pub fn timings_table(frames: &[FrameReport]) -> String {
+    use std::fmt::Write as _;
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        if v.is_empty() { None } else { Some(v[v.len() / 2]) }
+    };
+    let mut names: Vec<&str> = Vec::new();
+    for f in frames {
+        for p in &f.passes {
+            if !names.contains(&p.name) {
+                names.push(p.name);
+            }
+        }
+    }
+    let mut out = format!("{:<12} {:>10}   (median of {} frames)\n", "pass", "GPU ms", frames.len());
+    if names.is_empty() {
+        out.push_str("(the adapter has no GPU timestamps)\n");
+    }
+    for name in names {
+        let ms = median(
+            frames.iter().map(|f| f.passes.iter().filter(|p| p.name == name).map(|p| p.milliseconds).sum()).collect(),
+        );
+        let _ = writeln!(out, "{name:<12} {:>10.3}", ms.unwrap_or(0.0));
+    }
+    if let Some(total) = median(frames.iter().filter_map(FrameReport::gpu_ms).collect()) {
+        let _ = writeln!(out, "{:<12} {total:>10.3}", "GPU total");
+    }
+    if let Some(cpu) = median(frames.iter().map(|f| f.cpu_ms).collect()) {
+        let _ = writeln!(out, "{:<12} {cpu:>10.3}", "CPU wall");
+    }
+    if let Some(generation) = median(frames.iter().map(|f| f.plane_generation_ms).collect()) {
+        let _ = writeln!(out, "{:<12} {generation:>10.3}", "planes (CPU)");
+    }
+    out
 }

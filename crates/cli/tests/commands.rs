@@ -4,7 +4,7 @@
 //! `mesa-vulkan-drivers`.
 
 use glam::DVec3;
-use shafts_cli::args::{BenchArgs, Cli, MethodArg, ReferenceArgs, RenderArgs, StressLevel, ValidateArgs};
+use shafts_cli::args::{BenchArgs, Cli, MethodArg, QualityArgs, ReferenceArgs, RenderArgs, StressLevel, ValidateArgs};
 use shafts_cli::metrics::compare;
 use shafts_cli::reference::{Reference, ReferenceOptions, ShadowRays};
 use shafts_model::reference::{LitMedium, ReferenceSettings, in_scattering};
@@ -37,6 +37,67 @@ fn render_args(scene: &str, output: PathBuf) -> RenderArgs {
         height: Some(30),
         method: None,
         scatter_only: false,
+        timings: false,
+        frames: 5,
+        quality: QualityArgs::default(),
+    }
+}
+
+#[test]
+fn render_takes_quality_flags_and_prints_timings() {
+    use clap::Parser;
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("q.png");
+    let cli = Cli::try_parse_from([
+        "shafts",
+        "render",
+        "benchmark",
+        "-o",
+        png.to_str().unwrap(),
+        "--method",
+        "raymarch",
+        "--steps",
+        "12",
+        "--planes",
+        "7",
+        "--grid",
+        "6x5",
+        "--weights",
+        "point",
+        "--shadow-map",
+        "128",
+        "--scatter-resolution",
+        "quarter",
+        "--timings",
+        "--frames",
+        "2",
+        "--width",
+        "40",
+        "--height",
+        "30",
+    ])
+    .unwrap_or_else(|e| panic!("{e}"));
+    let shafts_cli::args::Command::Render(args) = cli.command else { panic!("not a render command") };
+    let mut options = FrameOptions::default();
+    args.quality.apply(&mut options);
+    assert_eq!(options.raymarch_steps, 12);
+    assert_eq!(options.planes.spacing, shafts_planes::Spacing::Uniform { count: 7 });
+    assert_eq!(options.planes.grid, [6, 5]);
+    assert_eq!(options.planes.weights, shafts_planes::WeightMode::Point);
+    assert_eq!(options.shadow_resolution, 128);
+    assert_eq!(options.scatter_resolution, shafts_render::ScatterResolution::Quarter);
+    let out = ok(shafts_cli::render::render(&args));
+    // One warm-up frame, then the timed ones: the reported frame is a timed one, drawn at a quarter resolution.
+    let names: Vec<&str> = out.report.passes.iter().map(|p| p.name).collect();
+    for pass in ["surface", "downsample", "scatter", "upsample", "tonemap"] {
+        assert!(names.contains(&pass), "{pass} not timed: {names:?}");
+    }
+    let table = shafts_cli::render::timings_table(std::slice::from_ref(&out.report));
+    assert!(table.contains("upsample") && table.contains("GPU total"), "{table}");
+    for bad in [["--grid", "0"], ["--scatter-resolution", "eighth"], ["--weights", "fragment"]] {
+        let mut argv = vec!["shafts", "render", "benchmark", "-o", "x.png"];
+        argv.extend(bad);
+        assert!(Cli::try_parse_from(argv).is_err(), "{bad:?} should be refused");
     }
 }
 
@@ -273,6 +334,26 @@ fn bench_writes_its_table_plot_and_summary() {
     assert!(md.contains("### benchmark") && md.contains("raymarch") && md.contains("MiB"));
     let scene = &report.scenes[0];
     assert!(scene.equal_error.is_some());
+    for resolution in ["full", "half", "quarter"] {
+        assert!(report.rows.iter().any(|r| r.config.resolution == resolution), "{resolution}");
+    }
+    // Each method's fastest setting at 1% is one of its measured rows, at or under the target.
+    for (method, best) in &scene.fastest.methods {
+        let faster_than =
+            |time: f64| report.rows.iter().filter(move |r| r.config.method == *method && r.time_ms() < time);
+        match best {
+            Some(f) => {
+                assert!(f.error <= 0.01, "{method} {}: {}", f.label, f.error);
+                let row = report.rows.iter().find(|r| r.config.method == *method && r.config.label == f.label).unwrap();
+                assert_eq!(row.time_ms(), f.time_ms);
+                assert!(faster_than(f.time_ms).all(|r| r.scatter.rel_rmse > 0.01), "{method}: a faster row reaches 1%");
+            }
+            None => assert!(faster_than(f64::INFINITY).all(|r| r.scatter.rel_rmse > 0.01), "{method} reaches 1%"),
+        }
+    }
+    assert!(scene.fastest.line().contains("fastest at I_s <= 1%"));
+    let own = scene.own_cost.as_ref().expect("the scene's own setting is measured");
+    assert!(own.ratio >= 1.0 && own.fastest_ms <= own.time_ms, "{}", own.line());
     assert_eq!(scene.equal_error_away.is_some(), scene.near_light_pixels > 0);
     for r in &report.rows {
         // Leaving pixels out can only shrink the compared set.

@@ -5,6 +5,8 @@
 //! - [`scatter`]: the paper's sampling planes (`shafts-planes`), drawn additively into the in-scattering target (or onto
 //!   and depth-tested against the scene, with per-vertex or per-fragment ξ — the second term, I_s.
 //! - [`raymarch`]: the per-pixel ray march of I_s, the baseline.
+//! - [`downsample`] and [`upsample`]: in-scattering at a reduced resolution — the scene depth reduced to the
+//!   nearest depth per texel before, nearest-depth upsampling onto the full-resolution target after.
 //! - [`bloom`] and [`tonemap`]: the optional bloom chain, the tone curve and sRGB output.
 //!
 //! Every pass shares `model.wgsl` ([`MODEL_WGSL`]), a line-for-line port of `shafts-model`'s f32 functions,
@@ -18,7 +20,7 @@
 //! let shadow = shafts_shadow::ShadowPass::new(&gpu.device);
 //! let raymarch = shafts_composite::raymarch::RaymarchPass::new(&gpu.device, &layouts, &shadow, hdr_format(&gpu.device));
 //! let targets = FrameTargets::new(&gpu.device, 128, 128, hdr_format(&gpu.device), true);
-//! let _depth = raymarch.depth_bind_group(&gpu.device, &targets);
+//! let _depth = raymarch.depth_bind_group(&gpu.device, &targets.depth.view);
 //! # Ok::<(), shafts_gpu::GpuError>(())
 //! ```
 //!
@@ -29,6 +31,7 @@
 //! nearer. Colours are linear RGB until the tone-mapping pass.
 
 pub mod bloom;
+pub mod downsample;
 mod pipeline;
 pub mod raymarch;
 pub mod scatter;
@@ -36,6 +39,7 @@ pub mod surface;
 pub mod targets;
 pub mod tonemap;
 pub mod uniforms;
+pub mod upsample;
 
 /// The WGSL port of the shading model shared by every pass (groups 0 and 1).
 pub const MODEL_WGSL: &str = include_str!("model.wgsl");
@@ -65,5 +69,7 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("scatter", scatter::source()),
         ("bloom", bloom::source()),
         ("tonemap", tonemap::source()),
+        ("downsample", downsample::source()),
+        ("upsample", upsample::source()),
     ]
 }

@@ -18,7 +18,7 @@ struct Frame {
     medium: vec4<f32>,
     // x, y: target size in pixels; z: near; w: far.
     viewport: vec4<f32>,
-    // x: ray-march steps; y: jitter (0 or 1); z: frame index; w: unused.
+    // x: ray-march steps; y: jitter (0 or 1); z: frame index; w: the in-scattering's resolution divisor (1 = full).
     march: vec4<f32>,
     // xyz: the camera's unit forward direction (its local −Z in world space); w: unused.
     forward: vec4<f32>,
@@ -134,7 +134,12 @@ fn sample_map(uv: vec2<f32>) -> vec3<f32> {
 
 // I(θ,Φ) towards a world direction (unit): emission × falloff × map (shafts_model::Light::intensity_towards).
 fn intensity_towards(towards: vec3<f32>) -> vec3<f32> {
-    let local = to_light_local(towards);
+    return intensity_towards_local(to_light_local(towards));
+}
+
+// intensity_towards for a direction already in the light's frame, of any positive length: the falloff and the
+// map depend on its direction only.
+fn intensity_towards_local(local: vec3<f32>) -> vec3<f32> {
     let factor = angular_factor(local);
     if factor <= 0.0 {
         return vec3<f32>(0.0);
@@ -172,6 +177,17 @@ fn sample_weight_density(point: vec3<f32>) -> f32 {
     }
     return frame.medium.y * phase(cos_alpha) * exp(-frame.medium.x * (t + r)) * range_window(r)
         / max(r2 + light.extra.y, MIN_DISTANCE_SQUARED);
+}
+
+// View depth (along the camera's forward axis) of a WebGPU depth-buffer value; the far plane where nothing was
+// drawn (shafts_composite::upsample::view_depth).
+fn view_depth(depth: f32) -> f32 {
+    let far = frame.viewport.w;
+    let denominator = depth + frame.depth_from_ndc.x;
+    if depth < 1.0 && denominator < 0.0 {
+        return min(frame.depth_from_ndc.y / denominator, far);
+    }
+    return far;
 }
 
 // The unit direction from the light to `point`, or the light's axis at the light itself.

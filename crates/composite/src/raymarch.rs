@@ -1,7 +1,7 @@
 //! The `raymarch` method: a per-pixel ray march with N steps and optional jitter, the baseline every speed and
 //! error figure is compared with.
 
-use crate::targets::FrameTargets;
+use crate::targets::ScatterOutput;
 use crate::uniforms::{FrameBinding, LightBinding, SharedLayouts};
 use shafts_shadow::{ShadowMap, ShadowPass};
 
@@ -67,35 +67,32 @@ impl RaymarchPass {
         Self { pipelines, depth_layout }
     }
 
-    /// The bind group that gives the pass the scene depth of `targets`.
-    pub fn depth_bind_group(&self, device: &wgpu::Device, targets: &FrameTargets) -> wgpu::BindGroup {
+    /// The bind group that gives the pass the scene depth it marches to: the full-resolution depth, or the reduced
+    /// one ([`crate::targets::ReducedTargets::depth`]) when the in-scattering is drawn at a reduced resolution.
+    pub fn depth_bind_group(&self, device: &wgpu::Device, depth: &wgpu::TextureView) -> wgpu::BindGroup {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("scene depth"),
             layout: &self.depth_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&targets.depth.view),
-            }],
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(depth) }],
         })
     }
 
-    /// Records one full-screen draw per light, added into the scatter target. `clear` clears it first.
-    #[allow(clippy::too_many_arguments)]
+    /// Records one full-screen draw per light, added into `output`; `depth` ([`Self::depth_bind_group`]) must be
+    /// the scene depth at `output`'s resolution.
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        targets: &FrameTargets,
+        output: ScatterOutput<'_>,
         depth: &wgpu::BindGroup,
         frame: &FrameBinding,
         lights: &[(&LightBinding, &ShadowMap)],
-        clear: bool,
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) -> u32 {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("raymarch"),
             color_attachments: &[crate::pipeline::color_attachment(
-                &targets.scatter_target().view,
-                (clear && targets.scatter.is_some()).then_some(wgpu::Color::TRANSPARENT),
+                output.color,
+                output.clear.then_some(wgpu::Color::TRANSPARENT),
             )],
             depth_stencil_attachment: None,
             timestamp_writes: timestamps,

@@ -12,21 +12,17 @@ fn interleaved_gradient_noise(pixel: vec2<f32>, frame_index: f32) -> f32 {
 
 @fragment
 fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
+    // The target is the image or a reduced copy of it (the same view in fewer texels): NDC from its own size.
     let pixel = in.clip.xy;
-    let ndc = vec2<f32>(pixel.x / frame.viewport.x * 2.0 - 1.0, 1.0 - pixel.y / frame.viewport.y * 2.0);
+    let size = vec2<f32>(textureDimensions(scene_depth));
+    let ndc = vec2<f32>(pixel.x / size.x * 2.0 - 1.0, 1.0 - pixel.y / size.y * 2.0);
     let depth = textureLoad(scene_depth, vec2<i32>(pixel), 0);
     let camera = frame.camera.xyz;
     let ray = frame.ray_centre.xyz + ndc.x * frame.ray_x.xyz + ndc.y * frame.ray_y.xyz;
     let stretch = length(ray);
     let dir = ray / stretch;
     // View depth of the scene (the far plane where nothing was drawn), then distance along the ray.
-    let far = frame.viewport.w;
-    let denominator = depth + frame.depth_from_ndc.x;
-    var view_depth = far;
-    if depth < 1.0 && denominator < 0.0 {
-        view_depth = min(frame.depth_from_ndc.y / denominator, far);
-    }
-    var t1 = view_depth * stretch;
+    var t1 = view_depth(depth) * stretch;
     var t0 = 0.0;
     // Clip to the light's bounding sphere.
     let bound = light.extra.w;
@@ -56,14 +52,47 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     if frame.march.y != 0.0 {
         offset = interleaved_gradient_noise(pixel, frame.march.z);
     }
+    // Along the ray p = camera + t dir, everything the integrand needs is affine or quadratic in t, so it is set up
+    // once per pixel: with w = camera − light, r² = (t + b)² + h² (h from the cross product, which does not cancel
+    // next to the light), cos α = −(t + b)/r, the direction from the light in its own frame R w + t R dir, and the
+    // point's clip coordinates in a spot's shadow map C w + t C dir. The terms are those of sample_weight_density
+    // and intensity_towards.
+    let w = camera - light.position.xyz;
+    let b = dot(w, dir);
+    let across = cross(w, dir);
+    let h2 = dot(across, across);
+    let local_origin = to_light_local(w);
+    let local_step = to_light_local(dir);
+    let shadows = light.extra.z != 0.0 && shadow.light.w != 0.0;
+    let spot_map = shadow.light.w == 1.0;
+    let clip_origin = shadow.view_proj[0] * vec4<f32>(camera, 1.0);
+    let clip_step = shadow.view_proj[0] * vec4<f32>(dir, 0.0);
+    let sigma_t = frame.medium.x;
     var sum = vec3<f32>(0.0);
     for (var i = 0.0; i < steps; i += 1.0) {
-        let p = camera + dir * (t0 + (i + offset) * dt);
+        let t = t0 + (i + offset) * dt;
         var h = 1.0;
-        if light.extra.z != 0.0 {
-            h = shadow_visibility_tap(p);
+        if shadows {
+            if spot_map {
+                h = shadow_visibility_tap_clip(clip_origin + t * clip_step);
+            } else {
+                h = shadow_visibility_tap(camera + dir * t);
+            }
         }
-        sum += sample_weight_density(p) * intensity_towards(direction_from_light(p)) * h;
+        let along = t + b;
+        let r2 = along * along + h2;
+        let r = sqrt(r2);
+        var cos_alpha = 1.0;
+        if r > 0.0 && t > 0.0 {
+            cos_alpha = -along / r;
+        }
+        let density = frame.medium.y * phase(cos_alpha) * exp(-sigma_t * (t + r)) * range_window(r)
+            / max(r2 + light.extra.y, MIN_DISTANCE_SQUARED);
+        var local = local_origin + t * local_step;
+        if !(r > 0.0) {
+            local = vec3<f32>(0.0, 0.0, -1.0);
+        }
+        sum += density * intensity_towards_local(local) * h;
     }
     return vec4<f32>(sum * dt * light.emission.w * frame.camera.w, 1.0);
 }

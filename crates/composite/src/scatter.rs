@@ -1,7 +1,7 @@
 //! The `planes` and `planes-fragment` methods: the sampling planes of `shafts-planes`, drawn additively into the
 //! in-scattering target.
 
-use crate::targets::{DEPTH_FORMAT, FrameTargets};
+use crate::targets::{DEPTH_FORMAT, ScatterOutput};
 use crate::uniforms::{FrameBinding, LightBinding, SharedLayouts};
 use shafts_planes::{FragmentStage, PlaneMesh, PlaneVertex, WeightMode};
 use shafts_shadow::{ShadowMap, ShadowPass};
@@ -149,25 +149,24 @@ impl ScatterPass {
         Self { pipelines }
     }
 
-    /// Records the planes of every light into the scatter target, depth-tested against the scene. `clear` clears
-    /// the target first. Returns the number of draws (one per light with planes).
+    /// Records the planes of every light into `output`, depth-tested against its depth. Returns the number of
+    /// draws (one per light with planes).
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        targets: &FrameTargets,
+        output: ScatterOutput<'_>,
         frame: &FrameBinding,
         draws: &[PlaneDraw<'_>],
-        clear: bool,
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) -> u32 {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scattering planes"),
             color_attachments: &[crate::pipeline::color_attachment(
-                &targets.scatter_target().view,
-                (clear && targets.scatter.is_some()).then_some(wgpu::Color::TRANSPARENT),
+                output.color,
+                output.clear.then_some(wgpu::Color::TRANSPARENT),
             )],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.depth.view,
+                view: output.depth,
                 depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store }),
                 stencil_ops: None,
             }),

@@ -23,8 +23,7 @@ struct PlaneOut {
 }
 
 // What a fragment multiplies its interpolated weight by (shafts_planes::fragment_sample): G for its stretch of
-// view ray, the 1/r² and slab length that vary fastest near the light (and for slab weights under a Nishita or
-// isotropic phase the phase too; the slab form's min ray distance is in light.to_local_y.w), and I(θ,Φ). Slab
+// view ray, the 1/r² and slab length that vary fastest near the light (and for slab weights the phase too; the slab form's min ray distance is in light.to_local_y.w), and I(θ,Φ). Slab
 // weights under a spot whose stretch is not wholly inside the inner cone clip it to the outer cone and integrate
 // I·ξ over the part inside, in place of the interpolated weight: 2-point Gauss–Legendre in the angle seen from
 // the light, on either side of the inner cone's crossings, H at the part's midpoint. The cone's edge stays where
@@ -122,9 +121,6 @@ fn slab_geometry(d: vec3<f32>, t0: f32, t1: f32) -> f32 {
     let u1 = (t1 - b) / hp;
     let width = atan2(u1 - u0, 1.0 + u0 * u1);
     let kind = frame.medium.z;
-    if kind == 2.0 {
-        return width / hp;
-    }
     let xi0 = 0.7853982 + 0.5 * atan(u0);
     return 2.0 * slab_phase_integral(kind, frame.medium.w, xi0, 0.5 * width) / hp;
 }
@@ -142,10 +138,22 @@ fn cos16_antiderivative(xi: f32) -> f32 {
     return integral;
 }
 
-// ∫ F(2ξ) dξ over [ξ0, ξ0 + width]: closed form from a width of 0.05, 3-point Gauss–Legendre below.
+// ∫ F(2ξ) dξ over [ξ0, ξ0 + width] (shafts_planes::eval::slab_phase_integral): Nishita's in closed form from a
+// width of 0.05, 3-point Gauss–Legendre below; Henyey–Greenstein by 2-point Gauss–Legendre on ⌈width / 0.08⌉
+// equal pieces (at most 20).
 fn slab_phase_integral(kind: f32, k: f32, xi0: f32, width: f32) -> f32 {
     if kind == 1.0 {
         return width / (4.0 * 3.1415927);
+    }
+    if kind == 2.0 {
+        let pieces = clamp(ceil(width / 0.08), 1.0, 20.0);
+        let h = width / pieces;
+        var sum = 0.0;
+        for (var i = 0.0; i < pieces; i += 1.0) {
+            let mid = xi0 + (i + 0.5) * h;
+            sum += phase(cos(2.0 * (mid - 0.2886751 * h))) + phase(cos(2.0 * (mid + 0.2886751 * h)));
+        }
+        return 0.5 * h * sum;
     }
     if width >= 0.05 {
         return k * (width + 9.0 * (cos16_antiderivative(xi0 + width) - cos16_antiderivative(xi0)));

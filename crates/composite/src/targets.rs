@@ -98,6 +98,16 @@ impl FrameTargets {
         self.scatter.as_ref().unwrap_or(&self.surface)
     }
 
+    /// Where the scattering passes draw at full resolution: [`Self::scatter_target`], depth-tested against the
+    /// scene depth, cleared first when it is the separate target and `clear` is set.
+    pub fn scatter_output(&self, clear: bool) -> ScatterOutput<'_> {
+        ScatterOutput {
+            color: &self.scatter_target().view,
+            depth: &self.depth.view,
+            clear: clear && self.scatter.is_some(),
+        }
+    }
+
     /// Bytes of GPU memory held.
     pub fn memory_bytes(&self) -> u64 {
         [Some(&self.surface), self.scatter.as_ref(), Some(&self.depth), Some(&self.display)]
@@ -105,5 +115,61 @@ impl FrameTargets {
             .flatten()
             .map(Target::memory_bytes)
             .sum()
+    }
+}
+
+/// Where a scattering pass draws: a colour target it adds to, the depth it is tested against, and the viewport.
+#[derive(Clone, Copy, Debug)]
+pub struct ScatterOutput<'a> {
+    /// The colour target, blended additively.
+    pub color: &'a wgpu::TextureView,
+    /// The scene depth at the target's resolution.
+    pub depth: &'a wgpu::TextureView,
+    /// Clear the colour target first.
+    pub clear: bool,
+}
+
+/// The targets of in-scattering rendered at 1/`divisor` of the image's width and height, then upsampled
+/// ([`crate::upsample`]) into the full-resolution scatter target.
+///
+/// The reduced image has ⌈width / divisor⌉ × ⌈height / divisor⌉ texels and covers the same view as the full
+/// image, so a reduced texel spans width / ⌈width / divisor⌉ full-resolution pixels across (exactly `divisor`
+/// when the size is a multiple of it). Every pass maps between the two by the ratio of the sizes.
+#[derive(Debug)]
+pub struct ReducedTargets {
+    /// 2 or 4 (1 is full resolution and needs no reduced targets).
+    pub divisor: u32,
+    /// Full-resolution width.
+    pub full_width: u32,
+    /// Full-resolution height.
+    pub full_height: u32,
+    /// The reduced in-scattering, exposed, HDR.
+    pub color: Target,
+    /// The nearest scene depth of each texel's block ([`crate::downsample`]).
+    pub depth: Target,
+}
+
+impl ReducedTargets {
+    /// Targets for a `width`×`height` image at 1/`divisor` (clamped to 2..=8).
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, divisor: u32, hdr: wgpu::TextureFormat) -> Self {
+        let divisor = divisor.clamp(2, 8);
+        let (w, h) = (width.div_ceil(divisor), height.div_ceil(divisor));
+        Self {
+            divisor,
+            full_width: width,
+            full_height: height,
+            color: Target::new(device, "reduced scatter", w, h, hdr),
+            depth: Target::new(device, "reduced depth", w, h, DEPTH_FORMAT),
+        }
+    }
+
+    /// Where the scattering passes draw at the reduced resolution: cleared, tested against the reduced depth.
+    pub fn scatter_output(&self) -> ScatterOutput<'_> {
+        ScatterOutput { color: &self.color.view, depth: &self.depth.view, clear: true }
+    }
+
+    /// Bytes of GPU memory held.
+    pub fn memory_bytes(&self) -> u64 {
+        self.color.memory_bytes() + self.depth.memory_bytes()
     }
 }

@@ -34,6 +34,9 @@ pub struct FrameParams {
     pub march_jitter: bool,
     /// Frame counter, for the jitter.
     pub frame_index: u32,
+    /// The in-scattering is drawn at 1/`scatter_divisor` of the image's width and height (1: full resolution;
+    /// [`crate::targets::ReducedTargets`]).
+    pub scatter_divisor: u32,
 }
 
 impl Default for FrameParams {
@@ -45,6 +48,7 @@ impl Default for FrameParams {
             march_steps: 64,
             march_jitter: false,
             frame_index: 0,
+            scatter_divisor: 1,
         }
     }
 }
@@ -101,7 +105,7 @@ impl FrameUniform {
                 params.march_steps.max(1) as f32,
                 f32::from(u8::from(params.march_jitter)),
                 params.frame_index as f32,
-                0.0,
+                params.scatter_divisor.max(1) as f32,
             ],
             forward: [forward.x, forward.y, forward.z, 0.0],
         }

@@ -43,13 +43,17 @@ fn gpu_planes_match_the_cpu_evaluator() {
         [1.0 - d, 0.8, 0.5 + 0.5 * d]
     });
     let mut totals = Vec::new();
-    for (weights, map, per_fragment) in [
-        (WeightMode::Point, None, false),
-        (WeightMode::Slab, None, false),
-        (WeightMode::Fragment, None, false),
-        (WeightMode::Point, Some(&smooth), false),
-        (WeightMode::Point, None, true),
-        (WeightMode::Slab, Some(&smooth), true),
+    let forward = Phase::HenyeyGreenstein { g: 0.6 };
+    for (weights, map, per_fragment, phase) in [
+        (WeightMode::Point, None, false, phase),
+        (WeightMode::Slab, None, false, phase),
+        (WeightMode::Fragment, None, false, phase),
+        (WeightMode::Point, Some(&smooth), false, phase),
+        (WeightMode::Point, None, true, phase),
+        (WeightMode::Slab, Some(&smooth), true, phase),
+        // Henyey–Greenstein's lobe integrated per fragment, and evaluated per fragment.
+        (WeightMode::Slab, None, true, forward),
+        (WeightMode::Fragment, None, false, forward),
     ] {
         let lit = LitMedium { light: &light, map, medium, phase };
         let settings =
@@ -63,10 +67,11 @@ fn gpu_planes_match_the_cpu_evaluator() {
         assert!(want.iter().filter(|v| **v > 0.0).count() > 200, "the beam should cover the image");
         let d = mean_relative_difference(&got, &want);
         eprintln!(
-            "{weights:?} map={} inverse-square per fragment={per_fragment}: GPU vs CPU mean relative difference {d:.2e}",
+            "{weights:?} {phase:?} map={} inverse-square per fragment={per_fragment}: GPU vs CPU mean relative \
+             difference {d:.2e}",
             map.is_some()
         );
-        assert!(d <= 1e-3, "{weights:?}: mean relative difference {d}");
+        assert!(d <= 1e-3, "{weights:?} {phase:?}: mean relative difference {d}");
         totals.push(got.iter().sum::<f64>());
     }
     // The map really modulates the beam (its red channel falls off from the centre).

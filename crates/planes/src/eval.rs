@@ -59,9 +59,9 @@ pub struct FragmentStage {
     pub inverse_square_per_fragment: bool,
     /// [`SlabSettings::min_ray_distance`](crate::SlabSettings::min_ray_distance), for the slab geometry factor.
     pub min_ray_distance: f32,
-    /// The phase function the slab geometry factor integrates as well, in closed form: the medium's, for slab
-    /// weights restored per fragment with a Nishita or isotropic phase; `None` otherwise (Henyey–Greenstein has
-    /// no closed form, and its lobe stays in the interpolated part of the weight).
+    /// The phase function the slab geometry factor integrates as well: the medium's, for slab weights restored per
+    /// fragment (Nishita and isotropic in closed form, Henyey–Greenstein by Gauss–Legendre on pieces); `None`
+    /// otherwise.
     pub phase: Option<Phase>,
 }
 
@@ -119,8 +119,16 @@ fn slab_geometry(camera: &Camera, light: &Light, stage: &FragmentStage, d: Vec3,
 /// Below this width in ξ, [`slab_phase_integral`] uses Gauss–Legendre instead of the closed form.
 const PHASE_CLOSED_FORM_WIDTH: f32 = 0.05;
 
+/// The widest piece in ξ of the Henyey–Greenstein rule in [`slab_phase_integral`] (α = 2ξ, so 0.16 rad in α):
+/// 2-point Gauss–Legendre per piece follows the forward lobe, whose width in α is about 1 − g.
+const HG_PIECE_WIDTH: f32 = 0.08;
+
+/// The most pieces of the Henyey–Greenstein rule: a slab through the light spans at most π/2 in ξ.
+const HG_MAX_PIECES: u32 = 20;
+
 /// ∫ F(2ξ) dξ over [ξ₀, ξ₀ + Δξ] in f32, as `scatter.wgsl` computes it: the closed form for Δξ ≥ 0.05, 3-point
-/// Gauss–Legendre below (error below 10⁻⁸ relative for Nishita's lobe there). Henyey–Greenstein gives Δξ.
+/// Gauss–Legendre below (error below 10⁻⁸ relative for Nishita's lobe there). Henyey–Greenstein has no
+/// elementary antiderivative in ξ: 2-point Gauss–Legendre on ⌈Δξ / 0.08⌉ equal pieces (at most 20).
 fn slab_phase_integral(phase: &Phase, xi0: f32, width: f32) -> f32 {
     match *phase {
         Phase::Nishita { k } => {
@@ -136,8 +144,26 @@ fn slab_phase_integral(phase: &Phase, xi0: f32, width: f32) -> f32 {
             }
         }
         Phase::Isotropic => width / (4.0 * std::f32::consts::PI),
-        Phase::HenyeyGreenstein { .. } => width,
+        Phase::HenyeyGreenstein { g } => {
+            let pieces = ((width / HG_PIECE_WIDTH).ceil() as u32).clamp(1, HG_MAX_PIECES);
+            let h = width / pieces as f32;
+            let mut sum = 0.0f32;
+            for i in 0..pieces {
+                let mid = xi0 + (i as f32 + 0.5) * h;
+                for x in [-0.577_350_3f32, 0.577_350_3] {
+                    sum += henyey_greenstein(g, (2.0 * (mid + 0.5 * h * x)).cos());
+                }
+            }
+            0.5 * h * sum
+        }
     }
+}
+
+/// Henyey–Greenstein's F(α) from cos α in f32, as `model.wgsl`'s `phase` computes it.
+fn henyey_greenstein(g: f32, cos_alpha: f32) -> f32 {
+    let g2 = g * g;
+    let denom = (1.0 + g2 - 2.0 * g * cos_alpha.clamp(-1.0, 1.0)).max(f32::EPSILON);
+    (1.0 - g2) / (4.0 * std::f32::consts::PI * denom * denom.sqrt())
 }
 
 /// ∫₀^ξ cos¹⁶ in f32 by the reduction formula I_n = cⁿ⁻¹s/n + (n − 1)/n I_{n−2}.

@@ -277,9 +277,7 @@ impl PlaneMesh {
             inverse_square_per_fragment: settings.inverse_square_per_fragment
                 && settings.weights != WeightMode::Fragment,
             min_ray_distance: settings.slab.min_ray_distance,
-            phase: (settings.weights == WeightMode::Slab && settings.inverse_square_per_fragment)
-                .then_some(lit.phase)
-                .filter(|p| !matches!(p, shafts_model::Phase::HenyeyGreenstein { .. })),
+            phase: (settings.weights == WeightMode::Slab && settings.inverse_square_per_fragment).then_some(lit.phase),
         });
 
         let view = View::new(camera);

@@ -35,20 +35,22 @@
 
 mod options;
 
-pub use options::{FrameOptions, ScatterMethod};
+pub use options::{FrameOptions, ScatterMethod, ScatterResolution};
 pub use shafts_composite::targets::hdr_format;
 pub use shafts_gpu::{GpuContext, GpuError, PassTiming};
 
 use glam::{Mat4, Vec3};
 use shafts_composite::bloom::{BloomChain, BloomPass};
+use shafts_composite::downsample::DepthDownsamplePass;
 use shafts_composite::raymarch::RaymarchPass;
 use shafts_composite::scatter::{PlaneBuffers, PlaneDraw, ScatterPass};
 use shafts_composite::surface::{BaseColorTexture, SurfaceInstance, SurfacePass};
-use shafts_composite::targets::FrameTargets;
+use shafts_composite::targets::{FrameTargets, ReducedTargets};
 use shafts_composite::tonemap::{ToneSettings, TonemapPass};
 use shafts_composite::uniforms::{
     FrameBinding, FrameCamera, FrameParams, FrameUniform, LightBinding, LightParams, SharedLayouts,
 };
+use shafts_composite::upsample::UpsamplePass;
 use shafts_gpu::{GpuMesh, MeshVertex, PassTimer};
 use shafts_model::reference::LitMedium;
 use shafts_model::{IlluminationMap, Light, Medium, Phase};
@@ -141,6 +143,19 @@ impl FrameReport {
     }
 }
 
+/// A frame's reduced-resolution in-scattering, read back ([`Renderer::read_reduced`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReducedImage {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// The in-scattering, exposed (multiplied by the frame's exposure), linear RGB, row by row.
+    pub exposed: Vec<[f32; 3]>,
+    /// The reduced depth: each texel's nearest full-resolution depth.
+    pub depth: Vec<f32>,
+}
+
 /// The camera of a scene view for a `width`×`height` image.
 pub fn camera_for(view: &CameraView, width: u32, height: u32) -> Camera {
     Camera {
@@ -178,10 +193,22 @@ struct GpuScene {
     geometry_key: u64,
 }
 
-struct Sized {
+/// The targets of one image size, and the bind groups that read them.
+struct SizedTargets {
     targets: FrameTargets,
     bloom: BloomChain,
     tonemap: wgpu::BindGroup,
+    /// The ray march's scene depth at full resolution.
+    depth: wgpu::BindGroup,
+    reduced: Option<ReducedScatter>,
+}
+
+/// The in-scattering's reduced targets and the bind groups of the passes around them.
+struct ReducedScatter {
+    targets: ReducedTargets,
+    downsample: wgpu::BindGroup,
+    upsample: wgpu::BindGroup,
+    /// The ray march's scene depth at the reduced resolution.
     depth: wgpu::BindGroup,
 }
 
@@ -193,11 +220,13 @@ pub struct Renderer {
     surface: SurfacePass,
     scatter: ScatterPass,
     raymarch: RaymarchPass,
+    downsample: DepthDownsamplePass,
+    upsample: UpsamplePass,
     bloom: BloomPass,
     tonemap: TonemapPass,
     frame: FrameBinding,
     scene: Option<GpuScene>,
-    sized: Option<Sized>,
+    sized: Option<SizedTargets>,
     timer: Option<PassTimer>,
     frame_index: u32,
     last_exposure: f32,
@@ -260,10 +289,12 @@ impl Renderer {
         let surface = SurfacePass::new(device, &gpu.queue, &layouts, &shadow_pass, hdr);
         let scatter = ScatterPass::new(device, &layouts, &shadow_pass, hdr);
         let raymarch = RaymarchPass::new(device, &layouts, &shadow_pass, hdr);
+        let downsample = DepthDownsamplePass::new(device, &layouts);
+        let upsample = UpsamplePass::new(device, &layouts, hdr);
         let bloom = BloomPass::new(device);
         let tonemap = TonemapPass::new(device, &gpu.queue, display_format);
         let frame = FrameBinding::new(device, &layouts);
-        let timer = PassTimer::new(device, &gpu.queue, 8);
+        let timer = PassTimer::new(device, &gpu.queue, 16);
         Self {
             gpu,
             layouts,
@@ -271,6 +302,8 @@ impl Renderer {
             surface,
             scatter,
             raymarch,
+            downsample,
+            upsample,
             bloom,
             tonemap,
             frame,
@@ -393,9 +426,12 @@ impl Renderer {
             .map_err(RenderError::from)
     }
 
-    fn ensure_size(&mut self, width: u32, height: u32, separate_scatter: bool) {
+    fn ensure_size(&mut self, width: u32, height: u32, separate_scatter: bool, divisor: u32) {
         if self.sized.as_ref().is_some_and(|s| {
-            s.targets.width == width && s.targets.height == height && s.targets.scatter.is_some() == separate_scatter
+            s.targets.width == width
+                && s.targets.height == height
+                && s.targets.scatter.is_some() == separate_scatter
+                && s.reduced.as_ref().map_or(1, |r| r.targets.divisor) == divisor
         }) {
             return;
         }
@@ -405,8 +441,17 @@ impl Renderer {
         let targets = FrameTargets::new(device, width, height, self.hdr, separate_scatter);
         let bloom = self.bloom.create_chain(device, &self.gpu.queue, &targets);
         let tonemap = self.tonemap.bind_group(device, &targets, &bloom);
-        let depth = self.raymarch.depth_bind_group(device, &targets);
-        self.sized = Some(Sized { targets, bloom, tonemap, depth });
+        let depth = self.raymarch.depth_bind_group(device, &targets.depth.view);
+        let reduced = (divisor > 1).then(|| {
+            let reduced = ReducedTargets::new(device, width, height, divisor, self.hdr);
+            ReducedScatter {
+                downsample: self.downsample.bind_group(device, &targets),
+                upsample: self.upsample.bind_group(device, &targets, &reduced),
+                depth: self.raymarch.depth_bind_group(device, &reduced.depth.view),
+                targets: reduced,
+            }
+        });
+        self.sized = Some(SizedTargets { targets, bloom, tonemap, depth, reduced });
     }
 
     /// Renders a frame of `width`×`height` pixels seen by `camera` into the renderer's targets.
@@ -439,7 +484,10 @@ impl Renderer {
         options: &FrameOptions,
         start: Instant,
     ) -> Result<FrameReport, RenderError> {
-        self.ensure_size(width, height, options.separate_scatter);
+        // A reduced resolution only where it saves pixels: an image at most the divisor wide or high stays full.
+        let divisor = options.scatter_resolution.divisor();
+        let divisor = if width.min(height) > divisor { divisor } else { 1 };
+        self.ensure_size(width, height, options.separate_scatter, divisor);
         let device = self.gpu.device.clone();
         let queue = self.gpu.queue.clone();
         let Some(scene) = self.scene.as_mut() else {
@@ -466,6 +514,7 @@ impl Renderer {
             march_steps: options.raymarch_steps,
             march_jitter: options.raymarch_jitter,
             frame_index: self.frame_index,
+            scatter_divisor: divisor,
         };
         self.frame_index = self.frame_index.wrapping_add(1);
         self.last_exposure = options.exposure;
@@ -587,6 +636,15 @@ impl Renderer {
         );
         let any_active = active.iter().any(|a| *a);
         stats.scatter_pass_skipped = !any_active;
+        // At a reduced resolution: the scene depth reduced first, the in-scattering drawn into the reduced target,
+        // then upsampled onto the full-resolution one. Without anything to draw, the full-resolution target is
+        // only cleared (when it is separate).
+        let reduced = sized.reduced.as_ref().filter(|_| any_active);
+        if let Some(r) = reduced {
+            let ts = timer.as_mut().and_then(|t| t.pass("downsample"));
+            self.downsample.record(&mut encoder, &r.targets, &self.frame, &r.downsample, ts);
+        }
+        let output = reduced.map_or_else(|| sized.targets.scatter_output(true), |r| r.targets.scatter_output());
         let scatter_ts = if any_active { timer.as_mut().and_then(|t| t.pass("scatter")) } else { None };
         match method {
             ScatterMethod::Planes | ScatterMethod::PlanesFragment => {
@@ -604,9 +662,7 @@ impl Renderer {
                         })
                     })
                     .collect();
-                // With nothing to draw this is a clear of the target and nothing else.
-                stats.scatter_draws =
-                    self.scatter.record(&mut encoder, &sized.targets, &self.frame, &draws, true, scatter_ts);
+                stats.scatter_draws = self.scatter.record(&mut encoder, output, &self.frame, &draws, scatter_ts);
             }
             ScatterMethod::Raymarch => {
                 let lights: Vec<(&LightBinding, &ShadowMap)> = scene
@@ -616,16 +672,14 @@ impl Renderer {
                     .filter(|(_, a)| **a)
                     .map(|(l, _)| (&l.binding, &l.shadow))
                     .collect();
-                stats.scatter_draws = self.raymarch.record(
-                    &mut encoder,
-                    &sized.targets,
-                    &sized.depth,
-                    &self.frame,
-                    &lights,
-                    true,
-                    scatter_ts,
-                );
+                let depth = reduced.map_or(&sized.depth, |r| &r.depth);
+                stats.scatter_draws =
+                    self.raymarch.record(&mut encoder, output, depth, &self.frame, &lights, scatter_ts);
             }
+        }
+        if let Some(r) = reduced {
+            let ts = timer.as_mut().and_then(|t| t.pass("upsample"));
+            self.upsample.record(&mut encoder, sized.targets.scatter_output(true), &self.frame, &r.upsample, ts);
         }
         let bloom_levels = sized.bloom.levels();
         if options.bloom > 0.0 {
@@ -696,10 +750,40 @@ impl Renderer {
         Ok(pixels.into_iter().map(|p| [p[0] / e, p[1] / e, p[2] / e, 1.0]).collect())
     }
 
+    /// The last frame's scene depth (WebGPU depth-buffer values, 1 where nothing was drawn), row by row.
+    pub fn read_depth(&self) -> Result<Vec<f32>, RenderError> {
+        let t = self.targets()?;
+        Ok(shafts_gpu::read_depth32(&self.gpu.device, &self.gpu.queue, &t.depth.texture)?)
+    }
+
+    /// The reduced-resolution targets of the last frame, when its in-scattering was drawn at a reduced
+    /// resolution ([`FrameOptions::scatter_resolution`]) and something was drawn: the exposed in-scattering and
+    /// the reduced depth, before the upsample. For checking the upsample against its CPU twin.
+    pub fn read_reduced(&self) -> Result<Option<ReducedImage>, RenderError> {
+        let Some(reduced) = self.sized.as_ref().and_then(|s| s.reduced.as_ref()) else {
+            return Ok(None);
+        };
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        let (color, depth) = (&reduced.targets.color.texture, &reduced.targets.depth.texture);
+        Ok(Some(ReducedImage {
+            width: color.width(),
+            height: color.height(),
+            exposed: shafts_gpu::read_rgba32f_or_16f(device, queue, color)?
+                .into_iter()
+                .map(|[r, g, b, _]| [r, g, b])
+                .collect(),
+            depth: shafts_gpu::read_depth32(device, queue, depth)?,
+        }))
+    }
+
     /// GPU memory held by the renderer's own resources (targets, shadow maps, maps, plane buffers), bytes; the
     /// scene's meshes and textures are not counted.
     pub fn memory_bytes(&self) -> u64 {
-        let sized = self.sized.as_ref().map_or(0, |s| s.targets.memory_bytes() + s.bloom.memory_bytes());
+        let sized = self.sized.as_ref().map_or(0, |s| {
+            s.targets.memory_bytes()
+                + s.bloom.memory_bytes()
+                + s.reduced.as_ref().map_or(0, |r| r.targets.memory_bytes())
+        });
         let lights = self.scene.as_ref().map_or(0, |s| {
             s.lights.iter().map(|l| l.shadow.memory_bytes() + l.binding.memory_bytes() + l.planes.memory_bytes()).sum()
         });

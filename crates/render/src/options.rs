@@ -1,6 +1,7 @@
 //! What one frame is rendered with: the method and its quality knobs.
 
 use shafts_planes::{DepthRange, PlaneSettings, Spacing, WeightMode};
+pub use shafts_scene::ScatterResolution;
 use shafts_scene::{Method, PlaneSpacing, RenderSettings, SlabWeights};
 
 /// How the in-scattering term is evaluated.
@@ -42,6 +43,8 @@ pub struct FrameOptions {
     pub bloom: f32,
     /// Shadow-map resolution, texels.
     pub shadow_resolution: u32,
+    /// The resolution the in-scattering is drawn at; below full it is upsampled by nearest depth.
+    pub scatter_resolution: ScatterResolution,
     /// PCF radius of the shadow lookups, texels.
     pub pcf_radius: u32,
     /// Ambient light on surfaces, a fraction of their base colour.
@@ -101,6 +104,7 @@ impl FrameOptions {
             exposure: settings.exposure_ev.exp2(),
             bloom: if settings.bloom { 0.15 } else { 0.0 },
             shadow_resolution: settings.shadow_map_resolution,
+            scatter_resolution: settings.scatter_resolution,
             pcf_radius: 1,
             ambient: 0.02,
             measure: false,

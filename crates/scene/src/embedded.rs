@@ -22,6 +22,7 @@ pub static FILES: &[(&str, &[u8])] = assets![
     "scenes/benchmark.ron",
     "scenes/no-occluder.ron",
     "scenes/light-in-view.ron",
+    "scenes/forward-scatter.ron",
     "scenes/camera-in-cone.ron",
     "scenes/ies-downlight.ron",
     "gltf/stage.gltf",

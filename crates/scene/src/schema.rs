@@ -415,6 +415,43 @@ pub enum SlabWeights {
     Integrated,
 }
 
+/// The resolution the in-scattering is drawn at, as a fraction of the image's width and height. Below full
+/// resolution it is upsampled by nearest depth, so shafts stay sharp at silhouettes; what it costs in error is
+/// measured by `shafts bench` (`docs/benchmarks.md`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+pub enum ScatterResolution {
+    /// Every pixel. The default.
+    #[default]
+    Full,
+    /// Half the width and height: a quarter of the pixels.
+    Half,
+    /// A quarter of the width and height: a sixteenth of the pixels.
+    Quarter,
+}
+
+impl ScatterResolution {
+    /// Every resolution, full first.
+    pub const ALL: [Self; 3] = [Self::Full, Self::Half, Self::Quarter];
+
+    /// The divisor of the width and height: 1, 2 or 4.
+    pub fn divisor(self) -> u32 {
+        match self {
+            Self::Full => 1,
+            Self::Half => 2,
+            Self::Quarter => 4,
+        }
+    }
+
+    /// A short name for tables and the command line: `full`, `half`, `quarter`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Full => "full",
+            Self::Half => "half",
+            Self::Quarter => "quarter",
+        }
+    }
+}
+
 /// Render settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -439,6 +476,8 @@ pub struct RenderSettings {
     pub bloom: bool,
     /// Steps per pixel for `Raymarch`, in 1..=4096. Default 64.
     pub raymarch_steps: u32,
+    /// The resolution the in-scattering is drawn at. Default `Full`.
+    pub scatter_resolution: ScatterResolution,
 }
 
 impl Default for RenderSettings {
@@ -454,6 +493,7 @@ impl Default for RenderSettings {
             exposure_ev: 0.0,
             bloom: false,
             raymarch_steps: 64,
+            scatter_resolution: ScatterResolution::Full,
         }
     }
 }

@@ -4,7 +4,8 @@ use glam::{Quat, Vec3};
 use proptest::prelude::*;
 use shafts_scene::{
     Aim, Camera, GeometryRef, LightKind, LightSettings, MapPreset, MapRef, MediumSettings, Method, PhaseSettings,
-    PlaneSpacing, RenderSettings, Scene, SlabWeights, Transform, parse_unchecked, read, save, to_ron_string,
+    PlaneSpacing, RenderSettings, ScatterResolution, Scene, SlabWeights, Transform, parse_unchecked, read, save,
+    to_ron_string,
 };
 use std::path::Path;
 
@@ -97,14 +98,15 @@ fn render() -> impl Strategy<Value = RenderSettings> {
         float().prop_map(|strength| PlaneSpacing::ConcentrateNearLight { strength }),
     ];
     let weights = prop_oneof![Just(SlabWeights::PointSampled), Just(SlabWeights::Integrated)];
+    let resolution = prop::sample::select(ScatterResolution::ALL.to_vec());
     (
         (method, any::<(u32, u32)>(), any::<u32>(), spacing, weights),
-        (any::<(u32, u32)>(), any::<u32>(), float(), any::<bool>(), any::<u32>()),
+        (any::<(u32, u32)>(), any::<u32>(), float(), any::<bool>(), any::<u32>(), resolution),
     )
         .prop_map(
             |(
                 (method, image_size, plane_count, plane_spacing, slab_weights),
-                (quad_grid, shadow_map_resolution, exposure_ev, bloom, raymarch_steps),
+                (quad_grid, shadow_map_resolution, exposure_ev, bloom, raymarch_steps, scatter_resolution),
             )| RenderSettings {
                 method,
                 image_size,
@@ -116,6 +118,7 @@ fn render() -> impl Strategy<Value = RenderSettings> {
                 exposure_ev,
                 bloom,
                 raymarch_steps,
+                scatter_resolution,
             },
         )
 }

@@ -32,7 +32,12 @@ fn shadow_lookup(world: vec3<f32>) -> vec4<f32> {
     if shadow.light.w == 2.0 {
         layer = shadow_cube_face(world - shadow.light.xyz);
     }
-    let clip = shadow.view_proj[layer] * vec4<f32>(world, 1.0);
+    return shadow_lookup_clip(shadow.view_proj[layer] * vec4<f32>(world, 1.0), layer);
+}
+
+// shadow_lookup from the point's clip coordinates in `layer`'s map. Clip coordinates are affine along a ray, so a
+// march along one can step them instead of transforming every point.
+fn shadow_lookup_clip(clip: vec4<f32>, layer: u32) -> vec4<f32> {
     if clip.w <= 0.0 {
         return vec4<f32>(0.0, 0.0, 0.0, -1.0);
     }
@@ -56,6 +61,15 @@ fn shadow_visibility_tap(world: vec3<f32>) -> f32 {
         return 1.0;
     }
     return textureSampleCompareLevel(shadow_map, shadow_sampler, at.xy, u32(at.w), at.z);
+}
+
+// shadow_visibility_tap for a spot light's single map, from the point's clip coordinates in it.
+fn shadow_visibility_tap_clip(clip: vec4<f32>) -> f32 {
+    let at = shadow_lookup_clip(clip, 0u);
+    if at.w < 0.0 {
+        return 1.0;
+    }
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, at.xy, 0u, at.z);
 }
 
 // (2r + 1)² filtered comparisons, r = params.y: what surfaces use.

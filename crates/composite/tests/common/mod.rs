@@ -63,11 +63,11 @@ pub fn raymarch_image(
     let mut shadow_map = shadow.create_map(device, &gpu.queue, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
     let plan = shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[]);
     assert!(plan.no_casters);
-    let depth = raymarch.depth_bind_group(device, &targets);
+    let depth = raymarch.depth_bind_group(device, &targets.depth.view);
     let mut encoder = device.create_command_encoder(&Default::default());
     let lights = [(&light_binding, &shadow_map)];
     surface.record(&mut encoder, &targets, &frame, &[], &[], &[], None);
-    raymarch.record(&mut encoder, &targets, &depth, &frame, &lights, true, None);
+    raymarch.record(&mut encoder, targets.scatter_output(true), &depth, &frame, &lights, None);
     gpu.queue.submit([encoder.finish()]);
     let pixels = shafts_gpu::read_rgba32f(device, &gpu.queue, &targets.scatter_target().texture).unwrap();
     pixels.into_iter().map(|p| p.map(|v| v / params.exposure)).collect()
@@ -131,7 +131,7 @@ pub fn planes_image(
     let draws = [PlaneDraw { light: &light_binding, shadow: &shadow_map, planes: &buffers, stage }];
     let mut encoder = device.create_command_encoder(&Default::default());
     surface.record(&mut encoder, &targets, &frame, &[], &[], &[], None);
-    scatter.record(&mut encoder, &targets, &frame, &draws, true, None);
+    scatter.record(&mut encoder, targets.scatter_output(true), &frame, &draws, None);
     gpu.queue.submit([encoder.finish()]);
     let pixels = shafts_gpu::read_rgba32f(device, &gpu.queue, &targets.scatter_target().texture).unwrap();
     pixels.into_iter().map(|p| p.map(|v| v / params.exposure)).collect()

@@ -108,7 +108,7 @@ fn slab_weights_remove_the_near_light_error() {
     // Rays 5 to 20 mm from the light, 41 planes 70 mm apart, one through the light, 64×64 quads: slab weights with
     // the inverse square restored per fragment and a vertex at the light.
     let (camera, light, s) = near_light_setup(64, true);
-    for phase in [Phase::nishita_normalized(), Phase::Isotropic] {
+    for phase in [Phase::nishita_normalized(), Phase::Isotropic, Phase::HenyeyGreenstein { g: 0.6 }] {
         let lit = lit(&light, 0.5, phase);
         let point = generate(&camera, &lit, &PlaneSettings { weights: WeightMode::Point, vertex_at_light: false, ..s })
             .unwrap();

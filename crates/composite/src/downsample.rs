@@ -1,0 +1,132 @@
+//! The scene depth at a reduced resolution, for in-scattering rendered at a fraction of the image's size
+//! ([`crate::targets::ReducedTargets`]): each reduced texel holds the nearest depth of the full-resolution pixels
+//! in its footprint, so that no reduced ray or plane fragment reaches past a surface seen there. The divisor is
+//! the frame uniform's (`FrameParams::scatter_divisor`).
+
+use crate::targets::{DEPTH_FORMAT, FrameTargets, ReducedTargets};
+use crate::uniforms::{FrameBinding, SharedLayouts};
+
+const SHADER: &str = include_str!("downsample.wgsl");
+
+/// The WGSL of the pass, as compiled.
+pub fn source() -> String {
+    shafts_gpu::compose_wgsl(&[crate::MODEL_WGSL, crate::FULLSCREEN_WGSL, SHADER])
+}
+
+/// The first full-resolution pixel (per axis) of reduced texel `texel`'s footprint, for an image of `full`
+/// pixels reduced to `reduced` texels: the footprint of texel i is [footprint_start(i), footprint_start(i + 1)).
+pub fn footprint_start(texel: u32, full: u32, reduced: u32) -> u32 {
+    (texel * full / reduced).min(full)
+}
+
+/// The nearest depth of the footprint of reduced texel (`x`, `y`) in `full` (row by row, `width`×`height`)
+/// reduced by `divisor`: the CPU twin of `fs_downsample_depth`.
+pub fn nearest_footprint_depth(full: &[f32], width: u32, height: u32, divisor: u32, x: u32, y: u32) -> f32 {
+    let (rw, rh) = (width.div_ceil(divisor), height.div_ceil(divisor));
+    let mut nearest = 1.0f32;
+    for py in footprint_start(y, height, rh)..footprint_start(y + 1, height, rh) {
+        for px in footprint_start(x, width, rw)..footprint_start(x + 1, width, rw) {
+            nearest = nearest.min(full[(py * width + px) as usize]);
+        }
+    }
+    nearest
+}
+
+/// Writes [`ReducedTargets::depth`] from the full-resolution scene depth.
+#[derive(Debug)]
+pub struct DepthDownsamplePass {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+impl DepthDownsamplePass {
+    /// The pipeline.
+    pub fn new(device: &wgpu::Device, layouts: &SharedLayouts) -> Self {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("depth downsample"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Depth,
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let module = crate::pipeline::module(device, "depth downsample", source());
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("depth downsample"),
+            bind_group_layouts: &[Some(&layouts.frame), None, None, Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("depth downsample"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_fullscreen"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_downsample_depth"),
+                compilation_options: Default::default(),
+                targets: &[],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        Self { pipeline, layout }
+    }
+
+    /// The bind group reading the full-resolution depth of `targets`.
+    pub fn bind_group(&self, device: &wgpu::Device, targets: &FrameTargets) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("depth downsample"),
+            layout: &self.layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&targets.depth.view),
+            }],
+        })
+    }
+
+    /// Records the pass into `reduced.depth`.
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        reduced: &ReducedTargets,
+        frame: &FrameBinding,
+        group: &wgpu::BindGroup,
+        timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("depth downsample"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &reduced.depth.view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timestamps,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &frame.bind_group, &[]);
+        pass.set_bind_group(3, group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}

@@ -1,0 +1,207 @@
+//! In-scattering rendered at a reduced resolution ([`ReducedTargets`]), brought back to full resolution by
+//! nearest-depth upsampling and added onto the full-resolution scatter target.
+//!
+//! Per full-resolution pixel p of an image `full` pixels wide, with q = (p + ½) · reduced / full − ½ in reduced
+//! texels: the four reduced texels around
+//! q are blended bilinearly when each one's view depth is within [`DEPTH_TOLERANCE`] (relative) of the pixel's.
+//! Otherwise, at a silhouette, the texels of the 3×3 around the one under the pixel whose depths agree are
+//! blended with a tent about q, and with none agreeing the pixel takes the texel whose depth is nearest its own,
+//! so that a shaft does not bleed across a silhouette. [`upsample_pixel`] is the CPU twin of `fs_upsample`.
+
+use crate::targets::{FrameTargets, ReducedTargets, ScatterOutput};
+use crate::uniforms::{FrameBinding, SharedLayouts};
+
+const SHADER: &str = include_str!("upsample.wgsl");
+
+/// Relative view-depth difference up to which the four reduced texels are blended bilinearly.
+pub const DEPTH_TOLERANCE: f32 = 0.1;
+
+/// The WGSL of the pass, as compiled.
+pub fn source() -> String {
+    shafts_gpu::compose_wgsl(&[crate::MODEL_WGSL, crate::FULLSCREEN_WGSL, SHADER])
+}
+
+/// View depth (along the camera's forward axis) of a WebGPU depth-buffer value, for a projection whose
+/// `P[2][2]` and `P[3][2]` are `depth_from_ndc`; `far` where nothing was drawn. The twin of `view_depth` in
+/// `upsample.wgsl`.
+pub fn view_depth(depth: f32, depth_from_ndc: [f32; 2], far: f32) -> f32 {
+    let denominator = depth + depth_from_ndc[0];
+    if depth < 1.0 && denominator < 0.0 { (depth_from_ndc[1] / denominator).min(far) } else { far }
+}
+
+/// The reduced image an upsample reads: colour and depth, row by row.
+#[derive(Clone, Copy, Debug)]
+pub struct ReducedImage<'a> {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Linear RGB per texel.
+    pub color: &'a [[f32; 3]],
+    /// Depth-buffer values per texel.
+    pub depth: &'a [f32],
+}
+
+/// The upsampled value of pixel (`x`, `y`) of a `full`-sized image (width, height) whose depth-buffer value is
+/// `depth`: the CPU twin of `fs_upsample`.
+#[allow(clippy::too_many_arguments)]
+pub fn upsample_pixel(
+    reduced: &ReducedImage<'_>,
+    full: [u32; 2],
+    x: u32,
+    y: u32,
+    depth: f32,
+    depth_from_ndc: [f32; 2],
+    far: f32,
+) -> [f32; 3] {
+    let scale = [reduced.width as f32 / full[0] as f32, reduced.height as f32 / full[1] as f32];
+    let q = [(x as f32 + 0.5) * scale[0] - 0.5, (y as f32 + 0.5) * scale[1] - 0.5];
+    let q0 = [q[0].floor(), q[1].floor()];
+    let f = [q[0] - q0[0], q[1] - q0[1]];
+    let z = view_depth(depth, depth_from_ndc, far);
+    let tolerance = DEPTH_TOLERANCE * z;
+    let texel = |tx: i32, ty: i32| {
+        let i = ty.clamp(0, reduced.height as i32 - 1) as usize * reduced.width as usize
+            + tx.clamp(0, reduced.width as i32 - 1) as usize;
+        (reduced.color[i], (view_depth(reduced.depth[i], depth_from_ndc, far) - z).abs())
+    };
+    let weights = [(1.0 - f[0]) * (1.0 - f[1]), f[0] * (1.0 - f[1]), (1.0 - f[0]) * f[1], f[0] * f[1]];
+    let (mut sum, mut agree) = ([0.0f32; 3], true);
+    for (k, w) in weights.iter().enumerate() {
+        let (c, gap) = texel(q0[0] as i32 + (k as i32 & 1), q0[1] as i32 + (k as i32 >> 1));
+        for (s, v) in sum.iter_mut().zip(c) {
+            *s += w * v;
+        }
+        agree = agree && gap <= tolerance;
+    }
+    if agree {
+        return sum;
+    }
+    let clamp_to = |v: f32, n: u32| ((v + 0.5).floor() as i32).clamp(0, n as i32 - 1);
+    let centre = [clamp_to(q[0], reduced.width), clamp_to(q[1], reduced.height)];
+    let (mut matched, mut matched_weight, mut nearest, mut nearest_gap) = ([0.0f32; 3], 0.0f32, [0.0f32; 3], f32::MAX);
+    for k in 0..9 {
+        let tx = (centre[0] + k % 3 - 1).clamp(0, reduced.width as i32 - 1);
+        let ty = (centre[1] + k / 3 - 1).clamp(0, reduced.height as i32 - 1);
+        let (c, gap) = texel(tx, ty);
+        let w = (1.5 - (tx as f32 - q[0]).abs()).max(0.0) * (1.5 - (ty as f32 - q[1]).abs()).max(0.0);
+        if gap <= tolerance && w > 0.0 {
+            for (m, v) in matched.iter_mut().zip(c) {
+                *m += w * v;
+            }
+            matched_weight += w;
+        }
+        if gap < nearest_gap {
+            nearest_gap = gap;
+            nearest = c;
+        }
+    }
+    if matched_weight > 0.0 { matched.map(|m| m / matched_weight) } else { nearest }
+}
+
+/// Adds the reduced in-scattering onto the full-resolution scatter target.
+#[derive(Debug)]
+pub struct UpsamplePass {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+impl UpsamplePass {
+    /// The pipeline for `hdr` targets.
+    pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, hdr: wgpu::TextureFormat) -> Self {
+        let depth = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Depth,
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("upsample"),
+            entries: &[
+                depth(0),
+                depth(1),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let module = crate::pipeline::module(device, "upsample", source());
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("upsample"),
+            bind_group_layouts: &[Some(&layouts.frame), None, None, Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = crate::pipeline::render_pipeline(
+            device,
+            &crate::pipeline::PipelineSpec {
+                label: "upsample",
+                layout: &pipeline_layout,
+                module: &module,
+                vertex: "vs_fullscreen",
+                fragment: "fs_upsample",
+                buffers: &[],
+                depth: None,
+                format: hdr,
+                blend: Some(crate::ADDITIVE),
+                constants: &[],
+            },
+        );
+        Self { pipeline, layout }
+    }
+
+    /// The bind group reading `reduced` and the full-resolution depth of `targets`.
+    pub fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        targets: &FrameTargets,
+        reduced: &ReducedTargets,
+    ) -> wgpu::BindGroup {
+        let view = wgpu::BindingResource::TextureView;
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("upsample"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: view(&targets.depth.view) },
+                wgpu::BindGroupEntry { binding: 1, resource: view(&reduced.depth.view) },
+                wgpu::BindGroupEntry { binding: 2, resource: view(&reduced.color.view) },
+            ],
+        })
+    }
+
+    /// Records the pass, adding into `output` (the full-resolution scatter target).
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        output: ScatterOutput<'_>,
+        frame: &FrameBinding,
+        group: &wgpu::BindGroup,
+        timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("upsample"),
+            color_attachments: &[crate::pipeline::color_attachment(
+                output.color,
+                output.clear.then_some(wgpu::Color::TRANSPARENT),
+            )],
+            depth_stencil_attachment: None,
+            timestamp_writes: timestamps,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &frame.bind_group, &[]);
+        pass.set_bind_group(3, group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}

@@ -1,0 +1,107 @@
+//! In-scattering at a reduced resolution: the depth downsample and the nearest-depth upsample on the GPU against
+//! their CPU twins in `shafts_composite`, and the upsampled image against the full-resolution one.
+
+mod common;
+
+use common::*;
+use shafts_composite::downsample::nearest_footprint_depth;
+use shafts_composite::upsample::{ReducedImage, upsample_pixel, view_depth};
+use shafts_render::{FrameOptions, ScatterMethod, ScatterResolution, camera_for};
+
+// Not a multiple of 4, so that the footprints are uneven.
+const WIDTH: u32 = 98;
+const HEIGHT: u32 = 75;
+
+fn render_sized(
+    resolution: ScatterResolution,
+    method: ScatterMethod,
+    (width, height): (u32, u32),
+) -> (shafts_render::Renderer, FrameOptions) {
+    let scene = load("benchmark");
+    let mut r = renderer(&gpu(), &scene);
+    let options = FrameOptions { method, raymarch_steps: 32, scatter_resolution: resolution, ..options(&scene) };
+    r.render(&camera_for(&scene.camera, width, height), width, height, &options).unwrap();
+    (r, options)
+}
+
+fn render(resolution: ScatterResolution, method: ScatterMethod) -> (shafts_render::Renderer, FrameOptions) {
+    render_sized(resolution, method, (WIDTH, HEIGHT))
+}
+
+fn relative_rmse(got: &[[f32; 4]], want: &[[f32; 4]]) -> f64 {
+    let (mut num, mut den) = (0.0f64, 0.0f64);
+    for (g, w) in got.iter().zip(want) {
+        for c in 0..3 {
+            num += f64::from(g[c] - w[c]).powi(2);
+            den += f64::from(w[c]).powi(2);
+        }
+    }
+    (num / den).sqrt()
+}
+
+#[test]
+fn the_gpu_upsample_matches_its_cpu_twin() {
+    let scene = load("benchmark");
+    let camera = camera_for(&scene.camera, WIDTH, HEIGHT);
+    let projection = camera.projection_matrix();
+    let depth_from_ndc = [projection.z_axis.z, projection.w_axis.z];
+    for method in [ScatterMethod::Raymarch, ScatterMethod::Planes] {
+        for resolution in [ScatterResolution::Half, ScatterResolution::Quarter] {
+            let (r, options) = render(resolution, method);
+            let what = format!("{} at {}", method.name(), resolution.name());
+            let full_depth = r.read_depth().unwrap();
+            let Some(reduced) = r.read_reduced().unwrap() else {
+                panic!("{what}: the frame kept no reduced targets");
+            };
+            let divisor = resolution.divisor();
+            assert_eq!((reduced.width, reduced.height), (WIDTH.div_ceil(divisor), HEIGHT.div_ceil(divisor)));
+            // The reduced depth is exactly the nearest depth of each footprint.
+            for y in 0..reduced.height {
+                for x in 0..reduced.width {
+                    let want = nearest_footprint_depth(&full_depth, WIDTH, HEIGHT, divisor, x, y);
+                    assert_eq!(reduced.depth[(y * reduced.width + x) as usize], want, "{what}: texel ({x}, {y})");
+                }
+            }
+            let color: Vec<[f32; 3]> = reduced.exposed.iter().map(|c| c.map(|v| v / options.exposure)).collect();
+            let image =
+                ReducedImage { width: reduced.width, height: reduced.height, color: &color, depth: &reduced.depth };
+            let gpu = r.read_scatter().unwrap();
+            let (mut diff, mut total, mut silhouettes) = (0.0f64, 0.0f64, 0);
+            for y in 0..HEIGHT {
+                for x in 0..WIDTH {
+                    let i = (y * WIDTH + x) as usize;
+                    let want = upsample_pixel(&image, [WIDTH, HEIGHT], x, y, full_depth[i], depth_from_ndc, camera.far);
+                    for c in 0..3 {
+                        diff += f64::from((gpu[i][c] - want[c]).abs());
+                        total += f64::from(want[c].abs());
+                    }
+                    // Silhouettes, where the upsample leaves the bilinear path: a jump in view depth to the next pixel.
+                    if x + 1 < WIDTH {
+                        let z = view_depth(full_depth[i], depth_from_ndc, camera.far);
+                        let next = view_depth(full_depth[i + 1], depth_from_ndc, camera.far);
+                        silhouettes += usize::from((z - next).abs() > 0.2 * z.min(next));
+                    }
+                }
+            }
+            assert!(silhouettes > 10, "{what}: the image should have silhouettes ({silhouettes})");
+            let mean = diff / total;
+            eprintln!("{what}: GPU upsample against the CPU twin, mean relative difference {mean:.2e}");
+            assert!(total > 0.0, "{what}: the beam should be in view");
+            assert!(mean <= 1e-3, "{what}: mean relative difference {mean:.2e}");
+        }
+    }
+}
+
+#[test]
+fn reduced_resolutions_stay_close_to_full_resolution() {
+    // The error of a reduced resolution shrinks with the image's size; at 192×144 a quarter is 48×36 texels.
+    let size = (192, 144);
+    let full = render_sized(ScatterResolution::Full, ScatterMethod::Raymarch, size).0.read_scatter().unwrap();
+    for (resolution, bound) in [(ScatterResolution::Half, 0.02), (ScatterResolution::Quarter, 0.04)] {
+        let (r, _) = render_sized(resolution, ScatterMethod::Raymarch, size);
+        let error = relative_rmse(&r.read_scatter().unwrap(), &full);
+        eprintln!("{}: relative RMSE against full resolution {error:.4}", resolution.name());
+        assert!(error <= bound, "{}: {error:.4} > {bound}", resolution.name());
+        assert!(error > 0.0, "{}: a reduced image cannot equal the full one exactly", resolution.name());
+    }
+}
