@@ -12,7 +12,7 @@ pub fn source() -> String {
     shafts_gpu::compose_wgsl(&[crate::MODEL_WGSL, shafts_shadow::VISIBILITY_WGSL, crate::FULLSCREEN_WGSL, SHADER])
 }
 
-/// Adds each light's ray-marched in-scattering into [`FrameTargets::scatter`].
+/// Adds each light's ray-marched in-scattering into a [`ScatterOutput`]: the scatter target, or a reduced one.
 #[derive(Debug)]
 pub struct RaymarchPass {
     pipelines: [wgpu::RenderPipeline; 2],

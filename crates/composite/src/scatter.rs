@@ -95,7 +95,7 @@ fn pipeline_index(fragment_weights: bool, geometry: u32, use_map: bool) -> usize
     base + usize::from(use_map)
 }
 
-/// Draws sampling planes into [`FrameTargets::scatter`].
+/// Draws sampling planes into a [`ScatterOutput`]: the scatter target, or a reduced one.
 #[derive(Debug)]
 pub struct ScatterPass {
     /// Indexed by [`pipeline_index`]: (geometry 0, 1, 2) × (map or not) for vertex weights, then the two
