@@ -601,6 +601,7 @@ impl EditorApp {
         let ctx = ui.ctx().clone();
         self.doc.begin_frame();
         self.handle_input(&ctx);
+        self.scripted_drag_step();
 
         egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
@@ -639,11 +640,7 @@ impl EditorApp {
         let ctx = ui.ctx().clone();
         self.doc.begin_frame();
         self.handle_input(&ctx);
-        if self.scripted_drag_frame()
-            && let Some(light) = self.doc.scene.lights.first_mut()
-        {
-            light.position.x += ScriptedDrag::STEP;
-        }
+        self.scripted_drag_step();
         let mut frame_selection = false;
         egui::CentralPanel::no_frame().show(ui, |ui| {
             frame_selection = self.viewport.ui(ui, &mut self.doc).frame_selection;
@@ -652,6 +649,15 @@ impl EditorApp {
             self.frame_selection();
         }
         self.end_frame(&ctx);
+    }
+
+    /// Moves the first light as a handle drag would, on the scripted drag's frames.
+    fn scripted_drag_step(&mut self) {
+        if self.scripted_drag_frame()
+            && let Some(light) = self.doc.scene.lights.first_mut()
+        {
+            light.position.x += ScriptedDrag::STEP;
+        }
     }
 
     /// Whether this frame is one of the scripted drag's (`--frames` with a drag).

@@ -105,6 +105,9 @@ pub struct QualityArgs {
     /// Shadow-map width and height, texels.
     #[arg(long, value_parser = clap::value_parser!(u32).range(16..=16384))]
     pub shadow_map: Option<u32>,
+    /// PCF radius of the surfaces' shadow lookups, texels: 0 is one hardware-filtered tap, r is (2r + 1)² taps.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=4))]
+    pub pcf_radius: Option<u32>,
     /// The resolution the in-scattering is drawn at: `full`, `half` or `quarter` of the image's width and height.
     #[arg(long, value_parser = parse_scatter_resolution)]
     pub scatter_resolution: Option<shafts_render::ScatterResolution>,
@@ -152,6 +155,9 @@ impl QualityArgs {
         }
         if let Some(size) = self.shadow_map {
             options.shadow_resolution = size;
+        }
+        if let Some(radius) = self.pcf_radius {
+            options.pcf_radius = radius;
         }
         if let Some(resolution) = self.scatter_resolution {
             options.scatter_resolution = resolution;

@@ -3,11 +3,12 @@
 //! Per scene:
 //!
 //! 1. The reference ([`crate::reference`]) is computed once, at the bench resolution.
-//! 2. Each configuration of the sweep ([`sweep`]) renders a few warm-up frames, then `frames` measured frames;
-//!    the figures are the medians of the GPU frame time (the sum of the passes' timestamps), of the scattering
-//!    pass's GPU time, of the CPU wall time of `render` (plane generation, recording, submission and the wait for
-//!    the GPU) and of the plane generation time.
-//! 3. The last frame's I_s and final linear image are compared with the reference ([`crate::metrics`]); I_s also
+//! 2. Each configuration of the sweep ([`sweep`]) renders a few warm-up frames, then `frames` measured frames,
+//!    as a frame is drawn for display (I_s added to the surfaces, or upsampled inside the tone mapping); the
+//!    figures are the medians of the GPU frame time (the sum of the passes' timestamps), of the scattering
+//!    passes' GPU time, of the CPU wall time of `render` (plane generation, recording, submission and the wait
+//!    for the GPU) and of the plane generation time.
+//! 3. One more frame keeps I_s in a target of its own; its I_s and final linear image are compared with the reference ([`crate::metrics`]); I_s also
 //!    away from the lights ([`near_light_mask`]), since a few pixels next to a light in view, where I_s grows like
 //!    1/distance, can dominate the whole image's RMSE.
 //! 4. The scene's own settings (the paper's, for the Figure 6 scenes) are compared with the ray march at equal
@@ -32,9 +33,11 @@ use shafts_scene::LoadedScene;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// The scenes benchmarked when none are named: the paper's three Figure 6 scenes and the scene on which a peer
-/// measured Bevy's volumetric fog (`shared/notes/model.md`).
-pub const DEFAULT_SCENES: [&str; 4] = ["figure6a", "figure6b", "figure6c", "benchmark"];
+/// The scenes benchmarked when none are named: the paper's three Figure 6 scenes, the scene on which a peer
+/// measured Bevy's volumetric fog (`docs/benchmarks.md`), the editor's default scene, and the two validation
+/// scenes with the light in view (Nishita's phase, and forward-scattering Henyey–Greenstein).
+pub const DEFAULT_SCENES: [&str; 7] =
+    ["figure6a", "figure6b", "figure6c", "benchmark", "default", "light-in-view", "forward-scatter"];
 
 /// The passes that make the in-scattering, as [`shafts_render::PassTiming`] names them.
 pub const SCATTERING_PASSES: [&str; 3] = ["downsample", "scatter", "upsample"];
@@ -269,8 +272,8 @@ pub struct BenchRow {
     pub config: Config,
     /// Median GPU frame time (sum of the passes' timestamps), ms; `None` without timestamps.
     pub gpu_ms: Option<f64>,
-    /// Median GPU time of the scattering passes (at a reduced resolution: the depth downsample, the scattering and
-    /// the upsample), ms.
+    /// Median GPU time of the scattering passes (at a reduced resolution the depth downsample too; the upsample
+    /// is part of the tone mapping then), ms.
     pub scatter_ms: Option<f64>,
     /// Median CPU wall time of a frame, ms.
     pub cpu_ms: f64,
@@ -620,7 +623,9 @@ fn measure_inner(renderer: &mut Renderer, setup: &SceneSetup<'_>, config: &Confi
     let (camera, (width, height), (warmup, frames)) = (setup.camera, setup.size, setup.frames);
     let (reference_scatter, reference_linear, near_lights) =
         (setup.reference_scatter, setup.reference_linear, setup.near_lights);
-    let options = FrameOptions { measure: true, separate_scatter: true, ..config.options };
+    // Timed as a frame is drawn for display (I_s added to the surfaces, or upsampled inside the tone mapping);
+    // then one more frame keeps I_s apart, to read it back alone.
+    let options = FrameOptions { measure: true, separate_scatter: false, ..config.options };
     for _ in 0..warmup {
         renderer.render(camera, width, height, &options)?;
     }
@@ -641,6 +646,7 @@ fn measure_inner(renderer: &mut Renderer, setup: &SceneSetup<'_>, config: &Confi
         last = Some(report);
     }
     let last = last.context("no frame rendered")?;
+    renderer.render(camera, width, height, &FrameOptions { separate_scatter: true, ..options })?;
     let scatter_pixels = renderer.read_scatter()?;
     let linear_pixels = renderer.read_linear()?;
     Ok(BenchRow {

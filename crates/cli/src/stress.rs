@@ -369,6 +369,8 @@ pub fn cases(level: StressLevel) -> Result<Vec<StressCase>> {
         StressLevel::Full => 192,
     };
     let mut base_options = FrameOptions::from_settings(&base.render);
+    // Each method is stressed at full resolution: the cases are about the methods' numerics, not the upsample.
+    base_options.scatter_resolution = shafts_render::ScatterResolution::Full;
     base_options.shadow_resolution = 512;
     base_options.planes.spacing = Spacing::Uniform { count: 40 };
     let case = |name: String, scene: LoadedScene, view| StressCase {

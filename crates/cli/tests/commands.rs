@@ -87,13 +87,16 @@ fn render_takes_quality_flags_and_prints_timings() {
     assert_eq!(options.shadow_resolution, 128);
     assert_eq!(options.scatter_resolution, shafts_render::ScatterResolution::Quarter);
     let out = ok(shafts_cli::render::render(&args));
-    // One warm-up frame, then the timed ones: the reported frame is a timed one, drawn at a quarter resolution.
+    // One warm-up frame, then the timed ones: the reported frame is a timed one, drawn at a quarter resolution
+    // and upsampled inside the tone mapping; with I_s written alone, by a pass of its own.
     let names: Vec<&str> = out.report.passes.iter().map(|p| p.name).collect();
-    for pass in ["surface", "downsample", "scatter", "upsample", "tonemap"] {
+    for pass in ["surface", "downsample", "scatter", "tonemap"] {
         assert!(names.contains(&pass), "{pass} not timed: {names:?}");
     }
     let table = shafts_cli::render::timings_table(std::slice::from_ref(&out.report));
-    assert!(table.contains("upsample") && table.contains("GPU total"), "{table}");
+    assert!(table.contains("downsample") && table.contains("GPU total"), "{table}");
+    let alone = ok(shafts_cli::render::render(&RenderArgs { scatter_only: true, ..args.clone() }));
+    assert!(alone.report.passes.iter().any(|p| p.name == "upsample"), "{:?}", alone.report.passes);
     for bad in [["--grid", "0"], ["--scatter-resolution", "eighth"], ["--weights", "fragment"]] {
         let mut argv = vec!["shafts", "render", "benchmark", "-o", "x.png"];
         argv.extend(bad);
@@ -212,6 +215,26 @@ fn reference_writes_the_ground_truth_and_agrees_with_the_renderer() {
     renderer.render(&camera, w, h, &coarse).unwrap();
     let worse = compare(&renderer.read_scatter().unwrap(), &reference.scatter);
     assert!(worse.rel_rmse > 2.0 * scatter.rel_rmse, "{worse:?} vs {scatter:?}");
+}
+
+#[test]
+fn the_light_in_view_scenes_are_accurate_at_their_own_settings() {
+    // The bench measures the 1% at 512² (docs/benchmarks.md); here a smaller image, where the few pixels
+    // beside the light weigh more, against the bounds measured at this size.
+    let (w, h) = (96, 96);
+    for (name, bound) in [("forward-scatter", 0.015), ("light-in-view", 0.015)] {
+        let scene = ok(shafts_cli::scenes::load(&scene_file(name)));
+        let camera = camera_for(&scene.camera, w, h);
+        let options = ReferenceOptions { progress: false, ..ReferenceOptions::default() };
+        let reference = ok(Reference::new(&scene, options).render(&camera, w, h));
+        let mut renderer = Renderer::new(gpu(), wgpu::TextureFormat::Rgba8UnormSrgb);
+        renderer.set_scene(&scene).unwrap();
+        let frame = FrameOptions { separate_scatter: true, ..FrameOptions::from_settings(&scene.render) };
+        renderer.render(&camera, w, h, &frame).unwrap();
+        let error = compare(&renderer.read_scatter().unwrap(), &reference.scatter);
+        eprintln!("{name} at {w}×{h}, its own settings: I_s relative RMSE {:.3}%", 100.0 * error.rel_rmse);
+        assert!(error.rel_rmse <= bound, "{name}: {error:?}");
+    }
 }
 
 #[test]
@@ -387,7 +410,10 @@ fn the_bench_binary_measures_in_worker_processes() {
     for (line, config) in csv.lines().skip(1).zip(&configs) {
         assert!(line.starts_with(&format!("benchmark,{},\"{}\",", config.method, config.label)), "{line}");
     }
-    assert!(stdout.contains("benchmark: planes") && stdout.contains("renderer GPU memory at 1920×1080"), "{stdout}");
+    assert!(
+        stdout.contains("benchmark: fastest at I_s <= 1%") && stdout.contains("renderer GPU memory at 1920×1080"),
+        "{stdout}"
+    );
     assert!(out.join("pareto.png").exists() && out.join("bench.md").exists() && out.join("bench.json").exists());
 }
 

@@ -1,6 +1,7 @@
 //! The scene depth at a reduced resolution, for in-scattering rendered at a fraction of the image's size
 //! ([`crate::targets::ReducedTargets`]): each reduced texel holds the nearest depth of the full-resolution pixels
-//! in its footprint, so that no reduced ray or plane fragment reaches past a surface seen there. The divisor is
+//! in its footprint, or the farthest on the odd squares of a checkerboard ((x + y) odd), so that any 2×2 reduced
+//! texels hold both sides of a silhouette for the nearest-depth upsample ([`crate::upsample`]). The divisor is
 //! the frame uniform's (`FrameParams::scatter_divisor`).
 
 use crate::targets::{DEPTH_FORMAT, FrameTargets, ReducedTargets};
@@ -19,17 +20,19 @@ pub fn footprint_start(texel: u32, full: u32, reduced: u32) -> u32 {
     (texel * full / reduced).min(full)
 }
 
-/// The nearest depth of the footprint of reduced texel (`x`, `y`) in `full` (row by row, `width`×`height`)
-/// reduced by `divisor`: the CPU twin of `fs_downsample_depth`.
-pub fn nearest_footprint_depth(full: &[f32], width: u32, height: u32, divisor: u32, x: u32, y: u32) -> f32 {
+/// The depth reduced texel (`x`, `y`) holds for `full` (row by row, `width`×`height`) reduced by `divisor`: the
+/// nearest of its footprint, or the farthest where x + y is odd. The CPU twin of `fs_downsample_depth`.
+pub fn footprint_depth(full: &[f32], width: u32, height: u32, divisor: u32, x: u32, y: u32) -> f32 {
     let (rw, rh) = (width.div_ceil(divisor), height.div_ceil(divisor));
-    let mut nearest = 1.0f32;
+    let (mut nearest, mut farthest) = (1.0f32, 0.0f32);
     for py in footprint_start(y, height, rh)..footprint_start(y + 1, height, rh) {
         for px in footprint_start(x, width, rw)..footprint_start(x + 1, width, rw) {
-            nearest = nearest.min(full[(py * width + px) as usize]);
+            let d = full[(py * width + px) as usize];
+            nearest = nearest.min(d);
+            farthest = farthest.max(d);
         }
     }
-    nearest
+    if (x + y) % 2 == 1 { farthest } else { nearest }
 }
 
 /// Writes [`ReducedTargets::depth`] from the full-resolution scene depth.

@@ -1,7 +1,7 @@
 // The scene depth at a reduced resolution, for in-scattering rendered at 1/divisor of the image's size: each
-// texel takes the nearest (smallest) depth of the full-resolution pixels in its footprint, so that no reduced ray
-// or plane fragment reaches past a surface seen there (shafts_composite::downsample::nearest_footprint_depth in
-// Rust). Written as the reduced depth attachment.
+// texel takes the nearest (smallest) or, in a checkerboard, the farthest depth of the full-resolution pixels in
+// its footprint (shafts_composite::downsample::footprint_depth in Rust), so that any 2×2 texels hold both sides of
+// a silhouette for the nearest-depth upsample. Written as the reduced depth attachment.
 
 @group(3) @binding(0) var full_depth: texture_depth_2d;
 
@@ -19,11 +19,15 @@ fn fs_downsample_depth(in: FullscreenOut) -> @builtin(frag_depth) f32 {
     let texel = vec2<i32>(in.clip.xy);
     let lo = footprint_start(texel, full, reduced);
     let hi = footprint_start(texel + 1, full, reduced);
+    let farthest = ((texel.x + texel.y) & 1) != 0;
     var nearest = 1.0;
+    var far = 0.0;
     for (var y = lo.y; y < hi.y; y++) {
         for (var x = lo.x; x < hi.x; x++) {
-            nearest = min(nearest, textureLoad(full_depth, vec2<i32>(x, y), 0));
+            let d = textureLoad(full_depth, vec2<i32>(x, y), 0);
+            nearest = min(nearest, d);
+            far = max(far, d);
         }
     }
-    return nearest;
+    return select(nearest, far, farthest);
 }

@@ -179,17 +179,6 @@ fn sample_weight_density(point: vec3<f32>) -> f32 {
         / max(r2 + light.extra.y, MIN_DISTANCE_SQUARED);
 }
 
-// View depth (along the camera's forward axis) of a WebGPU depth-buffer value; the far plane where nothing was
-// drawn (shafts_composite::upsample::view_depth).
-fn view_depth(depth: f32) -> f32 {
-    let far = frame.viewport.w;
-    let denominator = depth + frame.depth_from_ndc.x;
-    if depth < 1.0 && denominator < 0.0 {
-        return min(frame.depth_from_ndc.y / denominator, far);
-    }
-    return far;
-}
-
 // The unit direction from the light to `point`, or the light's axis at the light itself.
 fn direction_from_light(point: vec3<f32>) -> vec3<f32> {
     let d = point - light.position.xyz;

@@ -9,7 +9,13 @@ const SHADER: &str = include_str!("raymarch.wgsl");
 
 /// The WGSL of the pass, as compiled.
 pub fn source() -> String {
-    shafts_gpu::compose_wgsl(&[crate::MODEL_WGSL, shafts_shadow::VISIBILITY_WGSL, crate::FULLSCREEN_WGSL, SHADER])
+    shafts_gpu::compose_wgsl(&[
+        crate::MODEL_WGSL,
+        shafts_shadow::VISIBILITY_WGSL,
+        crate::FULLSCREEN_WGSL,
+        crate::upsample::NEAREST_DEPTH_WGSL,
+        SHADER,
+    ])
 }
 
 /// Adds each light's ray-marched in-scattering into a [`ScatterOutput`]: the scatter target, or a reduced one.

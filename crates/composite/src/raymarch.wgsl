@@ -22,7 +22,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     let stretch = length(ray);
     let dir = ray / stretch;
     // View depth of the scene (the far plane where nothing was drawn), then distance along the ray.
-    var t1 = view_depth(depth) * stretch;
+    var t1 = linear_view_depth(depth, vec3<f32>(frame.depth_from_ndc.xy, frame.viewport.w)) * stretch;
     var t0 = 0.0;
     // Clip to the light's bounding sphere.
     let bound = light.extra.w;

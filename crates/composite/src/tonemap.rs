@@ -1,13 +1,13 @@
 //! The output pass: surfaces plus in-scattering, optional bloom, tone curve, sRGB for display.
 
 use crate::bloom::BloomChain;
-use crate::targets::FrameTargets;
+use crate::targets::{FrameTargets, ReducedTargets};
 
 const SHADER: &str = include_str!("tonemap.wgsl");
 
 /// The WGSL of the pass, as compiled.
 pub fn source() -> String {
-    shafts_gpu::compose_wgsl(&[crate::FULLSCREEN_WGSL, SHADER])
+    shafts_gpu::compose_wgsl(&[crate::FULLSCREEN_WGSL, crate::upsample::NEAREST_DEPTH_WGSL, SHADER])
 }
 
 /// How the HDR image becomes a display image.
@@ -25,10 +25,28 @@ impl Default for ToneSettings {
     }
 }
 
+/// Where the tone-mapping pass finds the in-scattering I_s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ScatterInput {
+    /// The scattering passes added it to the surfaces.
+    AddedToSurfaces,
+    /// In the full-resolution scatter target, kept apart.
+    Separate,
+    /// In the reduced targets, to be upsampled here by nearest depth ([`crate::upsample`]), for a projection whose
+    /// `P[2][2]` and `P[3][2]` are `depth_from_ndc` and whose far plane is `far`.
+    Reduced {
+        /// The projection's `P[2][2]` and `P[3][2]`.
+        depth_from_ndc: [f32; 2],
+        /// The far plane's distance.
+        far: f32,
+    },
+}
+
 /// Draws the display image into any colour target.
 #[derive(Debug)]
 pub struct TonemapPass {
-    pipeline: wgpu::RenderPipeline,
+    /// Without and with the inline upsample (`INLINE_UPSAMPLE`): the plain variant does not pay for its code.
+    pipelines: [wgpu::RenderPipeline; 2],
     layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     params: wgpu::Buffer,
@@ -48,6 +66,16 @@ impl TonemapPass {
             },
             count: None,
         };
+        let depth = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Depth,
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("tonemap"),
             entries: &[
@@ -57,7 +85,7 @@ impl TonemapPass {
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Uniform,
                         has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(32),
+                        min_binding_size: wgpu::BufferSize::new(48),
                     },
                     count: None,
                 },
@@ -70,6 +98,9 @@ impl TonemapPass {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
                     count: None,
                 },
+                depth(5),
+                depth(6),
+                texture(7),
             ],
         });
         let module = crate::pipeline::module(device, "tonemap", source());
@@ -78,21 +109,23 @@ impl TonemapPass {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = crate::pipeline::render_pipeline(
-            device,
-            &crate::pipeline::PipelineSpec {
-                label: "tonemap",
-                layout: &pipeline_layout,
-                module: &module,
-                vertex: "vs_fullscreen",
-                fragment: "fs_tonemap",
-                buffers: &[],
-                depth: None,
-                format: output,
-                blend: None,
-                constants: &[],
-            },
-        );
+        let pipelines = [false, true].map(|inline| {
+            crate::pipeline::render_pipeline(
+                device,
+                &crate::pipeline::PipelineSpec {
+                    label: "tonemap",
+                    layout: &pipeline_layout,
+                    module: &module,
+                    vertex: "vs_fullscreen",
+                    fragment: "fs_tonemap",
+                    buffers: &[],
+                    depth: None,
+                    format: output,
+                    blend: None,
+                    constants: &[("INLINE_UPSAMPLE", f64::from(u8::from(inline)))],
+                },
+            )
+        });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("tonemap"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -103,14 +136,24 @@ impl TonemapPass {
             device,
             queue,
             "tonemap params",
-            &[0; 32],
+            &[0; 48],
             wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         );
-        Self { pipeline, layout, sampler, params, encode_srgb: !output.is_srgb() }
+        Self { pipelines, layout, sampler, params, encode_srgb: !output.is_srgb() }
     }
 
-    /// The bind group reading `targets` and `bloom`.
-    pub fn bind_group(&self, device: &wgpu::Device, targets: &FrameTargets, bloom: &BloomChain) -> wgpu::BindGroup {
+    /// The bind group reading `targets`, `bloom` and, when the in-scattering is drawn at a reduced resolution,
+    /// `reduced` (upsampled here unless I_s is kept apart).
+    pub fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        targets: &FrameTargets,
+        bloom: &BloomChain,
+        reduced: Option<&ReducedTargets>,
+    ) -> wgpu::BindGroup {
+        // Without reduced targets the shader reads none of these: any views of the right kinds will do.
+        let (reduced_depth, reduced_color) =
+            reduced.map_or((&targets.depth.view, &targets.surface.view), |r| (&r.depth.view, &r.color.view));
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("tonemap"),
             layout: &self.layout,
@@ -126,32 +169,45 @@ impl TonemapPass {
                 },
                 wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(bloom.result()) },
                 wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&self.sampler) },
+                wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&targets.depth.view) },
+                wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(reduced_depth) },
+                wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(reduced_color) },
             ],
         })
     }
 
-    /// Uploads the settings, for targets whose I_s is in a separate target (`separate_scatter`) or already added
-    /// to the surfaces.
-    pub fn prepare(&self, queue: &wgpu::Queue, settings: &ToneSettings, bloom_levels: u32, separate_scatter: bool) {
+    /// Uploads the settings, for a frame whose I_s is where `scatter` says.
+    pub fn prepare(&self, queue: &wgpu::Queue, settings: &ToneSettings, bloom_levels: u32, scatter: ScatterInput) {
+        let (separate, upsample, depth) = match scatter {
+            ScatterInput::AddedToSurfaces => (0.0, 0.0, [0.0; 3]),
+            ScatterInput::Separate => (1.0, 0.0, [0.0; 3]),
+            ScatterInput::Reduced { depth_from_ndc, far } => (0.0, 1.0, [depth_from_ndc[0], depth_from_ndc[1], far]),
+        };
         let values = [
             settings.bloom.clamp(0.0, 1.0),
             1.0 / bloom_levels.max(1) as f32,
             f32::from(u8::from(self.encode_srgb)),
             f32::from(u8::from(!settings.filmic)),
-            f32::from(u8::from(separate_scatter)),
+            separate,
+            upsample,
             0.0,
             0.0,
+            depth[0],
+            depth[1],
+            depth[2],
             0.0,
         ];
         queue.write_buffer(&self.params, 0, bytemuck::cast_slice(&values));
     }
 
-    /// Records the pass into `output`.
+    /// Records the pass into `output`, for a frame whose I_s is where `scatter` says (as given to
+    /// [`Self::prepare`]).
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         group: &wgpu::BindGroup,
         output: &wgpu::TextureView,
+        scatter: ScatterInput,
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -162,7 +218,7 @@ impl TonemapPass {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&self.pipeline);
+        pass.set_pipeline(&self.pipelines[usize::from(matches!(scatter, ScatterInput::Reduced { .. }))]);
         pass.set_bind_group(0, group, &[]);
         pass.draw(0..3, 0..1);
     }

@@ -1,11 +1,15 @@
-// Output: surfaces + in-scattering (already exposed), optional bloom, ACES filmic tone curve (Narkowicz's fit),
+// Output: surfaces + in-scattering (already exposed; upsampled here when it was drawn at a reduced resolution and
+// not kept apart), optional bloom, ACES filmic tone curve (Narkowicz's fit),
 // and sRGB encoding when the target format does not do it.
 
 struct TonemapParams {
     // x: bloom strength (0 = off); y: 1 / bloom levels; z: 1 to encode sRGB in the shader; w: 1 for no tone curve.
     settings: vec4<f32>,
-    // x: 1 when I_s is in its own target (otherwise the scattering passes added it to the surfaces).
+    // x: 1 when I_s is in its own target (otherwise the scattering passes added it to the surfaces); y: 1 when it
+    // is at a reduced resolution, to be upsampled here (nearest_depth.wgsl).
     inputs: vec4<f32>,
+    // xyz: nearest_depth_upsample's depth_params (the projection's P[2][2] and P[3][2], the far plane).
+    depth: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> params: TonemapParams;
@@ -13,6 +17,13 @@ struct TonemapParams {
 @group(0) @binding(2) var scatter_color: texture_2d<f32>;
 @group(0) @binding(3) var bloom_color: texture_2d<f32>;
 @group(0) @binding(4) var linear_sampler: sampler;
+@group(0) @binding(5) var full_depth: texture_depth_2d;
+@group(0) @binding(6) var reduced_depth: texture_depth_2d;
+@group(0) @binding(7) var reduced_color: texture_2d<f32>;
+
+// The variant that upsamples a reduced I_s; the other does not carry the code (it slows llvmpipe's shader even
+// where the branch is not taken).
+override INLINE_UPSAMPLE: bool = false;
 
 fn aces(x: vec3<f32>) -> vec3<f32> {
     let a = 2.51;
@@ -35,6 +46,8 @@ fn fs_tonemap(in: FullscreenOut) -> @location(0) vec4<f32> {
     var hdr = textureLoad(surface_color, pixel, 0).rgb;
     if params.inputs.x != 0.0 {
         hdr += textureLoad(scatter_color, pixel, 0).rgb;
+    } else if INLINE_UPSAMPLE && params.inputs.y != 0.0 {
+        hdr += nearest_depth_upsample(pixel, full_depth, reduced_depth, reduced_color, params.depth.xyz);
     }
     if params.settings.x > 0.0 {
         let bloom = textureSampleLevel(bloom_color, linear_sampler, in.uv, 0.0).rgb * params.settings.y;

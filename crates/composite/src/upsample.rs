@@ -1,29 +1,35 @@
 //! In-scattering rendered at a reduced resolution ([`ReducedTargets`]), brought back to full resolution by
-//! nearest-depth upsampling and added onto the full-resolution scatter target.
+//! nearest-depth upsampling: by this pass into the full-resolution scatter target when I_s is kept apart (or
+//! bloom needs it), and otherwise inline by the tone-mapping pass.
 //!
 //! Per full-resolution pixel p of an image `full` pixels wide, with q = (p + ½) · reduced / full − ½ in reduced
-//! texels: the four reduced texels around
-//! q are blended bilinearly when each one's view depth is within [`DEPTH_TOLERANCE`] (relative) of the pixel's.
-//! Otherwise, at a silhouette, the texels of the 3×3 around the one under the pixel whose depths agree are
-//! blended with a tent about q, and with none agreeing the pixel takes the texel whose depth is nearest its own,
-//! so that a shaft does not bleed across a silhouette. [`upsample_pixel`] is the CPU twin of `fs_upsample`.
+//! texels: those of the four reduced texels around q whose view depths are within [`DEPTH_TOLERANCE`]
+//! (relative) of the pixel's are blended with their bilinear weights (all four where the surface is smooth), and
+//! with none agreeing the pixel takes the texel whose depth is nearest its own, so that a shaft does not bleed
+//! across a silhouette. The checkerboard of nearest and farthest depths ([`crate::downsample`]) puts both sides of
+//! a silhouette among any four texels.
+//! [`upsample_pixel`] is the CPU twin of `nearest_depth_upsample` (`nearest_depth.wgsl`), which both passes share.
 
 use crate::targets::{FrameTargets, ReducedTargets, ScatterOutput};
 use crate::uniforms::{FrameBinding, SharedLayouts};
 
 const SHADER: &str = include_str!("upsample.wgsl");
 
+/// The WGSL functions of nearest-depth upsampling, as functions of the textures they read: the upsample pass and
+/// the tone-mapping pass (which upsamples inline when I_s is not kept apart) both include them.
+pub const NEAREST_DEPTH_WGSL: &str = include_str!("nearest_depth.wgsl");
+
 /// Relative view-depth difference up to which the four reduced texels are blended bilinearly.
 pub const DEPTH_TOLERANCE: f32 = 0.1;
 
 /// The WGSL of the pass, as compiled.
 pub fn source() -> String {
-    shafts_gpu::compose_wgsl(&[crate::MODEL_WGSL, crate::FULLSCREEN_WGSL, SHADER])
+    shafts_gpu::compose_wgsl(&[crate::MODEL_WGSL, crate::FULLSCREEN_WGSL, NEAREST_DEPTH_WGSL, SHADER])
 }
 
 /// View depth (along the camera's forward axis) of a WebGPU depth-buffer value, for a projection whose
-/// `P[2][2]` and `P[3][2]` are `depth_from_ndc`; `far` where nothing was drawn. The twin of `view_depth` in
-/// `upsample.wgsl`.
+/// `P[2][2]` and `P[3][2]` are `depth_from_ndc`; `far` where nothing was drawn. The twin of `linear_view_depth`
+/// in `nearest_depth.wgsl`.
 pub fn view_depth(depth: f32, depth_from_ndc: [f32; 2], far: f32) -> f32 {
     let denominator = depth + depth_from_ndc[0];
     if depth < 1.0 && denominator < 0.0 { (depth_from_ndc[1] / denominator).min(far) } else { far }
@@ -43,7 +49,7 @@ pub struct ReducedImage<'a> {
 }
 
 /// The upsampled value of pixel (`x`, `y`) of a `full`-sized image (width, height) whose depth-buffer value is
-/// `depth`: the CPU twin of `fs_upsample`.
+/// `depth`: the CPU twin of `nearest_depth_upsample` in `nearest_depth.wgsl`.
 #[allow(clippy::too_many_arguments)]
 pub fn upsample_pixel(
     reduced: &ReducedImage<'_>,
@@ -60,32 +66,15 @@ pub fn upsample_pixel(
     let f = [q[0] - q0[0], q[1] - q0[1]];
     let z = view_depth(depth, depth_from_ndc, far);
     let tolerance = DEPTH_TOLERANCE * z;
-    let texel = |tx: i32, ty: i32| {
-        let i = ty.clamp(0, reduced.height as i32 - 1) as usize * reduced.width as usize
-            + tx.clamp(0, reduced.width as i32 - 1) as usize;
-        (reduced.color[i], (view_depth(reduced.depth[i], depth_from_ndc, far) - z).abs())
-    };
     let weights = [(1.0 - f[0]) * (1.0 - f[1]), f[0] * (1.0 - f[1]), (1.0 - f[0]) * f[1], f[0] * f[1]];
-    let (mut sum, mut agree) = ([0.0f32; 3], true);
-    for (k, w) in weights.iter().enumerate() {
-        let (c, gap) = texel(q0[0] as i32 + (k as i32 & 1), q0[1] as i32 + (k as i32 >> 1));
-        for (s, v) in sum.iter_mut().zip(c) {
-            *s += w * v;
-        }
-        agree = agree && gap <= tolerance;
-    }
-    if agree {
-        return sum;
-    }
-    let clamp_to = |v: f32, n: u32| ((v + 0.5).floor() as i32).clamp(0, n as i32 - 1);
-    let centre = [clamp_to(q[0], reduced.width), clamp_to(q[1], reduced.height)];
     let (mut matched, mut matched_weight, mut nearest, mut nearest_gap) = ([0.0f32; 3], 0.0f32, [0.0f32; 3], f32::MAX);
-    for k in 0..9 {
-        let tx = (centre[0] + k % 3 - 1).clamp(0, reduced.width as i32 - 1);
-        let ty = (centre[1] + k / 3 - 1).clamp(0, reduced.height as i32 - 1);
-        let (c, gap) = texel(tx, ty);
-        let w = (1.5 - (tx as f32 - q[0]).abs()).max(0.0) * (1.5 - (ty as f32 - q[1]).abs()).max(0.0);
-        if gap <= tolerance && w > 0.0 {
+    for (k, w) in weights.iter().enumerate() {
+        let tx = (q0[0] as i32 + (k as i32 & 1)).clamp(0, reduced.width as i32 - 1) as usize;
+        let ty = (q0[1] as i32 + (k as i32 >> 1)).clamp(0, reduced.height as i32 - 1) as usize;
+        let i = ty * reduced.width as usize + tx;
+        let c = reduced.color[i];
+        let gap = (view_depth(reduced.depth[i], depth_from_ndc, far) - z).abs();
+        if gap <= tolerance {
             for (m, v) in matched.iter_mut().zip(c) {
                 *m += w * v;
             }
@@ -99,7 +88,7 @@ pub fn upsample_pixel(
     if matched_weight > 0.0 { matched.map(|m| m / matched_weight) } else { nearest }
 }
 
-/// Adds the reduced in-scattering onto the full-resolution scatter target.
+/// Writes the reduced in-scattering, upsampled, into the full-resolution scatter target (which it clears).
 #[derive(Debug)]
 pub struct UpsamplePass {
     pipeline: wgpu::RenderPipeline,
@@ -153,7 +142,7 @@ impl UpsamplePass {
                 buffers: &[],
                 depth: None,
                 format: hdr,
-                blend: Some(crate::ADDITIVE),
+                blend: None,
                 constants: &[],
             },
         );
@@ -179,7 +168,7 @@ impl UpsamplePass {
         })
     }
 
-    /// Records the pass, adding into `output` (the full-resolution scatter target).
+    /// Records the pass, writing `output` (the full-resolution scatter target, kept apart) whole.
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -190,10 +179,7 @@ impl UpsamplePass {
     ) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("upsample"),
-            color_attachments: &[crate::pipeline::color_attachment(
-                output.color,
-                output.clear.then_some(wgpu::Color::TRANSPARENT),
-            )],
+            color_attachments: &[crate::pipeline::color_attachment(output.color, Some(wgpu::Color::TRANSPARENT))],
             depth_stencil_attachment: None,
             timestamp_writes: timestamps,
             occlusion_query_set: None,

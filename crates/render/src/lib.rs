@@ -46,7 +46,7 @@ use shafts_composite::raymarch::RaymarchPass;
 use shafts_composite::scatter::{PlaneBuffers, PlaneDraw, ScatterPass};
 use shafts_composite::surface::{BaseColorTexture, SurfaceInstance, SurfacePass};
 use shafts_composite::targets::{FrameTargets, ReducedTargets};
-use shafts_composite::tonemap::{ToneSettings, TonemapPass};
+use shafts_composite::tonemap::{ScatterInput, ToneSettings, TonemapPass};
 use shafts_composite::uniforms::{
     FrameBinding, FrameCamera, FrameParams, FrameUniform, LightBinding, LightParams, SharedLayouts,
 };
@@ -230,6 +230,9 @@ pub struct Renderer {
     timer: Option<PassTimer>,
     frame_index: u32,
     last_exposure: f32,
+    /// Where the last frame left I_s when it was drawn at a reduced resolution and upsampled inline by the tone
+    /// mapping (so that only the reduced targets hold it): the projection's depth terms and far plane.
+    last_inline_upsample: Option<([f32; 2], f32)>,
     hdr: wgpu::TextureFormat,
 }
 
@@ -312,6 +315,7 @@ impl Renderer {
             timer,
             frame_index: 0,
             last_exposure: 1.0,
+            last_inline_upsample: None,
             hdr,
         }
     }
@@ -440,7 +444,6 @@ impl Renderer {
         let device = &self.gpu.device;
         let targets = FrameTargets::new(device, width, height, self.hdr, separate_scatter);
         let bloom = self.bloom.create_chain(device, &self.gpu.queue, &targets);
-        let tonemap = self.tonemap.bind_group(device, &targets, &bloom);
         let depth = self.raymarch.depth_bind_group(device, &targets.depth.view);
         let reduced = (divisor > 1).then(|| {
             let reduced = ReducedTargets::new(device, width, height, divisor, self.hdr);
@@ -451,6 +454,7 @@ impl Renderer {
                 targets: reduced,
             }
         });
+        let tonemap = self.tonemap.bind_group(device, &targets, &bloom, reduced.as_ref().map(|r| &r.targets));
         self.sized = Some(SizedTargets { targets, bloom, tonemap, depth, reduced });
     }
 
@@ -487,7 +491,10 @@ impl Renderer {
         // A reduced resolution only where it saves pixels: an image at most the divisor wide or high stays full.
         let divisor = options.scatter_resolution.divisor();
         let divisor = if width.min(height) > divisor { divisor } else { 1 };
-        self.ensure_size(width, height, options.separate_scatter, divisor);
+        // At a reduced resolution the tone mapping upsamples I_s inline, unless it is kept apart or bloom, which
+        // reads the HDR targets, needs it at full resolution.
+        let keep_apart = options.separate_scatter || (divisor > 1 && options.bloom > 0.0);
+        self.ensure_size(width, height, keep_apart, divisor);
         let device = self.gpu.device.clone();
         let queue = self.gpu.queue.clone();
         let Some(scene) = self.scene.as_mut() else {
@@ -677,20 +684,33 @@ impl Renderer {
                     self.raymarch.record(&mut encoder, output, depth, &self.frame, &lights, scatter_ts);
             }
         }
-        if let Some(r) = reduced {
-            let ts = timer.as_mut().and_then(|t| t.pass("upsample"));
-            self.upsample.record(&mut encoder, sized.targets.scatter_output(true), &self.frame, &r.upsample, ts);
-        }
+        let projection = camera.projection_matrix();
+        let depth_from_ndc = [projection.z_axis.z, projection.w_axis.z];
+        let scatter_input = match (reduced, sized.targets.scatter.is_some()) {
+            (Some(r), true) => {
+                let ts = timer.as_mut().and_then(|t| t.pass("upsample"));
+                self.upsample.record(&mut encoder, sized.targets.scatter_output(true), &self.frame, &r.upsample, ts);
+                ScatterInput::Separate
+            }
+            (Some(_), false) => ScatterInput::Reduced { depth_from_ndc, far: camera.far },
+            (None, true) => ScatterInput::Separate,
+            (None, false) => ScatterInput::AddedToSurfaces,
+        };
+        self.last_inline_upsample = match scatter_input {
+            ScatterInput::Reduced { depth_from_ndc, far } => Some((depth_from_ndc, far)),
+            _ => None,
+        };
         let bloom_levels = sized.bloom.levels();
         if options.bloom > 0.0 {
             self.bloom.record(&mut encoder, &sized.bloom);
         }
         let tone = ToneSettings { bloom: options.bloom, filmic: true };
-        self.tonemap.prepare(&queue, &tone, bloom_levels, sized.targets.scatter.is_some());
+        self.tonemap.prepare(&queue, &tone, bloom_levels, scatter_input);
         self.tonemap.record(
             &mut encoder,
             &sized.tonemap,
             &sized.targets.display.view,
+            scatter_input,
             timer.as_mut().and_then(|t| t.pass("tonemap")),
         );
         if let Some(t) = timer.as_ref() {
@@ -744,6 +764,33 @@ impl Renderer {
             for (a, b) in pixels.iter_mut().zip(&scatter) {
                 for c in 0..3 {
                     a[c] += b[c];
+                }
+            }
+        }
+        // I_s drawn at a reduced resolution and upsampled only inside the tone mapping: upsample it here by the
+        // pass's CPU twin, which matches it exactly (crates/render/tests/reduced.rs).
+        if let (Some((depth_from_ndc, far)), Some(reduced)) = (self.last_inline_upsample, self.read_reduced()?) {
+            let depth = self.read_depth()?;
+            let image = shafts_composite::upsample::ReducedImage {
+                width: reduced.width,
+                height: reduced.height,
+                color: &reduced.exposed,
+                depth: &reduced.depth,
+            };
+            let (width, height) = (t.width, t.height);
+            for (i, p) in pixels.iter_mut().enumerate() {
+                let (x, y) = (i as u32 % width, i as u32 / width);
+                let s = shafts_composite::upsample::upsample_pixel(
+                    &image,
+                    [width, height],
+                    x,
+                    y,
+                    depth[i],
+                    depth_from_ndc,
+                    far,
+                );
+                for c in 0..3 {
+                    p[c] += s[c];
                 }
             }
         }

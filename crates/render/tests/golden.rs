@@ -75,7 +75,7 @@ fn figure6c_matches_its_golden_image() {
 #[test]
 fn validation_scenes_are_finite_by_every_method() {
     let gpu = gpu();
-    for name in ["no-occluder", "light-in-view", "camera-in-cone"] {
+    for name in ["no-occluder", "light-in-view", "camera-in-cone", "forward-scatter"] {
         let scene = load(name);
         let mut r = renderer(&gpu, &scene);
         let camera = camera_for(&scene.camera, 48, 48);

@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use shafts_composite::downsample::nearest_footprint_depth;
+use shafts_composite::downsample::footprint_depth;
 use shafts_composite::upsample::{ReducedImage, upsample_pixel, view_depth};
 use shafts_render::{FrameOptions, ScatterMethod, ScatterResolution, camera_for};
 
@@ -55,10 +55,10 @@ fn the_gpu_upsample_matches_its_cpu_twin() {
             };
             let divisor = resolution.divisor();
             assert_eq!((reduced.width, reduced.height), (WIDTH.div_ceil(divisor), HEIGHT.div_ceil(divisor)));
-            // The reduced depth is exactly the nearest depth of each footprint.
+            // The reduced depth is exactly the nearest (or, in a checkerboard, farthest) depth of each footprint.
             for y in 0..reduced.height {
                 for x in 0..reduced.width {
-                    let want = nearest_footprint_depth(&full_depth, WIDTH, HEIGHT, divisor, x, y);
+                    let want = footprint_depth(&full_depth, WIDTH, HEIGHT, divisor, x, y);
                     assert_eq!(reduced.depth[(y * reduced.width + x) as usize], want, "{what}: texel ({x}, {y})");
                 }
             }
@@ -104,4 +104,33 @@ fn reduced_resolutions_stay_close_to_full_resolution() {
         assert!(error <= bound, "{}: {error:.4} > {bound}", resolution.name());
         assert!(error > 0.0, "{}: a reduced image cannot equal the full one exactly", resolution.name());
     }
+}
+
+#[test]
+fn the_inline_upsample_of_the_tone_mapping_matches_the_upsample_pass() {
+    // I_s kept apart goes through the upsample pass; added to the surfaces it is upsampled inside the tone mapping,
+    // and read_linear upsamples it by the CPU twin. The three must agree.
+    let scene = load("benchmark");
+    let camera = camera_for(&scene.camera, WIDTH, HEIGHT);
+    let mut images = Vec::new();
+    for separate_scatter in [true, false] {
+        let mut r = renderer(&gpu(), &scene);
+        let options = FrameOptions {
+            method: ScatterMethod::Raymarch,
+            raymarch_steps: 16,
+            scatter_resolution: ScatterResolution::Quarter,
+            separate_scatter,
+            ..options(&scene)
+        };
+        let report = r.render(&camera, WIDTH, HEIGHT, &options).unwrap();
+        assert!(!report.stats.scatter_pass_skipped);
+        images.push((r.read_display().unwrap(), r.read_linear().unwrap()));
+    }
+    let (apart, inline) = (&images[0], &images[1]);
+    let worst = apart.0.iter().zip(&inline.0).flat_map(|(a, b)| (0..3).map(|c| a[c].abs_diff(b[c]))).max().unwrap();
+    assert!(worst <= 1, "display images differ by up to {worst} levels");
+    let error = relative_rmse(&inline.1, &apart.1);
+    assert!(error <= 1e-5, "linear images differ: relative RMSE {error:.2e}");
+    let lit = apart.1.iter().filter(|p| p[0] > 0.0).count();
+    assert!(lit > (WIDTH * HEIGHT / 4) as usize, "the image should be lit: {lit} pixels");
 }

@@ -109,7 +109,8 @@ fn planes_are_limited_to_the_light_volume() {
     let gpu = gpu();
     let scene = load("benchmark");
     let mut r = renderer(&gpu, &scene);
-    let stats = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &options(&scene)).unwrap().stats;
+    let planes = shafts_render::FrameOptions { method: shafts_render::ScatterMethod::Planes, ..options(&scene) };
+    let stats = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &planes).unwrap().stats;
     assert!(stats.planes_drawn > 0, "{stats:?}");
     assert!(stats.quads_culled > 0, "quads outside the cone should be culled: {stats:?}");
 }

@@ -1,0 +1,60 @@
+// Nearest-depth upsampling of in-scattering drawn at a reduced resolution (the same view, fewer texels), as
+// functions of the textures they read, for the upsample pass and for the tone-mapping pass that upsamples inline
+// (shafts_composite::upsample::upsample_pixel in Rust): the four nearest reduced texels whose view depths agree
+// with the pixel's to within NEAREST_DEPTH_TOLERANCE (relative), weighted bilinearly (all four where the surface
+// is smooth), and with none agreeing the one whose depth is nearest, so that a shaft does not bleed across a
+// silhouette. The reduced depth alternates the nearest and the farthest depth of each texel's footprint in a
+// checkerboard (downsample.wgsl), so that at a silhouette the four hold both sides of it.
+//
+// `depth_params`: x, y the projection's P[2][2] and P[3][2]; z the far plane.
+
+const NEAREST_DEPTH_TOLERANCE: f32 = 0.1;
+
+// View depth of a WebGPU depth-buffer value; the far plane where nothing was drawn
+// (shafts_composite::upsample::view_depth).
+fn linear_view_depth(depth: f32, depth_params: vec3<f32>) -> f32 {
+    let denominator = depth + depth_params.x;
+    if depth < 1.0 && denominator < 0.0 {
+        return min(depth_params.y / denominator, depth_params.z);
+    }
+    return depth_params.z;
+}
+
+fn nearest_depth_upsample(
+    pixel: vec2<i32>,
+    full_depth: texture_depth_2d,
+    reduced_depth: texture_depth_2d,
+    reduced_color: texture_2d<f32>,
+    depth_params: vec3<f32>,
+) -> vec3<f32> {
+    let size = vec2<i32>(textureDimensions(reduced_color));
+    let scale = vec2<f32>(size) / vec2<f32>(textureDimensions(full_depth));
+    let q = (vec2<f32>(pixel) + 0.5) * scale - 0.5;
+    let q0 = floor(q);
+    let f = q - q0;
+    let base = vec2<i32>(q0);
+    let z = linear_view_depth(textureLoad(full_depth, pixel, 0), depth_params);
+    let tolerance = NEAREST_DEPTH_TOLERANCE * z;
+    let weights = array<f32, 4>((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
+    var matched = vec3<f32>(0.0);
+    var matched_weight = 0.0;
+    var nearest = vec3<f32>(0.0);
+    var nearest_gap = 3.4e38;
+    for (var k = 0; k < 4; k++) {
+        let tap = clamp(base + vec2<i32>(k & 1, k >> 1u), vec2<i32>(0), size - 1);
+        let c = textureLoad(reduced_color, tap, 0).rgb;
+        let gap = abs(linear_view_depth(textureLoad(reduced_depth, tap, 0), depth_params) - z);
+        if gap <= tolerance {
+            matched += weights[k] * c;
+            matched_weight += weights[k];
+        }
+        if gap < nearest_gap {
+            nearest_gap = gap;
+            nearest = c;
+        }
+    }
+    if matched_weight > 0.0 {
+        return matched / matched_weight;
+    }
+    return nearest;
+}
