@@ -137,6 +137,8 @@ pub struct ScriptedDrag {
     pub render_ms: Vec<f64>,
     /// Wall time from the release to the end of the first full-quality render, ms.
     pub refine_ms: Option<f64>,
+    /// The viewport's size in pixels during the drag.
+    pub viewport: [u32; 2],
     last_frame: Option<std::time::Instant>,
     released: Option<std::time::Instant>,
 }
@@ -173,9 +175,11 @@ impl ScriptedDrag {
             v.get(v.len() / 2).copied()
         };
         if let (Some(frame), Some(render)) = (median(&self.frame_ms), median(&self.render_ms)) {
+            let [w, h] = self.viewport;
             let _ = writeln!(
                 out,
-                "drag: {} frames, median {frame:.1} ms per frame ({:.1} fps), render {render:.1} ms",
+                "drag: {} frames of a {w}×{h} viewport, median {frame:.1} ms per frame ({:.1} fps), render {render:.1} \
+                 ms",
                 self.frame_ms.len(),
                 1e3 / frame
             );
@@ -698,6 +702,7 @@ impl EditorApp {
         let Some(drag) = self.automation.as_mut().and_then(|a| a.drag.as_mut()) else { return };
         let now = std::time::Instant::now();
         if dragging {
+            drag.viewport = self.viewport.size_px();
             if let Some(last) = drag.last_frame {
                 drag.frame_ms.push((now - last).as_secs_f64() * 1e3);
                 drag.render_ms.push(self.viewport.last_render_ms.unwrap_or(0.0));

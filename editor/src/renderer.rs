@@ -33,27 +33,29 @@ struct ViewportRenderer {
     measure: bool,
 }
 
-/// The reduced quality the viewport renders at while something is dragged: the in-scattering at a quarter of the
-/// resolution, at most 24 planes of 12×12 quads, at most 16 ray-march steps, a shadow map of at most 512².
-/// `docs/benchmarks.md` gives what it costs and how fast it draws.
+/// The reduced quality the viewport renders at while something is dragged, by whatever method the scene names:
+/// the image at half the viewport's width and height (shown stretched), its in-scattering ray-marched in 16 steps
+/// at a quarter of that, a shadow map of at most 512² looked up with one filtered tap. On lavapipe this is the
+/// cheapest of the methods at that size (`docs/benchmarks.md` gives the frame rate it reaches); the first frame
+/// after the drag renders the scene's own settings again.
 pub fn preview_options(full: &FrameOptions) -> FrameOptions {
-    use shafts_planes::Spacing;
-    let mut o = *full;
-    o.scatter_resolution = shafts_render::ScatterResolution::Quarter;
-    o.planes.spacing = match o.planes.spacing {
-        Spacing::Uniform { count } => Spacing::Uniform { count: count.min(PREVIEW_PLANES) },
-        Spacing::NearLight { count, core } => Spacing::NearLight { count: count.min(PREVIEW_PLANES), core },
-        // A fixed spacing becomes as many evenly spaced planes as the preview allows.
-        Spacing::Fixed { .. } => Spacing::Uniform { count: PREVIEW_PLANES },
-    };
-    o.planes.grid = o.planes.grid.map(|g| g.min(PREVIEW_GRID));
-    o.raymarch_steps = o.raymarch_steps.min(PREVIEW_STEPS);
-    o.shadow_resolution = o.shadow_resolution.min(PREVIEW_SHADOW);
-    o
+    FrameOptions {
+        method: shafts_render::ScatterMethod::Raymarch,
+        raymarch_steps: full.raymarch_steps.min(PREVIEW_STEPS),
+        raymarch_jitter: false,
+        scatter_resolution: shafts_render::ScatterResolution::Quarter,
+        shadow_resolution: full.shadow_resolution.min(PREVIEW_SHADOW),
+        pcf_radius: 0,
+        ..*full
+    }
 }
 
-const PREVIEW_PLANES: u32 = 24;
-const PREVIEW_GRID: u32 = 12;
+/// The preview's image size for a viewport of `size` pixels.
+pub fn preview_size([width, height]: [u32; 2]) -> [u32; 2] {
+    [width.div_ceil(PREVIEW_DIVISOR).max(1), height.div_ceil(PREVIEW_DIVISOR).max(1)]
+}
+
+const PREVIEW_DIVISOR: u32 = 2;
 const PREVIEW_STEPS: u32 = 16;
 const PREVIEW_SHADOW: u32 = 512;
 
@@ -80,7 +82,8 @@ pub fn skipped_passes(report: &FrameReport) -> Vec<String> {
 }
 
 impl ViewportRenderer {
-    fn frame(&mut self, camera: &Camera, [width, height]: [u32; 2], preview: bool) -> Result<FrameReport, String> {
+    fn frame(&mut self, camera: &Camera, size: [u32; 2], preview: bool) -> Result<FrameReport, String> {
+        let [width, height] = if preview { preview_size(size) } else { size };
         let camera = camera_for(&camera.view(), width, height);
         let options = if preview { preview_options(&self.options) } else { self.options };
         self.renderer.render(&camera, width, height, &options).map_err(|e| e.to_string())

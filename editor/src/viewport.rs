@@ -234,6 +234,11 @@ impl Viewport {
         self.rect
     }
 
+    /// The size the viewport renders at, in physical pixels.
+    pub fn size_px(&self) -> [u32; 2] {
+        self.size_px
+    }
+
     /// Lays out the viewport in `ui`'s remaining space: the last render, the handles, navigation.
     pub fn ui(&mut self, ui: &mut egui::Ui, doc: &mut Document) -> ViewportOutput {
         let mut output = ViewportOutput::default();

@@ -21,7 +21,8 @@ fn viewport_snapshot_of_the_default_scene() {
     assert!(viewport.error.is_none(), "{:?}", viewport.error);
     assert_eq!(viewport.frames_rendered, 1, "one frame, and no more while nothing changes");
     let stats = viewport.stats.clone().expect("frame statistics");
-    assert!(stats.planes_drawn > 0, "{stats:?}");
+    // The default scene ray-marches its light: the in-scattering is drawn, not skipped.
+    assert!(!stats.passes_skipped.iter().any(|p| p.starts_with("scattering")), "{stats:?}");
 
     // The image is not blank: the beam and the stage vary across it.
     let image = harness.render().expect("rendered");

@@ -222,7 +222,7 @@ fn the_light_in_view_scenes_are_accurate_at_their_own_settings() {
     // The bench measures the 1% at 512² (docs/benchmarks.md); here a smaller image, where the few pixels
     // beside the light weigh more, against the bounds measured at this size.
     let (w, h) = (96, 96);
-    for (name, bound) in [("forward-scatter", 0.015), ("light-in-view", 0.015)] {
+    for (name, bound) in [("forward-scatter", 0.01), ("light-in-view", 0.01)] {
         let scene = ok(shafts_cli::scenes::load(&scene_file(name)));
         let camera = camera_for(&scene.camera, w, h);
         let options = ReferenceOptions { progress: false, ..ReferenceOptions::default() };

@@ -34,19 +34,50 @@ pub struct BaseColorTexture {
     pub rgba8_srgb: Vec<u8>,
 }
 
-/// A mesh placed in the scene with its material, ready to draw.
-#[derive(Debug)]
-pub struct SurfaceInstance {
-    bind_group: wgpu::BindGroup,
-    buffer: wgpu::Buffer,
+/// A mesh to place in the scene with its material ([`SurfacePass::create_instances`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InstanceDesc {
     /// Index of the mesh in the slice given to [`SurfacePass::record`].
     pub mesh: usize,
+    /// Local-to-world transform.
+    pub transform: Mat4,
+    /// Linear RGBA base-colour factor.
+    pub base_color: [f32; 4],
+    /// Index of its base-colour texture in the slice given to [`SurfacePass::create_instances`].
+    pub texture: Option<usize>,
 }
 
-impl SurfaceInstance {
-    /// Moves the instance.
-    pub fn set_transform(&self, queue: &wgpu::Queue, transform: Mat4, base_color: [f32; 4]) {
-        queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(&InstanceUniform::new(transform, base_color)));
+/// The scene's mesh instances, ready to draw: their transforms and colours in one storage buffer indexed by the
+/// draw's instance index, and one bind group per base-colour texture, the draws sorted by it. Switching bind
+/// groups per draw costs about 2 ms a draw on lavapipe; drawing with another instance index costs nearly nothing.
+#[derive(Debug, Default)]
+pub struct SurfaceInstances {
+    buffer: Option<wgpu::Buffer>,
+    /// One per texture in use (the first for untextured instances).
+    groups: Vec<wgpu::BindGroup>,
+    /// (mesh, bind group, instance index), sorted by bind group.
+    draws: Vec<(usize, usize, u32)>,
+}
+
+impl SurfaceInstances {
+    /// How many instances there are.
+    pub fn len(&self) -> usize {
+        self.draws.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.draws.is_empty()
+    }
+
+    /// Moves instance `index` (in the order given to [`SurfacePass::create_instances`]) and sets its colour.
+    pub fn set_transform(&self, queue: &wgpu::Queue, index: usize, transform: Mat4, base_color: [f32; 4]) {
+        if let Some(buffer) = &self.buffer
+            && index < self.draws.len()
+        {
+            let offset = (index * std::mem::size_of::<InstanceUniform>()) as u64;
+            queue.write_buffer(buffer, offset, bytemuck::bytes_of(&InstanceUniform::new(transform, base_color)));
+        }
     }
 }
 
@@ -79,9 +110,9 @@ impl SurfacePass {
             entries: &[
                 wgpu::BindGroupLayoutEntry {
                     binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    visibility: wgpu::ShaderStages::VERTEX,
                     ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
                         has_dynamic_offset: false,
                         min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<InstanceUniform>() as u64),
                     },
@@ -168,56 +199,92 @@ impl SurfacePass {
         Self { pipelines, instance_layout, sampler, white }
     }
 
-    /// An instance of mesh number `mesh` with `transform`, a linear base-colour factor and an optional texture.
-    pub fn create_instance(
+    /// The instances `descs`, whose textures index `textures`; an index past its end draws untextured.
+    pub fn create_instances(
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        mesh: usize,
-        transform: Mat4,
-        base_color: [f32; 4],
-        texture: Option<&BaseColorTexture>,
-    ) -> SurfaceInstance {
-        let view = texture.map(|t| {
-            device
-                .create_texture_with_data(
-                    queue,
-                    &wgpu::TextureDescriptor {
-                        label: Some("base colour"),
-                        size: wgpu::Extent3d { width: t.width, height: t.height, depth_or_array_layers: 1 },
-                        mip_level_count: 1,
-                        sample_count: 1,
-                        dimension: wgpu::TextureDimension::D2,
-                        format: wgpu::TextureFormat::Rgba8UnormSrgb,
-                        usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                        view_formats: &[],
-                    },
-                    wgpu::util::TextureDataOrder::LayerMajor,
-                    &t.rgba8_srgb,
-                )
-                .create_view(&Default::default())
+        descs: &[InstanceDesc],
+        textures: &[BaseColorTexture],
+    ) -> SurfaceInstances {
+        let data: Vec<InstanceUniform> = descs
+            .iter()
+            .map(|d| {
+                let textured = d.texture.is_some_and(|t| t < textures.len());
+                let [r, g, b, _] = d.base_color;
+                InstanceUniform::new(d.transform, [r, g, b, f32::from(u8::from(textured))])
+            })
+            .collect();
+        let buffer = (!data.is_empty()).then(|| {
+            shafts_gpu::buffer_with_data(
+                device,
+                queue,
+                "surface instances",
+                bytemuck::cast_slice(&data),
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            )
         });
-        let color = [base_color[0], base_color[1], base_color[2], f32::from(u8::from(texture.is_some()))];
-        let buffer = shafts_gpu::buffer_with_data(
-            device,
-            queue,
-            "surface instance",
-            bytemuck::bytes_of(&InstanceUniform::new(transform, color)),
-            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        );
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("surface instance"),
-            layout: &self.instance_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(view.as_ref().unwrap_or(&self.white)),
+        // The textures in use, in order of first use; group 0 is the white texture.
+        let mut used: Vec<usize> = Vec::new();
+        let group_of: Vec<usize> = descs
+            .iter()
+            .map(|d| match d.texture.filter(|&t| t < textures.len()) {
+                None => 0,
+                Some(t) => match used.iter().position(|&u| u == t) {
+                    Some(i) => i + 1,
+                    None => {
+                        used.push(t);
+                        used.len()
+                    }
                 },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.sampler) },
-            ],
-        });
-        SurfaceInstance { bind_group, buffer, mesh }
+            })
+            .collect();
+        let views: Vec<wgpu::TextureView> =
+            used.iter().map(|&t| self.upload_texture(device, queue, &textures[t])).collect();
+        let groups = match &buffer {
+            None => Vec::new(),
+            Some(buffer) => std::iter::once(&self.white)
+                .chain(&views)
+                .map(|view| {
+                    device.create_bind_group(&wgpu::BindGroupDescriptor {
+                        label: Some("surface instances"),
+                        layout: &self.instance_layout,
+                        entries: &[
+                            wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+                            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(view) },
+                            wgpu::BindGroupEntry {
+                                binding: 2,
+                                resource: wgpu::BindingResource::Sampler(&self.sampler),
+                            },
+                        ],
+                    })
+                })
+                .collect(),
+        };
+        let mut draws: Vec<(usize, usize, u32)> =
+            descs.iter().zip(&group_of).enumerate().map(|(i, (d, &g))| (d.mesh, g, i as u32)).collect();
+        draws.sort_by_key(|&(_, group, index)| (group, index));
+        SurfaceInstances { buffer, groups, draws }
+    }
+
+    fn upload_texture(&self, device: &wgpu::Device, queue: &wgpu::Queue, t: &BaseColorTexture) -> wgpu::TextureView {
+        device
+            .create_texture_with_data(
+                queue,
+                &wgpu::TextureDescriptor {
+                    label: Some("base colour"),
+                    size: wgpu::Extent3d { width: t.width, height: t.height, depth_or_array_layers: 1 },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba8UnormSrgb,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                },
+                wgpu::util::TextureDataOrder::LayerMajor,
+                &t.rgba8_srgb,
+            )
+            .create_view(&Default::default())
     }
 
     /// Records one pass per light (the first clears the targets), adding each light's contribution. With no
@@ -230,7 +297,7 @@ impl SurfacePass {
         frame: &FrameBinding,
         lights: &[(&LightBinding, &ShadowMap)],
         meshes: &[GpuMesh],
-        instances: &[SurfaceInstance],
+        instances: &SurfaceInstances,
         mut timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) -> u32 {
         let mut draws = 0;
@@ -262,17 +329,21 @@ impl SurfacePass {
             pass.set_bind_group(0, &frame.bind_group, &[]);
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);
-            for instance in instances {
-                let Some(mesh) = meshes.get(instance.mesh) else {
+            let mut bound = None;
+            for &(mesh, group, index) in &instances.draws {
+                let (Some(mesh), Some(bind_group)) = (meshes.get(mesh), instances.groups.get(group)) else {
                     continue;
                 };
                 if mesh.index_count == 0 {
                     continue;
                 }
-                pass.set_bind_group(3, &instance.bind_group, &[]);
+                if bound != Some(group) {
+                    pass.set_bind_group(3, bind_group, &[]);
+                    bound = Some(group);
+                }
                 pass.set_vertex_buffer(0, mesh.vertices.slice(..));
                 pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+                pass.draw_indexed(0..mesh.index_count, 0, index..index + 1);
                 draws += 1;
             }
         }

@@ -8,7 +8,8 @@ struct Instance {
     base_color: vec4<f32>,
 }
 
-@group(3) @binding(0) var<uniform> instance: Instance;
+// Every instance's, indexed by the draw's instance index (one storage buffer for the scene).
+@group(3) @binding(0) var<storage, read> instances: array<Instance>;
 @group(3) @binding(1) var base_texture: texture_2d<f32>;
 @group(3) @binding(2) var base_sampler: sampler;
 
@@ -17,23 +18,31 @@ struct VertexOut {
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
+    @location(3) @interpolate(flat) base_color: vec4<f32>,
 }
 
 @vertex
-fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, @location(2) uv: vec2<f32>) -> VertexOut {
+fn vs_main(
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @builtin(instance_index) index: u32,
+) -> VertexOut {
+    let instance = instances[index];
     let world = instance.model * vec4<f32>(position, 1.0);
     var out: VertexOut;
     out.clip = frame.view_proj * world;
     out.world = world.xyz;
     out.normal = (instance.normal * vec4<f32>(normal, 0.0)).xyz;
     out.uv = uv;
+    out.base_color = instance.base_color;
     return out;
 }
 
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    var albedo = instance.base_color.rgb;
-    if instance.base_color.a != 0.0 {
+    var albedo = in.base_color.rgb;
+    if in.base_color.a != 0.0 {
         albedo *= textureSample(base_texture, base_sampler, in.uv).rgb;
     }
     var n = normalize(in.normal);

@@ -44,7 +44,7 @@ use shafts_composite::bloom::{BloomChain, BloomPass};
 use shafts_composite::downsample::DepthDownsamplePass;
 use shafts_composite::raymarch::RaymarchPass;
 use shafts_composite::scatter::{PlaneBuffers, PlaneDraw, ScatterPass};
-use shafts_composite::surface::{BaseColorTexture, SurfaceInstance, SurfacePass};
+use shafts_composite::surface::{BaseColorTexture, InstanceDesc, SurfaceInstances, SurfacePass};
 use shafts_composite::targets::{FrameTargets, ReducedTargets};
 use shafts_composite::tonemap::{ScatterInput, ToneSettings, TonemapPass};
 use shafts_composite::uniforms::{
@@ -185,7 +185,7 @@ struct GpuLight {
 
 struct GpuScene {
     meshes: Vec<GpuMesh>,
-    instances: Vec<SurfaceInstance>,
+    instances: SurfaceInstances,
     casters: Vec<(usize, Mat4)>,
     lights: Vec<GpuLight>,
     medium: Medium,
@@ -353,7 +353,7 @@ impl Renderer {
     fn upload_geometry(
         &self,
         scene: &LoadedScene,
-    ) -> Result<(Vec<GpuMesh>, Vec<SurfaceInstance>, Vec<(usize, Mat4)>), RenderError> {
+    ) -> Result<(Vec<GpuMesh>, SurfaceInstances, Vec<(usize, Mat4)>), RenderError> {
         let device = &self.gpu.device;
         let queue = &self.gpu.queue;
         self.gpu
@@ -368,25 +368,22 @@ impl Renderer {
                     .iter()
                     .map(|t| BaseColorTexture { width: t.width, height: t.height, rgba8_srgb: t.rgba8.clone() })
                     .collect();
-                let mut instances = Vec::new();
+                let mut descs = Vec::new();
                 let mut casters = Vec::new();
                 for instance in &scene.instances {
                     let Some(mesh) = scene.meshes.get(instance.mesh) else {
                         continue;
                     };
                     let material = mesh.material.and_then(|m| scene.materials.get(m));
-                    let color = material.map_or([1.0; 4], |m| m.base_color_factor.to_array());
-                    let texture = material.and_then(|m| m.base_color_texture).and_then(|t| textures.get(t));
-                    instances.push(self.surface.create_instance(
-                        device,
-                        queue,
-                        instance.mesh,
-                        instance.world_from_local,
-                        color,
-                        texture,
-                    ));
+                    descs.push(InstanceDesc {
+                        mesh: instance.mesh,
+                        transform: instance.world_from_local,
+                        base_color: material.map_or([1.0; 4], |m| m.base_color_factor.to_array()),
+                        texture: material.and_then(|m| m.base_color_texture),
+                    });
                     casters.push((instance.mesh, instance.world_from_local));
                 }
+                let instances = self.surface.create_instances(device, queue, &descs, &textures);
                 (meshes, instances, casters)
             })
             .map_err(RenderError::from)

@@ -135,13 +135,14 @@ fn a_cone_blocked_by_the_floor_ends_there() {
     let gpu = gpu();
     let (scene, _) = shafts_scene::embedded::default_scene().unwrap();
     let mut r = renderer(&gpu, &scene);
-    let stats = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &options(&scene)).unwrap().stats;
+    let planes = shafts_render::FrameOptions { method: shafts_render::ScatterMethod::Planes, ..options(&scene) };
+    let stats = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &planes).unwrap().stats;
     let count = scene.render.plane_count;
     assert!(stats.planes_drawn * 4 >= count * 3, "{} of {count} planes drawn: {stats:?}", stats.planes_drawn);
     // Without volumetric shadows the medium below the floor is lit too, so no bound applies.
     let mut open = scene.clone();
     open.lights[0].casts_volumetric_shadows = false;
     r.set_scene(&open).unwrap();
-    let unbounded = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &options(&scene)).unwrap().stats;
+    let unbounded = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &planes).unwrap().stats;
     assert!(unbounded.planes_drawn < stats.planes_drawn, "{unbounded:?}");
 }

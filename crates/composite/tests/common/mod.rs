@@ -66,7 +66,7 @@ pub fn raymarch_image(
     let depth = raymarch.depth_bind_group(device, &targets.depth.view);
     let mut encoder = device.create_command_encoder(&Default::default());
     let lights = [(&light_binding, &shadow_map)];
-    surface.record(&mut encoder, &targets, &frame, &[], &[], &[], None);
+    surface.record(&mut encoder, &targets, &frame, &[], &[], &Default::default(), None);
     raymarch.record(&mut encoder, targets.scatter_output(true), &depth, &frame, &lights, None);
     gpu.queue.submit([encoder.finish()]);
     let pixels = shafts_gpu::read_rgba32f(device, &gpu.queue, &targets.scatter_target().texture).unwrap();
@@ -130,7 +130,7 @@ pub fn planes_image(
     );
     let draws = [PlaneDraw { light: &light_binding, shadow: &shadow_map, planes: &buffers, stage }];
     let mut encoder = device.create_command_encoder(&Default::default());
-    surface.record(&mut encoder, &targets, &frame, &[], &[], &[], None);
+    surface.record(&mut encoder, &targets, &frame, &[], &[], &Default::default(), None);
     scatter.record(&mut encoder, targets.scatter_output(true), &frame, &draws, None);
     gpu.queue.submit([encoder.finish()]);
     let pixels = shafts_gpu::read_rgba32f(device, &gpu.queue, &targets.scatter_target().texture).unwrap();
