@@ -1277,7 +1277,11 @@ pub fn markdown(report: &BenchReport) -> String {
         report.command,
         report.warmup,
         report.frames,
-        if report.timestamps { "GPU timestamps summed over the passes" } else { "CPU wall times (no timestamps)" }
+        if report.timestamps {
+            "the larger of the GPU timestamps summed over the passes and the CPU wall time of the frame"
+        } else {
+            "CPU wall times (no timestamps)"
+        }
     );
     for s in &report.scenes {
         let _ = writeln!(

@@ -26,7 +26,8 @@ struct PlaneOut {
 // view ray, the 1/r² and slab length that vary fastest near the light (and for slab weights the phase too; the slab form's min ray distance is in light.to_local_y.w), and I(θ,Φ). Slab
 // weights under a spot whose stretch is not wholly inside the inner cone clip it to the outer cone and integrate
 // I·ξ over the part inside, in place of the interpolated weight: 2-point Gauss–Legendre in the angle seen from
-// the light, on either side of the inner cone's crossings, H at the part's midpoint. The cone's edge stays where
+// the light on sub-pieces of at most 0.16 rad, on either side of the inner cone's crossings, H at the part's
+// midpoint. The cone's edge stays where
 // it is along each ray, and a ray crossing the beam near its apex between two planes keeps its light.
 struct FragmentSample {
     point: vec3<f32>,
@@ -86,16 +87,21 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
         }
         let a0 = atan((lo - g.x) / g.y);
         let a1 = atan((hi - g.x) / g.y);
-        let mid = 0.5 * (a0 + a1);
-        let half = 0.5 * (a1 - a0);
-        for (var i = 0; i < 2; i++) {
-            let x = select(0.5773503, -0.5773503, i == 0);
-            let w = 1.0;
-            let tan_a = tan(mid + half * x);
-            let p = origin + d * (g.x + g.y * tan_a);
-            // dt = h' sec²a da.
-            let dt = half * w * g.y * (1.0 + tan_a * tan_a);
-            sum += intensity_towards(direction_from_light(p)) * (sample_weight_density(p) * dt);
+        // Equal sub-pieces of at most 0.16 rad: a stretch that passes the light turns the phase function's angle
+        // through up to π, more than two nodes can follow under a forward lobe.
+        let pieces = clamp(ceil((a1 - a0) / 0.16), 1.0, 20.0);
+        let half = 0.5 * (a1 - a0) / pieces;
+        for (var k = 0.0; k < pieces; k += 1.0) {
+            let mid = a0 + (2.0 * k + 1.0) * half;
+            for (var i = 0; i < 2; i++) {
+                let x = select(0.5773503, -0.5773503, i == 0);
+                let w = 1.0;
+                let tan_a = tan(mid + half * x);
+                let p = origin + d * (g.x + g.y * tan_a);
+                // dt = h' sec²a da.
+                let dt = half * w * g.y * (1.0 + tan_a * tan_a);
+                sum += intensity_towards(direction_from_light(p)) * (sample_weight_density(p) * dt);
+            }
         }
     }
     out.point = origin + d * (0.5 * (clipped.x + clipped.y));
@@ -122,7 +128,9 @@ fn slab_geometry(d: vec3<f32>, t0: f32, t1: f32) -> f32 {
     let width = atan2(u1 - u0, 1.0 + u0 * u1);
     let kind = frame.medium.z;
     let xi0 = 0.7853982 + 0.5 * atan(u0);
-    return 2.0 * slab_phase_integral(kind, frame.medium.w, xi0, 0.5 * width) / hp;
+    let across = cross(light.position.xyz - frame.camera.xyz, d);
+    let ratio = min(sqrt(dot(across, across)) / hp, 1.0);
+    return 2.0 * slab_phase_integral(kind, frame.medium.w, xi0, 0.5 * width, ratio) / hp;
 }
 
 // ∫₀^ξ cos¹⁶ by the reduction formula I_n = cⁿ⁻¹s/n + (n − 1)/n I_{n−2}.
@@ -138,10 +146,11 @@ fn cos16_antiderivative(xi: f32) -> f32 {
     return integral;
 }
 
-// ∫ F(2ξ) dξ over [ξ0, ξ0 + width] (shafts_planes::eval::slab_phase_integral): Nishita's in closed form from a
-// width of 0.05, 3-point Gauss–Legendre below; Henyey–Greenstein by 2-point Gauss–Legendre on ⌈width / 0.08⌉
-// equal pieces (at most 20).
-fn slab_phase_integral(kind: f32, k: f32, xi0: f32, width: f32) -> f32 {
+// ∫ F(α(ξ)) dξ over [ξ0, ξ0 + width] for a view ray passing the light at h = ratio · h'
+// (shafts_planes::eval::slab_phase_integral): Nishita's F(2ξ) in closed form from a width of 0.05, 3-point
+// Gauss–Legendre below; Henyey–Greenstein by 2-point Gauss–Legendre on ⌈width / 0.08⌉ equal pieces (at most 20)
+// at the true angle, cos α = −sin a / √(sin² a + ratio² cos² a) with a = 2ξ − π/2.
+fn slab_phase_integral(kind: f32, k: f32, xi0: f32, width: f32, ratio: f32) -> f32 {
     if kind == 1.0 {
         return width / (4.0 * 3.1415927);
     }
@@ -151,7 +160,7 @@ fn slab_phase_integral(kind: f32, k: f32, xi0: f32, width: f32) -> f32 {
         var sum = 0.0;
         for (var i = 0.0; i < pieces; i += 1.0) {
             let mid = xi0 + (i + 0.5) * h;
-            sum += phase(cos(2.0 * (mid - 0.2886751 * h))) + phase(cos(2.0 * (mid + 0.2886751 * h)));
+            sum += hg_at(mid - 0.2886751 * h, ratio) + hg_at(mid + 0.2886751 * h, ratio);
         }
         return 0.5 * h * sum;
     }
@@ -166,6 +175,14 @@ fn slab_phase_integral(kind: f32, k: f32, xi0: f32, width: f32) -> f32 {
         pow16(cos(mid + 0.7745967 * half)),
     );
     return k * half * dot(vec3<f32>(0.5555556, 0.8888889, 0.5555556), vec3<f32>(1.0) + 9.0 * lobe);
+}
+
+// F(α) at angular variable ξ on a ray passing the light at h = ratio · h' (slab_phase_integral).
+fn hg_at(xi: f32, ratio: f32) -> f32 {
+    let a = 2.0 * xi - 1.5707964;
+    let sin_a = sin(a);
+    let cos_a = cos(a);
+    return phase(-sin_a / max(sqrt(sin_a * sin_a + ratio * ratio * cos_a * cos_a), 1e-30));
 }
 
 fn pow16(x: f32) -> f32 {

@@ -111,7 +111,8 @@ fn slab_geometry(camera: &Camera, light: &Light, stage: &FragmentStage, d: Vec3,
         None => width / hp,
         Some(phase) => {
             let xi0 = std::f32::consts::FRAC_PI_4 + 0.5 * u0.atan();
-            2.0 * slab_phase_integral(&phase, xi0, 0.5 * width) / hp
+            let h = (light.position() - camera.position).cross(d).length();
+            2.0 * slab_phase_integral(&phase, xi0, 0.5 * width, (h / hp).min(1.0)) / hp
         }
     }
 }
@@ -126,10 +127,13 @@ const HG_PIECE_WIDTH: f32 = 0.08;
 /// The most pieces of the Henyey–Greenstein rule: a slab through the light spans at most π/2 in ξ.
 const HG_MAX_PIECES: u32 = 20;
 
-/// ∫ F(2ξ) dξ over [ξ₀, ξ₀ + Δξ] in f32, as `scatter.wgsl` computes it: the closed form for Δξ ≥ 0.05, 3-point
-/// Gauss–Legendre below (error below 10⁻⁸ relative for Nishita's lobe there). Henyey–Greenstein has no
-/// elementary antiderivative in ξ: 2-point Gauss–Legendre on ⌈Δξ / 0.08⌉ equal pieces (at most 20).
-fn slab_phase_integral(phase: &Phase, xi0: f32, width: f32) -> f32 {
+/// ∫ F(α(ξ)) dξ over [ξ₀, ξ₀ + Δξ] in f32, as `scatter.wgsl` computes it, where the view ray passes the light at
+/// h = `ratio` · h' (h' = √(h² + ε²) of the regularised light). Nishita's: F(2ξ) (α = 2ξ exactly for ε = 0), in
+/// closed form for Δξ ≥ 0.05, 3-point Gauss–Legendre below (error below 10⁻⁸ relative for its lobe there).
+/// Henyey–Greenstein has no elementary antiderivative in ξ: 2-point Gauss–Legendre on ⌈Δξ / 0.08⌉ equal pieces (at
+/// most 20), at the true angle: with a = 2ξ − π/2, cos α = −sin a / √(sin² a + ratio² cos² a), which its strong
+/// forward lobe needs on a ray that passes within the light's radius.
+fn slab_phase_integral(phase: &Phase, xi0: f32, width: f32, ratio: f32) -> f32 {
     match *phase {
         Phase::Nishita { k } => {
             if width >= PHASE_CLOSED_FORM_WIDTH {
@@ -151,7 +155,9 @@ fn slab_phase_integral(phase: &Phase, xi0: f32, width: f32) -> f32 {
             for i in 0..pieces {
                 let mid = xi0 + (i as f32 + 0.5) * h;
                 for x in [-0.577_350_3f32, 0.577_350_3] {
-                    sum += henyey_greenstein(g, (2.0 * (mid + 0.5 * h * x)).cos());
+                    let (sin_a, cos_a) = (2.0 * (mid + 0.5 * h * x) - std::f32::consts::FRAC_PI_2).sin_cos();
+                    let norm = (sin_a * sin_a + ratio * ratio * cos_a * cos_a).sqrt().max(1e-30);
+                    sum += henyey_greenstein(g, -sin_a / norm);
                 }
             }
             0.5 * h * sum
@@ -268,7 +274,8 @@ pub struct FragmentSample {
 /// ([`clip_to_cone`]) and integrates I·ξ
 /// over the part inside, in place of its interpolated weight: 2-point Gauss–Legendre in the angle seen from the
 /// light (where the 1/r² peak is flat), on either side of the inner cone's crossings (where the falloff has
-/// kinks), with H at the part's midpoint. The cone's edge, which point sampling in depth would put at the nearest
+/// kinks), on equal sub-pieces of at most 0.16 rad (so that a forward phase lobe is followed where the stretch
+/// passes the light), with H at the part's midpoint. The cone's edge, which point sampling in depth would put at the nearest
 /// plane, stays where it is along each ray; near the apex, where a ray can cross the whole beam between two
 /// planes, this is what keeps the light.
 pub fn fragment_sample(
@@ -322,17 +329,31 @@ pub fn fragment_sample(
             continue;
         }
         let (a0, a1) = (((lo - b) / hp).atan(), ((hi - b) / hp).atan());
-        let (mid, half) = (0.5 * (a0 + a1), 0.5 * (a1 - a0));
-        for (x, w) in GAUSS_LEGENDRE_2 {
-            let tan_a = (mid + half * x).tan();
-            let p = origin + d * (b + hp * tan_a);
-            // dt = h' sec²a da.
-            let dt = half * w * hp * (1.0 + tan_a * tan_a);
-            sum += intensity_at(lit, p) * sample_weight(origin, p, light, &lit.medium, &lit.phase, dt);
+        // Equal sub-pieces of at most EDGE_PIECE_ANGLE: a stretch that passes the light turns the phase function's
+        // angle through up to π, more than two nodes can follow under a forward lobe.
+        let pieces = ((a1 - a0) / EDGE_PIECE_ANGLE).ceil().clamp(1.0, EDGE_MAX_PIECES);
+        let half = 0.5 * (a1 - a0) / pieces;
+        let mut k = 0.0f32;
+        while k < pieces {
+            let mid = a0 + (2.0 * k + 1.0) * half;
+            for (x, w) in GAUSS_LEGENDRE_2 {
+                let tan_a = (mid + half * x).tan();
+                let p = origin + d * (b + hp * tan_a);
+                // dt = h' sec²a da.
+                let dt = half * w * hp * (1.0 + tan_a * tan_a);
+                sum += intensity_at(lit, p) * sample_weight(origin, p, light, &lit.medium, &lit.phase, dt);
+            }
+            k += 1.0;
         }
     }
     FragmentSample { point: origin + d * (0.5 * (c0 + c1)), geometry: 1.0, intensity: sum, replaces_weight: true }
 }
+
+/// The widest sub-piece, in the angle seen from the light, of the cone-edge integration in [`fragment_sample`].
+const EDGE_PIECE_ANGLE: f32 = 0.16;
+
+/// The most sub-pieces of one piece of the cone-edge integration (a stretch spans less than π).
+const EDGE_MAX_PIECES: f32 = 20.0;
 
 /// 2-point Gauss–Legendre nodes and weights on [−1, 1].
 const GAUSS_LEGENDRE_2: [(f32, f32); 2] = [(-0.577_350_3, 1.0), (0.577_350_3, 1.0)];
