@@ -129,8 +129,9 @@ pub struct ScatterOutput<'a> {
     pub clear: bool,
 }
 
-/// The targets of in-scattering rendered at 1/`divisor` of the image's width and height, then upsampled
-/// ([`crate::upsample`]) into the full-resolution scatter target.
+/// The targets of in-scattering rendered at 1/`divisor` of the image's width and height, then upsampled by
+/// nearest depth: inline by the tone mapping, or by [`crate::upsample`] into the full-resolution scatter target
+/// when I_s is kept apart.
 ///
 /// The reduced image has ⌈width / divisor⌉ × ⌈height / divisor⌉ texels and covers the same view as the full
 /// image, so a reduced texel spans width / ⌈width / divisor⌉ full-resolution pixels across (exactly `divisor`
@@ -139,10 +140,6 @@ pub struct ScatterOutput<'a> {
 pub struct ReducedTargets {
     /// 2 or 4 (1 is full resolution and needs no reduced targets).
     pub divisor: u32,
-    /// Full-resolution width.
-    pub full_width: u32,
-    /// Full-resolution height.
-    pub full_height: u32,
     /// The reduced in-scattering, exposed, HDR.
     pub color: Target,
     /// The nearest scene depth of each texel's block ([`crate::downsample`]).
@@ -156,8 +153,6 @@ impl ReducedTargets {
         let (w, h) = (width.div_ceil(divisor), height.div_ceil(divisor));
         Self {
             divisor,
-            full_width: width,
-            full_height: height,
             color: Target::new(device, "reduced scatter", w, h, hdr),
             depth: Target::new(device, "reduced depth", w, h, DEPTH_FORMAT),
         }

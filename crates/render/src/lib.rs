@@ -800,9 +800,9 @@ impl Renderer {
         Ok(shafts_gpu::read_depth32(&self.gpu.device, &self.gpu.queue, &t.depth.texture)?)
     }
 
-    /// The reduced-resolution targets of the last frame, when its in-scattering was drawn at a reduced
-    /// resolution ([`FrameOptions::scatter_resolution`]) and something was drawn: the exposed in-scattering and
-    /// the reduced depth, before the upsample. For checking the upsample against its CPU twin.
+    /// The reduced-resolution targets of the last frame, when its targets have them (the in-scattering drawn at a
+    /// reduced resolution, [`FrameOptions::scatter_resolution`]): the exposed in-scattering and the reduced
+    /// depth, before the upsample. For checking the upsample against its CPU twin.
     pub fn read_reduced(&self) -> Result<Option<ReducedImage>, RenderError> {
         let Some(reduced) = self.sized.as_ref().and_then(|s| s.reduced.as_ref()) else {
             return Ok(None);
