@@ -67,3 +67,27 @@ pub(crate) fn module(device: &wgpu::Device, label: &str, source: String) -> wgpu
         source: wgpu::ShaderSource::Wgsl(source.into()),
     })
 }
+
+/// A fragment-stage binding of a 2D texture of `sample_type`, read by the passes with `textureLoad`.
+pub(crate) fn fragment_texture_entry(binding: u32, sample_type: wgpu::TextureSampleType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type,
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+/// A depth texture's [`fragment_texture_entry`].
+pub(crate) fn depth_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    fragment_texture_entry(binding, wgpu::TextureSampleType::Depth)
+}
+
+/// An unfilterable float texture's [`fragment_texture_entry`].
+pub(crate) fn float_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    fragment_texture_entry(binding, wgpu::TextureSampleType::Float { filterable: false })
+}

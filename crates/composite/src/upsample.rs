@@ -98,32 +98,10 @@ pub struct UpsamplePass {
 impl UpsamplePass {
     /// The pipeline for `hdr` targets.
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, hdr: wgpu::TextureFormat) -> Self {
-        let depth = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Depth,
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
+        use crate::pipeline::{depth_texture_entry, float_texture_entry};
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("upsample"),
-            entries: &[
-                depth(0),
-                depth(1),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-            ],
+            entries: &[depth_texture_entry(0), depth_texture_entry(1), float_texture_entry(2)],
         });
         let module = crate::pipeline::module(device, "upsample", source());
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
