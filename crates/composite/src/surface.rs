@@ -179,23 +179,8 @@ impl SurfacePass {
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
-        let white = device
-            .create_texture_with_data(
-                queue,
-                &wgpu::TextureDescriptor {
-                    label: Some("white"),
-                    size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu::TextureFormat::Rgba8UnormSrgb,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                },
-                wgpu::util::TextureDataOrder::LayerMajor,
-                &[255; 4],
-            )
-            .create_view(&Default::default());
+        let white = BaseColorTexture { width: 1, height: 1, rgba8_srgb: vec![255; 4] };
+        let white = upload_texture(device, queue, "white", &white);
         Self { pipelines, instance_layout, sampler, white }
     }
 
@@ -240,7 +225,7 @@ impl SurfacePass {
             })
             .collect();
         let views: Vec<wgpu::TextureView> =
-            used.iter().map(|&t| self.upload_texture(device, queue, &textures[t])).collect();
+            used.iter().map(|&t| upload_texture(device, queue, "base colour", &textures[t])).collect();
         let groups = match &buffer {
             None => Vec::new(),
             Some(buffer) => std::iter::once(&self.white)
@@ -265,26 +250,6 @@ impl SurfacePass {
             descs.iter().zip(&group_of).enumerate().map(|(i, (d, &g))| (d.mesh, g, i as u32)).collect();
         draws.sort_by_key(|&(_, group, index)| (group, index));
         SurfaceInstances { buffer, groups, draws }
-    }
-
-    fn upload_texture(&self, device: &wgpu::Device, queue: &wgpu::Queue, t: &BaseColorTexture) -> wgpu::TextureView {
-        device
-            .create_texture_with_data(
-                queue,
-                &wgpu::TextureDescriptor {
-                    label: Some("base colour"),
-                    size: wgpu::Extent3d { width: t.width, height: t.height, depth_or_array_layers: 1 },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu::TextureFormat::Rgba8UnormSrgb,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                },
-                wgpu::util::TextureDataOrder::LayerMajor,
-                &t.rgba8_srgb,
-            )
-            .create_view(&Default::default())
     }
 
     /// Records one pass per light (the first clears the targets), adding each light's contribution. With no
@@ -349,4 +314,25 @@ impl SurfacePass {
         }
         draws
     }
+}
+
+/// A base-colour texture on the GPU, sRGB RGBA8 without mips, and its view.
+fn upload_texture(device: &wgpu::Device, queue: &wgpu::Queue, label: &str, t: &BaseColorTexture) -> wgpu::TextureView {
+    device
+        .create_texture_with_data(
+            queue,
+            &wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width: t.width, height: t.height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba8UnormSrgb,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            &t.rgba8_srgb,
+        )
+        .create_view(&Default::default())
 }
