@@ -6,7 +6,7 @@ use crate::maps::{self, NEW_MAP_SIZE};
 use egui::{DragValue, RichText, Ui};
 use glam::Vec3;
 use shafts_scene::{
-    Aim, LightKind, MapPreset, MapRef, Method, PhaseSettings, PlaneSpacing, ScatterResolution, SlabWeights,
+    Aim, LightKind, MapPreset, MapRef, Method, PhaseSettings, PlaneSpacing, Quality, ScatterResolution, SlabWeights,
 };
 
 /// A label followed by inputs that it names.
@@ -282,25 +282,61 @@ fn medium(app: &mut EditorApp, ui: &mut Ui) {
 }
 
 fn quality(app: &mut EditorApp, ui: &mut Ui) {
+    let plan = app.viewport.stats.as_ref().and_then(|s| s.quality_plan.clone());
     let render = &mut app.doc.scene.render;
+    let auto = matches!(render.quality, Quality::Auto { .. });
+    row(ui, "Quality mode", |ui| {
+        egui::ComboBox::from_id_salt("quality mode")
+            .selected_text(if auto { "Auto: error target" } else { "Manual" })
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut render.quality, Quality::Manual, "Manual");
+                if ui.selectable_label(auto, "Auto: error target").clicked() && !auto {
+                    render.quality = Quality::Auto { error: 0.01 };
+                }
+            })
+    });
+    if let Quality::Auto { error } = &mut render.quality {
+        let (lo, hi) = Quality::ERROR_RANGE;
+        let mut percent = *error * 100.0;
+        let target = value_row(
+            ui,
+            "Error target",
+            DragValue::new(&mut percent).speed(0.02).range(lo * 100.0..=hi * 100.0).suffix(" %").max_decimals(2),
+        );
+        if target.changed() {
+            *error = percent / 100.0;
+        }
+        ui.label(
+            RichText::new(plan.unwrap_or_else(|| "Predicted: after the next full-quality frame".to_owned())).weak(),
+        )
+        .on_hover_text(
+            "Per light, the cheapest method and knob predicted to reach the target relative RMSE of I_s, from a \
+                 CPU pilot of a few hundred pixels against the reference integral (shadows included).",
+        );
+    }
     let methods = [
         (Method::Planes, "Planes"),
         (Method::PlanesFragment, "Planes, ξ per fragment"),
         (Method::Raymarch, "Ray march"),
     ];
-    row(ui, "Method", |ui| {
-        egui::ComboBox::from_id_salt("method")
-            .selected_text(methods.iter().find(|m| m.0 == render.method).map_or("?", |m| m.1))
-            .show_ui(ui, |ui| {
-                for (m, name) in methods {
-                    ui.selectable_value(&mut render.method, m, name);
-                }
-            })
-    });
-    if render.method == Method::Raymarch {
+    // With Auto the method, its knob and the scattering resolution are the plan's.
+    if !auto {
+        row(ui, "Method", |ui| {
+            egui::ComboBox::from_id_salt("method")
+                .selected_text(methods.iter().find(|m| m.0 == render.method).map_or("?", |m| m.1))
+                .show_ui(ui, |ui| {
+                    for (m, name) in methods {
+                        ui.selectable_value(&mut render.method, m, name);
+                    }
+                })
+        });
+    }
+    if !auto && render.method == Method::Raymarch {
         value_row(ui, "Ray-march steps", DragValue::new(&mut render.raymarch_steps).range(1..=4096));
     } else {
-        value_row(ui, "Number of planes", DragValue::new(&mut render.plane_count).range(1..=4096));
+        if !auto {
+            value_row(ui, "Number of planes", DragValue::new(&mut render.plane_count).range(1..=4096));
+        }
         let spacing_name = match render.plane_spacing {
             PlaneSpacing::FitToLight => "Fit to light",
             PlaneSpacing::Uniform { .. } => "Uniform Δt",
@@ -369,15 +405,17 @@ fn quality(app: &mut EditorApp, ui: &mut Ui) {
                 }
             })
     });
-    row(ui, "Scattering resolution", |ui| {
-        egui::ComboBox::from_id_salt("scatter resolution")
-            .selected_text(scatter_resolution_name(render.scatter_resolution))
-            .show_ui(ui, |ui| {
-                for r in ScatterResolution::ALL {
-                    ui.selectable_value(&mut render.scatter_resolution, r, scatter_resolution_name(r));
-                }
-            })
-    });
+    if !auto {
+        row(ui, "Scattering resolution", |ui| {
+            egui::ComboBox::from_id_salt("scatter resolution")
+                .selected_text(scatter_resolution_name(render.scatter_resolution))
+                .show_ui(ui, |ui| {
+                    for r in ScatterResolution::ALL {
+                        ui.selectable_value(&mut render.scatter_resolution, r, scatter_resolution_name(r));
+                    }
+                })
+        });
+    }
     value_row(ui, "Exposure", DragValue::new(&mut render.exposure_ev).speed(0.02).range(-20.0..=20.0).suffix(" EV"));
     ui.checkbox(&mut render.bloom, "Bloom");
     ui.horizontal(|ui| {
@@ -616,6 +654,9 @@ fn statistics(app: &mut EditorApp, ui: &mut Ui) {
             let skipped =
                 if stats.passes_skipped.is_empty() { "none".to_owned() } else { stats.passes_skipped.join(", ") };
             ui.label(format!("Passes skipped: {skipped}"));
+            if let Some(plan) = &stats.quality_plan {
+                ui.label(format!("Auto quality: {plan}"));
+            }
         }
         None => {
             ui.label(RichText::new("No frame rendered yet").weak());

@@ -2,8 +2,8 @@
 //! [`SceneRenderer`].
 
 use crate::viewport::{FrameStats, RenderedImage, SceneRenderer};
-use shafts_render::{FrameOptions, FrameReport, GpuContext, Renderer, camera_for};
-use shafts_scene::{Camera, LoadedScene};
+use shafts_render::{FrameOptions, FrameReport, GpuContext, QualityPlan, Renderer, camera_for};
+use shafts_scene::{Camera, LoadedScene, Quality};
 
 /// The format of the renderer's display image: sRGB RGBA8, which egui samples as it samples its own textures.
 pub const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -24,13 +24,23 @@ pub fn create(render_state: &egui_wgpu::RenderState) -> Result<Box<dyn SceneRend
     let renderer = gpu
         .capture("creating the renderer", || Renderer::with_hdr_format(gpu.clone(), DISPLAY_FORMAT, EDITOR_HDR_FORMAT))
         .map_err(|e| e.to_string())?;
-    Ok(Box::new(ViewportRenderer { renderer, options: FrameOptions::default(), measure }))
+    Ok(Box::new(ViewportRenderer { renderer, options: FrameOptions::default(), measure, auto: None }))
 }
 
 struct ViewportRenderer {
     renderer: Renderer,
     options: FrameOptions,
     measure: bool,
+    /// With `quality: Auto`: the scene, its target, and the last plan with the view and size it was made for.
+    auto: Option<AutoQuality>,
+}
+
+/// What `quality: Auto` needs between frames: planning reads the scene on the CPU, and a plan holds while the view
+/// and the size do not change.
+struct AutoQuality {
+    scene: LoadedScene,
+    target: f64,
+    plan: Option<(shafts_render::Camera, [u32; 2], QualityPlan)>,
 }
 
 /// The reduced quality the viewport renders at while something is dragged, by whatever method the scene names:
@@ -46,7 +56,8 @@ pub fn preview_options(full: &FrameOptions) -> FrameOptions {
         scatter_resolution: shafts_render::ScatterResolution::Quarter,
         shadow_resolution: full.shadow_resolution.min(PREVIEW_SHADOW),
         pcf_radius: 0,
-        ..*full
+        lights: Vec::new(),
+        ..full.clone()
     }
 }
 
@@ -85,8 +96,25 @@ impl ViewportRenderer {
     fn frame(&mut self, camera: &Camera, size: [u32; 2], preview: bool) -> Result<FrameReport, String> {
         let [width, height] = if preview { preview_size(size) } else { size };
         let camera = camera_for(&camera.view(), width, height);
-        let options = if preview { preview_options(&self.options) } else { self.options };
+        let options = match (&mut self.auto, preview) {
+            (_, true) => preview_options(&self.options),
+            (None, false) => self.options.clone(),
+            (Some(auto), false) => {
+                let fresh = auto.plan.as_ref().is_some_and(|(c, s, _)| *c == camera && *s == [width, height]);
+                if !fresh {
+                    let plan =
+                        shafts_render::auto::plan(&auto.scene, &camera, width, height, &self.options, auto.target);
+                    auto.plan = Some((camera, [width, height], plan));
+                }
+                auto.plan.as_ref().map_or_else(|| self.options.clone(), |(_, _, p)| p.options.clone())
+            }
+        };
         self.renderer.render(&camera, width, height, &options).map_err(|e| e.to_string())
+    }
+
+    /// The current plan's summary, with `quality: Auto`.
+    fn plan_summary(&self) -> Option<String> {
+        self.auto.as_ref().and_then(|a| a.plan.as_ref()).map(|(_, _, p)| p.summary())
     }
 }
 
@@ -94,6 +122,10 @@ impl SceneRenderer for ViewportRenderer {
     fn set_scene(&mut self, scene: &LoadedScene) -> Result<(), String> {
         self.options = FrameOptions::from_settings(&scene.render);
         self.options.measure = self.measure;
+        self.auto = match scene.render.quality {
+            Quality::Manual => None,
+            Quality::Auto { error } => Some(AutoQuality { scene: scene.clone(), target: f64::from(error), plan: None }),
+        };
         self.renderer.set_scene(scene).map_err(|e| e.to_string())
     }
 
@@ -106,6 +138,7 @@ impl SceneRenderer for ViewportRenderer {
             planes_skipped: report.stats.planes_skipped,
             passes_skipped: skipped_passes(&report),
             plane_spacing: None,
+            quality_plan: if preview { None } else { self.plan_summary() },
         })
     }
 

@@ -27,6 +27,8 @@ pub struct FrameStats {
     pub passes_skipped: Vec<String>,
     /// The plane spacing used, metres, when the renderer reports it.
     pub plane_spacing: Option<f32>,
+    /// With `quality: Auto`, what the renderer chose and the error it predicts; `None` otherwise and for previews.
+    pub quality_plan: Option<String>,
 }
 
 /// An image rendered to be written to a file.

@@ -337,3 +337,28 @@ fn opening_a_gltf_builds_a_new_scene_around_it() {
     let (loaded, _) = shafts_scene::load(&scene).expect("it loads");
     assert!(loaded.triangle_count() > 0);
 }
+
+#[test]
+fn auto_quality_shows_its_target_and_predicted_error() {
+    let rs = common::render_state();
+    let app = common::app(None, &ScriptedDialogs::new(), Some(rs.clone()));
+    let mut harness = common::harness(app, rs, SIZE);
+    harness.run();
+    assert!(harness.query_by_role_and_label(Role::SpinButton, "Error target").is_none(), "Manual has no target");
+    harness.get_by_role_and_label(Role::ComboBox, "Scattering resolution").scroll_to_me();
+    harness.run();
+    harness.get_by_role_and_label(Role::ComboBox, "Quality mode").click();
+    harness.run();
+    click(&mut harness, "Auto: error target");
+    assert_eq!(harness.state().doc.scene.render.quality, shafts_scene::Quality::Auto { error: 0.01 });
+    // The knobs Auto chooses are hidden; its target and, after a full-quality frame, the prediction are shown.
+    for _ in 0..4 {
+        harness.run();
+    }
+    assert!(harness.query_by_role_and_label(Role::SpinButton, "Error target").is_some());
+    assert!(harness.query_by_role_and_label(Role::ComboBox, "Scattering resolution").is_none());
+    let plan = harness.state().viewport.stats.as_ref().and_then(|s| s.quality_plan.clone());
+    let plan = plan.expect("a frame rendered with Auto reports its plan");
+    assert!(plan.starts_with("predicted ") && plan.contains("target 1.00%"), "{plan}");
+    assert!(harness.query_by_label_contains("Auto quality: predicted").is_some());
+}

@@ -81,6 +81,19 @@ pub struct RenderArgs {
     /// Quality settings that override the scene's.
     #[command(flatten)]
     pub quality: QualityArgs,
+    /// Choose the method, planes, steps and scattering resolution for this relative RMSE of I_s (0.01 is 1%), as
+    /// a scene's `quality: Auto(error: …)` does, and print the plan. Without it a scene's `Auto` applies unless
+    /// `--method`, `--planes`, `--steps` or `--scatter-resolution` is given.
+    #[arg(long, value_parser = parse_error_target, conflicts_with_all = ["method", "planes", "steps", "scatter_resolution"])]
+    pub auto: Option<f32>,
+}
+
+fn parse_error_target(s: &str) -> Result<f32, String> {
+    let (lo, hi) = shafts_scene::Quality::ERROR_RANGE;
+    match s.trim().parse::<f32>() {
+        Ok(e) if e.is_finite() && (lo..=hi).contains(&e) => Ok(e),
+        _ => Err(format!("`{s}` is not an error target in [{lo}, {hi}] (0.01 is 1%)")),
+    }
 }
 
 /// Quality settings that override a scene's `render` block, to try a setting without editing the file.
@@ -132,6 +145,11 @@ fn parse_scatter_resolution(s: &str) -> Result<shafts_render::ScatterResolution,
 }
 
 impl QualityArgs {
+    /// Whether a flag sets one of the knobs that `Quality::Auto` chooses.
+    pub fn sets_auto_knobs(&self) -> bool {
+        self.planes.is_some() || self.steps.is_some() || self.scatter_resolution.is_some()
+    }
+
     /// Applies the overrides to `options`.
     pub fn apply(&self, options: &mut shafts_render::FrameOptions) {
         if let Some(count) = self.planes {

@@ -28,7 +28,8 @@ use crate::scenes;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use shafts_planes::{Spacing, WeightMode};
-use shafts_render::{FrameOptions, GpuContext, Renderer, ScatterMethod, ScatterResolution, camera_for};
+use shafts_render::auto::quality_name;
+use shafts_render::{FrameOptions, GpuContext, QualityPlan, Renderer, ScatterMethod, ScatterResolution, camera_for};
 use shafts_scene::LoadedScene;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -70,6 +71,10 @@ pub struct Config {
     pub jitter: Option<bool>,
     /// The resolution the in-scattering is drawn at: `full`, `half` or `quarter`.
     pub resolution: &'static str,
+    /// For `auto`: the error target the plan was made for.
+    pub target: Option<f64>,
+    /// For `auto`: the plan's predicted I_s relative RMSE.
+    pub predicted: Option<f64>,
     /// The frame options it renders with.
     #[serde(skip)]
     pub options: FrameOptions,
@@ -120,7 +125,9 @@ impl Config {
                     steps: Some(options.raymarch_steps),
                     jitter: Some(options.raymarch_jitter),
                     resolution: options.scatter_resolution.name(),
-                    options,
+                    target: None,
+                    predicted: None,
+                    options: options.clone(),
                 },
                 format!("{} steps{}", options.raymarch_steps, if options.raymarch_jitter { " jittered" } else { "" }),
             ),
@@ -149,7 +156,9 @@ impl Config {
                         steps: None,
                         jitter: None,
                         resolution: options.scatter_resolution.name(),
-                        options,
+                        target: None,
+                        predicted: None,
+                        options: options.clone(),
                     },
                     label.trim().to_owned(),
                 )
@@ -162,6 +171,52 @@ impl Config {
         config.label = if paper { format!("{label} (scene's)") } else { label };
         config
     }
+}
+
+impl Config {
+    /// A configuration that renders a [`QualityPlan`] (`quality: Auto`).
+    pub fn auto(plan: &QualityPlan) -> Self {
+        let lights: Vec<String> = plan.lights.iter().map(|l| quality_name(&l.quality)).collect();
+        let resolution = match plan.options.scatter_resolution {
+            ScatterResolution::Full => String::new(),
+            r => format!(" @{}", r.name()),
+        };
+        Self {
+            method: "auto",
+            label: format!("target {}: {}{resolution}", pct(plan.target), lights.join(", ")),
+            paper: false,
+            planes: None,
+            spacing: None,
+            grid: None,
+            weights: None,
+            interpolation: None,
+            steps: None,
+            jitter: None,
+            resolution: plan.options.scatter_resolution.name(),
+            target: Some(plan.target),
+            predicted: Some(plan.predicted_error),
+            options: plan.options.clone(),
+        }
+    }
+}
+
+/// The error targets the bench plans `quality: Auto` for on every scene, to check that the prediction holds.
+pub const AUTO_TARGETS: [f64; 3] = [0.003, 0.01, 0.03];
+
+/// Every configuration the bench measures on `scene` at `width`×`height`: the [`sweep`], then one
+/// [`Config::auto`] per [`AUTO_TARGETS`].
+pub fn scene_configs(
+    scene: &LoadedScene,
+    camera: &shafts_planes::Camera,
+    (width, height): (u32, u32),
+    quick: bool,
+) -> Vec<Config> {
+    let base = FrameOptions::from_settings(&scene.render);
+    let mut configs = sweep(&base, quick, scene_depth(scene, camera));
+    for target in AUTO_TARGETS {
+        configs.push(Config::auto(&shafts_render::auto::plan(scene, camera, width, height, &base, target)));
+    }
+    configs
 }
 
 /// The sweep for a scene whose own options are `base`: the scene's settings first, then
@@ -184,8 +239,8 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
     } else {
         (&[10, 20, 40, 80, 160], &[10, 30], &[10, 20, 40, 80, 160], &[8, 16, 32, 64, 128, 256])
     };
-    let mut configs = vec![Config::new(*base, true)];
-    let base = &FrameOptions { scatter_resolution: ScatterResolution::Full, ..*base };
+    let mut configs = vec![Config::new(base.clone(), true)];
+    let base = &FrameOptions { scatter_resolution: ScatterResolution::Full, ..base.clone() };
     // The scene's depth range is a third spacing in the full sweep only.
     let scene_depth = scene_depth.filter(|_| !quick);
     let ranges: Vec<(bool, Option<(f32, f32)>)> =
@@ -195,7 +250,7 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
             for &count in counts {
                 for &grid in grids {
                     for weights in [WeightMode::Point, WeightMode::Slab] {
-                        let mut o = *base;
+                        let mut o = base.clone();
                         o.method = ScatterMethod::Planes;
                         o.planes.spacing = if near_light {
                             Spacing::NearLight { count, core: 1.0 }
@@ -217,7 +272,7 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
         }
     }
     for &count in fragment_counts {
-        let mut o = *base;
+        let mut o = base.clone();
         o.method = ScatterMethod::PlanesFragment;
         o.planes.spacing = Spacing::Uniform { count };
         o.planes.weights = WeightMode::Fragment;
@@ -225,7 +280,7 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
     }
     for jitter in [false, true] {
         for &s in steps {
-            let mut o = *base;
+            let mut o = base.clone();
             o.method = ScatterMethod::Raymarch;
             o.raymarch_steps = s;
             o.raymarch_jitter = jitter;
@@ -236,7 +291,8 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
         for near_light in [false, true] {
             for (&count, &grid) in counts.iter().flat_map(|c| grids.iter().map(move |g| (c, g))) {
                 for weights in [WeightMode::Point, WeightMode::Slab] {
-                    let mut o = FrameOptions { scatter_resolution: resolution, method: ScatterMethod::Planes, ..*base };
+                    let mut o =
+                        FrameOptions { scatter_resolution: resolution, method: ScatterMethod::Planes, ..base.clone() };
                     o.planes.spacing =
                         if near_light { Spacing::NearLight { count, core: 1.0 } } else { Spacing::Uniform { count } };
                     o.planes.depth_range = shafts_planes::DepthRange::Light;
@@ -254,7 +310,7 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
                 method: ScatterMethod::Raymarch,
                 raymarch_steps: s,
                 raymarch_jitter: false,
-                ..*base
+                ..base.clone()
             };
             configs.push(Config::new(o, false));
         }
@@ -572,6 +628,8 @@ pub struct SceneResult {
     pub fastest: FastestUnder,
     /// The scene's own setting against the fastest at its error.
     pub own_cost: Option<OwnSettingCost>,
+    /// The `quality: Auto` plans for [`AUTO_TARGETS`], measured.
+    pub auto: Vec<AutoCheck>,
     /// Pixels left out of the errors away from the lights.
     pub near_light_pixels: usize,
 }
@@ -625,7 +683,7 @@ fn measure_inner(renderer: &mut Renderer, setup: &SceneSetup<'_>, config: &Confi
         (setup.reference_scatter, setup.reference_linear, setup.near_lights);
     // Timed as a frame is drawn for display (I_s added to the surfaces, or upsampled inside the tone mapping);
     // then one more frame keeps I_s apart, to read it back alone.
-    let options = FrameOptions { measure: true, separate_scatter: false, ..config.options };
+    let options = FrameOptions { measure: true, separate_scatter: false, ..config.options.clone() };
     for _ in 0..warmup {
         renderer.render(camera, width, height, &options)?;
     }
@@ -823,7 +881,7 @@ pub fn own_setting_cost(rows: &[BenchRow], scene: &str) -> Option<OwnSettingCost
     let error = own.scatter.rel_rmse;
     let fastest = rows
         .iter()
-        .filter(|r| r.scene == scene && r.scatter.rel_rmse <= error)
+        .filter(|r| r.scene == scene && r.config.target.is_none() && r.scatter.rel_rmse <= error)
         .min_by(|a, b| a.time_ms().total_cmp(&b.time_ms()))?;
     Some(OwnSettingCost {
         scene: scene.to_owned(),
@@ -852,6 +910,76 @@ impl OwnSettingCost {
             if self.ratio <= 1.25 { "met" } else { "not met" }
         )
     }
+}
+
+/// A `quality: Auto` plan measured: whether its error holds the target, and what it costs against the fastest
+/// swept configuration that reaches the target.
+#[derive(Clone, Debug, Serialize)]
+pub struct AutoCheck {
+    /// The scene.
+    pub scene: String,
+    /// The error target.
+    pub target: f64,
+    /// What the plan chose.
+    pub label: String,
+    /// The plan's predicted I_s relative RMSE.
+    pub predicted: f64,
+    /// The measured one, against the reference.
+    pub measured: f64,
+    /// Its time, ms ([`BenchRow::time_ms`]).
+    pub time_ms: f64,
+    /// The fastest swept configuration at or under the target, and its time; `None` where none reaches it.
+    pub fastest: Option<(String, f64)>,
+}
+
+impl AutoCheck {
+    /// Whether the measured error is within the target.
+    pub fn holds(&self) -> bool {
+        self.measured <= self.target
+    }
+
+    /// The line `bench` prints.
+    pub fn line(&self) -> String {
+        let cost = match &self.fastest {
+            Some((label, ms)) => {
+                format!("{:.2}x the fastest swept setting under the target ({label} {ms:.2} ms)", self.time_ms / ms)
+            }
+            None => "no swept setting reaches the target".to_owned(),
+        };
+        format!(
+            "{}: auto {} predicted {:.2}%, measured {:.2}% ({}), {:.2} ms, {cost}",
+            self.scene,
+            self.label,
+            100.0 * self.predicted,
+            100.0 * self.measured,
+            if self.holds() { "holds" } else { "does not hold" },
+            self.time_ms,
+        )
+    }
+}
+
+/// An [`AutoCheck`] per `auto` row of `scene`.
+pub fn auto_checks(rows: &[BenchRow], scene: &str) -> Vec<AutoCheck> {
+    rows.iter()
+        .filter(|r| r.scene == scene)
+        .filter_map(|r| {
+            let (target, predicted) = (r.config.target?, r.config.predicted?);
+            let fastest = rows
+                .iter()
+                .filter(|s| s.scene == scene && s.config.target.is_none() && s.scatter.rel_rmse <= target)
+                .min_by(|a, b| a.time_ms().total_cmp(&b.time_ms()))
+                .map(|s| (format!("{} {}", s.config.method, s.config.label), s.time_ms()));
+            Some(AutoCheck {
+                scene: scene.to_owned(),
+                target,
+                label: r.config.label.clone(),
+                predicted,
+                measured: r.scatter.rel_rmse,
+                time_ms: r.time_ms(),
+                fastest,
+            })
+        })
+        .collect()
 }
 
 /// Runs the benchmark: see the module docs. Writes `bench.csv`, `bench.json`, `pareto.png` and `bench.md` to
@@ -900,8 +1028,7 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
         );
         let linear = image.linear();
         let near_lights = near_light_mask(scene, &camera, width, height);
-        let base = FrameOptions::from_settings(&scene.render);
-        let configs = sweep(&base, args.quick, scene_depth(scene, &camera));
+        let configs = scene_configs(scene, &camera, (width, height), args.quick);
         let first = rows.len();
         let setup = SceneSetup {
             name: &name,
@@ -938,6 +1065,10 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
         if let Some(c) = &own_cost {
             println!("{}", c.line());
         }
+        let auto = auto_checks(&rows, &name);
+        for a in &auto {
+            println!("{}", a.line());
+        }
         results.push(SceneResult {
             scene: name,
             path: scene.path.clone(),
@@ -948,6 +1079,7 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
             equal_error_away: equal_away,
             fastest,
             own_cost,
+            auto,
             near_light_pixels: near_lights.iter().filter(|b| **b).count(),
         });
     }
@@ -971,6 +1103,9 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
         println!("{}", s.fastest.line());
         if let Some(c) = &s.own_cost {
             println!("{}", c.line());
+        }
+        for a in &s.auto {
+            println!("{}", a.line());
         }
     }
     println!("{}", report.memory.line());
@@ -1148,7 +1283,7 @@ pub fn run_worker(args: &BenchArgs) -> Result<()> {
     );
     let camera = camera_for(&scene.camera, size.0, size.1);
     let near_lights = near_light_mask(&scene, &camera, size.0, size.1);
-    let configs = sweep(&FrameOptions::from_settings(&scene.render), args.quick, scene_depth(&scene, &camera));
+    let configs = scene_configs(&scene, &camera, size, args.quick);
     let gpu = crate::render::gpu()?;
     let mut renderer = Renderer::new(gpu, wgpu::TextureFormat::Rgba8UnormSrgb);
     renderer.set_scene(&scene)?;
@@ -1295,13 +1430,13 @@ pub fn markdown(report: &BenchReport) -> String {
         );
         let _ = writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
         let rows: Vec<&BenchRow> = report.rows.iter().filter(|r| r.scene == s.scene).collect();
-        for method in ["planes", "planes-fragment", "raymarch"] {
+        for method in ["planes", "planes-fragment", "raymarch", "auto"] {
             let mut mine: Vec<&&BenchRow> = rows.iter().filter(|r| r.config.method == method).collect();
             mine.sort_by(|a, b| a.time_ms().total_cmp(&b.time_ms()));
             let front = pareto_front(&mine.iter().map(|r| (r.time_ms(), r.scatter.rel_rmse)).collect::<Vec<_>>());
             for r in mine {
                 let on_front = front.iter().any(|&(t, e)| t == r.time_ms() && e == r.scatter.rel_rmse);
-                if !(on_front || r.config.paper) {
+                if !(on_front || r.config.paper || r.config.target.is_some()) {
                     continue;
                 }
                 let _ = writeln!(
@@ -1329,6 +1464,9 @@ pub fn markdown(report: &BenchReport) -> String {
         let _ = writeln!(out, "- {}", s.fastest.line());
         if let Some(c) = &s.own_cost {
             let _ = writeln!(out, "- {}", c.line());
+        }
+        for a in &s.auto {
+            let _ = writeln!(out, "- {}", a.line());
         }
         let _ = writeln!(out);
     }

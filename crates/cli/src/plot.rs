@@ -2,7 +2,7 @@
 //! backend and labelled with DejaVu Sans through plotters' `ab_glyph` text (the font is built in, so no system
 //! fonts or fontconfig are needed).
 
-use crate::bench::{BenchReport, BenchRow, pareto_front};
+use crate::bench::{AUTO_TARGETS, BenchReport, BenchRow, pareto_front};
 use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 use std::path::Path;
@@ -141,6 +141,16 @@ where
         .map_err(err)?
         .label("scene's own setting")
         .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
+    let auto: Vec<(f64, f64)> =
+        points.iter().filter(|(_, _, r)| r.config.target.is_some()).map(|(t, e, _)| (*t, *e)).collect();
+    if !auto.is_empty() {
+        let c = RGBColor(200, 0, 160);
+        chart
+            .draw_series(auto.iter().map(|&p| Cross::new(p, 7, c.stroke_width(2))))
+            .map_err(err)?
+            .label(format!("quality: Auto (targets {})", AUTO_TARGETS.map(|t| format!("{}%", 100.0 * t)).join(", ")))
+            .legend(move |(x, y)| Cross::new((x + 10, y), 5, c.stroke_width(2)));
+    }
     chart
         .configure_series_labels()
         .label_font(("sans-serif", 13))

@@ -5,6 +5,7 @@ use crate::images::{ImageFormat, display_pixel, write_exr, write_png};
 use crate::scenes;
 use anyhow::{Context, Result};
 use shafts_render::{FrameOptions, FrameReport, GpuContext, Renderer, camera_for};
+use shafts_scene::Quality;
 use std::path::PathBuf;
 
 /// A headless GPU device, or an error that says which package provides a software adapter.
@@ -29,6 +30,8 @@ pub struct RenderOutcome {
     pub report: FrameReport,
     /// The adapter it ran on.
     pub adapter: String,
+    /// With `quality: Auto` (the scene's or `--auto`), the plan's summary.
+    pub plan: Option<String>,
 }
 
 /// Renders `args.scene` and writes `args.output`.
@@ -54,9 +57,21 @@ pub fn render(args: &RenderArgs) -> Result<RenderOutcome> {
     args.quality.apply(&mut options);
     options.measure = true;
     options.separate_scatter = args.scatter_only;
+    let camera = camera_for(&scene.camera, width, height);
+    let quality = match (args.auto, scene.render.quality) {
+        (Some(error), _) => Quality::Auto { error },
+        (None, _) if args.method.is_some() || args.quality.sets_auto_knobs() => Quality::Manual,
+        (None, quality) => quality,
+    };
+    let mut plan_summary = None;
+    if let Quality::Auto { error } = quality {
+        let plan = shafts_render::auto::plan(&scene, &camera, width, height, &options, f64::from(error));
+        println!("auto quality: {} ({} pilot pixels)", plan.summary(), plan.pilot_pixels);
+        plan_summary = Some(plan.summary());
+        options = plan.options;
+    }
     let mut renderer = Renderer::new(gpu, wgpu::TextureFormat::Rgba8UnormSrgb);
     renderer.set_scene(&scene)?;
-    let camera = camera_for(&scene.camera, width, height);
     let mut report = renderer.render(&camera, width, height, &options)?;
     if args.timings {
         let mut frames = Vec::with_capacity(args.frames as usize);
@@ -81,11 +96,11 @@ pub fn render(args: &RenderArgs) -> Result<RenderOutcome> {
     println!(
         "wrote {} ({width}×{height}, {}{}, {gpu_ms}, CPU {:.2} ms) on {adapter}",
         args.output.display(),
-        options.method.name(),
+        if plan_summary.is_some() { "auto" } else { options.method.name() },
         if args.scatter_only { ", I_s only" } else { "" },
         report.cpu_ms
     );
-    Ok(RenderOutcome { output: args.output.clone(), width, height, report, adapter })
+    Ok(RenderOutcome { output: args.output.clone(), width, height, report, adapter, plan: plan_summary })
 }
 
 /// Each pass's median GPU time over `frames`, the frame's total and its CPU wall time, as a table.

@@ -117,7 +117,7 @@ impl Variant {
 
     /// `base` set up for this variant at `quality` planes or steps (`None`: the base's own).
     pub fn options(self, base: &FrameOptions, quality: Option<u32>, odd_planes: bool) -> FrameOptions {
-        let mut o = *base;
+        let mut o = base.clone();
         o.measure = false;
         o.separate_scatter = true;
         let count = |n: u32| if odd_planes { n | 1 } else { n };
@@ -379,7 +379,7 @@ pub fn cases(level: StressLevel) -> Result<Vec<StressCase>> {
         view,
         width: size,
         height: size,
-        options: base_options,
+        options: base_options.clone(),
         convergence: true,
         odd_planes: false,
     };

@@ -40,6 +40,7 @@ fn render_args(scene: &str, output: PathBuf) -> RenderArgs {
         timings: false,
         frames: 5,
         quality: QualityArgs::default(),
+        auto: None,
     }
 }
 
@@ -400,11 +401,9 @@ fn the_bench_binary_measures_in_worker_processes() {
     assert!(output.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&output.stderr));
     let (scene, _) = shafts_scene::embedded::load("benchmark").unwrap();
     let camera = camera_for(&scene.camera, 12, 10);
-    let configs = shafts_cli::bench::sweep(
-        &FrameOptions::from_settings(&scene.render),
-        true,
-        shafts_cli::bench::scene_depth(&scene, &camera),
-    );
+    let configs = shafts_cli::bench::scene_configs(&scene, &camera, (12, 10), true);
+    let autos = configs.iter().filter(|c| c.method == "auto").count();
+    assert_eq!(autos, shafts_cli::bench::AUTO_TARGETS.len(), "one plan per target after the sweep");
     let csv = std::fs::read_to_string(out.join("bench.csv")).unwrap();
     assert_eq!(csv.lines().count(), configs.len() + 1);
     for (line, config) in csv.lines().skip(1).zip(&configs) {
@@ -414,6 +413,9 @@ fn the_bench_binary_measures_in_worker_processes() {
         stdout.contains("benchmark: fastest at I_s <= 1%") && stdout.contains("renderer GPU memory at 1920×1080"),
         "{stdout}"
     );
+    // Each plan is checked against the reference.
+    assert_eq!(stdout.matches("benchmark: auto target").count(), 2 * autos, "{stdout}");
+    assert!(stdout.contains("measured") && (stdout.contains("(holds)") || stdout.contains("(does not hold)")));
     assert!(out.join("pareto.png").exists() && out.join("bench.md").exists() && out.join("bench.json").exists());
 }
 
@@ -450,4 +452,56 @@ fn command_lines_parse() {
     let cli = Cli::parse_from(["shafts", "stress", "--quick"]);
     assert!(matches!(cli.command, shafts_cli::args::Command::Stress(ref s) if s.level() == StressLevel::Quick));
     assert!(Cli::try_parse_from(["shafts", "validate"]).is_err());
+    let cli = Cli::parse_from(["shafts", "render", "a.ron", "-o", "b.exr", "--auto", "0.02"]);
+    assert!(matches!(cli.command, shafts_cli::args::Command::Render(ref a) if a.auto == Some(0.02)));
+    // Auto chooses the method and its knobs: naming them too is an error, as is a target out of range.
+    for bad in [["--auto", "0.02", "--method", "raymarch"], ["--auto", "0.02", "--steps", "8"], ["--auto", "2", "", ""]]
+    {
+        let args: Vec<&str> =
+            ["shafts", "render", "a.ron", "-o", "b.exr"].into_iter().chain(bad).filter(|a| !a.is_empty()).collect();
+        assert!(Cli::try_parse_from(&args).is_err(), "{args:?}");
+    }
+}
+
+#[test]
+fn auto_quality_meets_its_target_against_the_reference() {
+    // The plan's prediction, checked as the bench checks it: the measured I_s error of the chosen setting against
+    // the reference stays within the target, and a tighter target buys a costlier plan that is more accurate.
+    let (w, h) = (96, 96);
+    for name in ["benchmark", "light-in-view"] {
+        let scene = ok(shafts_cli::scenes::load(&scene_file(name)));
+        let camera = camera_for(&scene.camera, w, h);
+        let options = ReferenceOptions { progress: false, ..ReferenceOptions::default() };
+        let reference = ok(Reference::new(&scene, options).render(&camera, w, h));
+        let mut renderer = Renderer::new(gpu(), wgpu::TextureFormat::Rgba8UnormSrgb);
+        renderer.set_scene(&scene).unwrap();
+        let base = FrameOptions { separate_scatter: true, ..FrameOptions::from_settings(&scene.render) };
+        let mut measured = Vec::new();
+        for target in [0.03, 0.005] {
+            let plan = shafts_render::auto::plan(&scene, &camera, w, h, &base, target);
+            assert!(plan.met, "{name}: {}", plan.summary());
+            assert_eq!(plan.lights.len(), scene.lights.len());
+            renderer.render(&camera, w, h, &plan.options).unwrap();
+            let error = compare(&renderer.read_scatter().unwrap(), &reference.scatter).rel_rmse;
+            eprintln!("{name} at {w}×{h}: {} ; measured {:.3}%", plan.summary(), 100.0 * error);
+            assert!(error <= target, "{name}: {} measured {error}", plan.summary());
+            measured.push((plan.predicted_cost_ms, error));
+        }
+        assert!(measured[1].0 > measured[0].0, "{name}: a tighter target should cost more: {measured:?}");
+        assert!(measured[1].1 < measured[0].1, "{name}: and be more accurate: {measured:?}");
+    }
+}
+
+#[test]
+fn render_with_auto_prints_its_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = render_args("benchmark", dir.path().join("auto.png"));
+    args.auto = Some(0.02);
+    let out = ok(shafts_cli::render::render(&args));
+    assert_eq!((out.width, out.height), (40, 30));
+    let plan = out.plan.expect("--auto makes a plan");
+    assert!(plan.starts_with("predicted ") && plan.contains("target 2.00%"), "{plan}");
+    // Without it, the scene's own Manual settings: no plan.
+    let out = ok(shafts_cli::render::render(&render_args("benchmark", dir.path().join("manual.png"))));
+    assert!(out.plan.is_none());
 }

@@ -18,7 +18,7 @@ struct Frame {
     medium: vec4<f32>,
     // x, y: target size in pixels; z: near; w: far.
     viewport: vec4<f32>,
-    // x: ray-march steps; y: jitter (0 or 1); z: frame index; w: the in-scattering's resolution divisor (1 = full).
+    // x: unused; y: the ray march's jitter (0 or 1); z: frame index; w: the in-scattering's resolution divisor (1 = full).
     march: vec4<f32>,
     // xyz: the camera's unit forward direction (its local −Z in world space); w: unused.
     forward: vec4<f32>,
@@ -28,7 +28,8 @@ struct Light {
     // xyz: position; w: kind (0 spot, 1 point).
     position: vec4<f32>,
     // Rows of the world-to-light rotation (the inverse of the light's orientation). x.w: the surface pass's ambient
-    // fraction; y.w: the planes' minimum ray distance; z.w unused.
+    // fraction; y.w: the planes' minimum ray distance; z.w: ray-march
+    // steps.
     to_local_x: vec4<f32>,
     to_local_y: vec4<f32>,
     to_local_z: vec4<f32>,

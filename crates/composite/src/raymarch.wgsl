@@ -46,7 +46,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     if t1 <= t0 {
         return vec4<f32>(0.0);
     }
-    let steps = frame.march.x;
+    let steps = max(light.to_local_z.w, 1.0);
     let dt = (t1 - t0) / steps;
     var offset = 0.5;
     if frame.march.y != 0.0 {

@@ -28,8 +28,6 @@ pub struct FrameParams {
     pub phase: Phase,
     /// Linear exposure factor applied before writing HDR targets, so that values stay inside f16 range.
     pub exposure: f32,
-    /// Ray-march steps (the `raymarch` method).
-    pub march_steps: u32,
     /// Whether the ray march jitters its start per pixel and frame.
     pub march_jitter: bool,
     /// Frame counter, for the jitter.
@@ -45,7 +43,6 @@ impl Default for FrameParams {
             medium: Medium::default(),
             phase: Phase::default(),
             exposure: 1.0,
-            march_steps: 64,
             march_jitter: false,
             frame_index: 0,
             scatter_divisor: 1,
@@ -102,7 +99,7 @@ impl FrameUniform {
             medium: [params.medium.extinction, params.medium.scattering, kind, parameter],
             viewport: [width as f32, height as f32, camera.near, camera.far],
             march: [
-                params.march_steps.max(1) as f32,
+                0.0,
                 f32::from(u8::from(params.march_jitter)),
                 params.frame_index as f32,
                 params.scatter_divisor.max(1) as f32,
@@ -126,11 +123,20 @@ pub struct LightParams {
     /// The planes' minimum ray distance for the slab geometry factor
     /// ([`shafts_planes::FragmentStage::min_ray_distance`]).
     pub min_ray_distance: f32,
+    /// Steps per pixel when the light is ray-marched.
+    pub raymarch_steps: u32,
 }
 
 impl Default for LightParams {
     fn default() -> Self {
-        Self { volumetric_multiplier: 1.0, volumetric_shadows: true, bound: 0.0, ambient: 0.0, min_ray_distance: 1e-4 }
+        Self {
+            volumetric_multiplier: 1.0,
+            volumetric_shadows: true,
+            bound: 0.0,
+            ambient: 0.0,
+            min_ray_distance: 1e-4,
+            raymarch_steps: 64,
+        }
     }
 }
 
@@ -173,7 +179,7 @@ impl LightUniform {
             position: [p.x, p.y, p.z, kind],
             to_local_x: row(0, params.ambient),
             to_local_y: row(1, params.min_ray_distance),
-            to_local_z: row(2, 0.0),
+            to_local_z: row(2, params.raymarch_steps.max(1) as f32),
             emission: [e.x, e.y, e.z, params.volumetric_multiplier],
             cone: [omc_inner, omc_outer, tan_outer, f32::from(u8::from(has_map))],
             extra: [

@@ -28,8 +28,8 @@ fn raymarch_converges_to_the_reference() {
     assert!(want.iter().filter(|v| **v > 0.0).count() > 100, "the beam should cover the image");
     let mut errors = Vec::new();
     for steps in [8u32, 32, 128, 512] {
-        let params = FrameParams { medium, phase, exposure: 4.0, march_steps: steps, ..FrameParams::default() };
-        let image = raymarch_image(&gpu, &light, None, &params, &camera, width, height);
+        let params = FrameParams { medium, phase, exposure: 4.0, ..FrameParams::default() };
+        let image = raymarch_image(&gpu, &light, None, &params, steps, &camera, (width, height));
         assert!(image.iter().flatten().all(|v| v.is_finite()));
         let got: Vec<f64> = image.iter().map(|p| f64::from(p[0])).collect();
         errors.push((steps, relative_rmse(&got, &want)));

@@ -33,9 +33,11 @@
 //! [`Renderer::read_display`] gives the tone-mapped sRGB image; [`Renderer::read_linear`] the scene-referred
 //! linear radiance I_c (before exposure and tone mapping); [`Renderer::read_scatter`] the in-scattered I_s alone.
 
+pub mod auto;
 mod options;
 
-pub use options::{FrameOptions, ScatterMethod, ScatterResolution};
+pub use auto::{QualityPlan, scene_options};
+pub use options::{FrameOptions, LightQuality, ScatterMethod, ScatterResolution};
 pub use shafts_composite::targets::hdr_format;
 pub use shafts_gpu::{GpuContext, GpuError, PassTiming};
 
@@ -54,7 +56,7 @@ use shafts_composite::upsample::UpsamplePass;
 use shafts_gpu::{GpuMesh, MeshVertex, PassTimer};
 use shafts_model::reference::LitMedium;
 use shafts_model::{IlluminationMap, Light, Medium, Phase};
-use shafts_planes::Camera;
+pub use shafts_planes::Camera;
 use shafts_scene::{CameraView, LoadedLight, LoadedScene};
 use shafts_shadow::{ShadowCaster, ShadowMap, ShadowPass, ShadowSettings};
 use std::time::Instant;
@@ -515,7 +517,6 @@ impl Renderer {
             medium: scene.medium,
             phase: scene.phase,
             exposure: options.exposure,
-            march_steps: options.raymarch_steps,
             march_jitter: options.raymarch_jitter,
             frame_index: self.frame_index,
             scatter_divisor: divisor,
@@ -572,13 +573,14 @@ impl Renderer {
 
         // Per-light scattering set-up: planes, bounds, skips.
         let scatters = scene.medium.scatters();
-        let method = options.method;
-        let plane_settings = options.plane_settings();
         let mut active = vec![false; scene.lights.len()];
+        let mut marched = vec![false; scene.lights.len()];
         let generation_start = Instant::now();
         for (i, light) in scene.lights.iter_mut().enumerate() {
             let lit =
                 LitMedium { light: &light.light, map: light.map.as_ref(), medium: scene.medium, phase: scene.phase };
+            let quality = options.light_quality(i);
+            let plane_settings = options.plane_settings_for(&quality);
             // Medium beyond the casters' farthest depth is in shadow, when shadows apply to the medium.
             let occlusion = light.occlusion.filter(|_| light.loaded.casts_volumetric_shadows);
             let light_settings = shafts_planes::PlaneSettings { occlusion_radius: occlusion, ..plane_settings };
@@ -590,6 +592,7 @@ impl Renderer {
                 bound: if bound.is_finite() { bound as f32 } else { 0.0 },
                 ambient: if i == 0 { options.ambient } else { 0.0 },
                 min_ray_distance: plane_settings.slab.min_ray_distance,
+                raymarch_steps: quality.raymarch_steps,
             };
             stats.map_fetches += u32::from(light.binding.has_map());
             let emits = light.light.emission().max_element() > 0.0 && light.loaded.volumetric_multiplier > 0.0;
@@ -598,7 +601,7 @@ impl Renderer {
                 stats.scatter_skipped += 1;
                 continue;
             }
-            match method {
+            match quality.method {
                 ScatterMethod::Planes | ScatterMethod::PlanesFragment => {
                     let mesh = shafts_planes::generate(camera, &lit, &light_settings)?;
                     let s = mesh.stats();
@@ -615,6 +618,7 @@ impl Renderer {
                     active[i] = !mesh.is_empty() && light.stage.is_some();
                 }
                 ScatterMethod::Raymarch => {
+                    marched[i] = true;
                     active[i] = light_in_view(&light.light, bound, camera);
                 }
             }
@@ -648,38 +652,34 @@ impl Renderer {
             let ts = timer.as_mut().and_then(|t| t.pass("downsample"));
             self.downsample.record(&mut encoder, &r.targets, &self.frame, &r.downsample, ts);
         }
-        let output = reduced.map_or_else(|| sized.targets.scatter_output(true), |r| r.targets.scatter_output());
-        let scatter_ts = if any_active { timer.as_mut().and_then(|t| t.pass("scatter")) } else { None };
-        match method {
-            ScatterMethod::Planes | ScatterMethod::PlanesFragment => {
-                let draws: Vec<PlaneDraw<'_>> = scene
-                    .lights
-                    .iter()
-                    .zip(&active)
-                    .filter(|(_, a)| **a)
-                    .filter_map(|(l, _)| {
-                        l.stage.map(|stage| PlaneDraw {
-                            light: &l.binding,
-                            shadow: &l.shadow,
-                            planes: &l.planes,
-                            stage,
-                        })
-                    })
-                    .collect();
-                stats.scatter_draws = self.scatter.record(&mut encoder, output, &self.frame, &draws, scatter_ts);
-            }
-            ScatterMethod::Raymarch => {
-                let lights: Vec<(&LightBinding, &ShadowMap)> = scene
-                    .lights
-                    .iter()
-                    .zip(&active)
-                    .filter(|(_, a)| **a)
-                    .map(|(l, _)| (&l.binding, &l.shadow))
-                    .collect();
-                let depth = reduced.map_or(&sized.depth, |r| &r.depth);
-                stats.scatter_draws =
-                    self.raymarch.record(&mut encoder, output, depth, &self.frame, &lights, scatter_ts);
-            }
+        // The planes' lights, then the ray-marched ones, each pass adding into the same target (only the first
+        // clears it).
+        let mut output = reduced.map_or_else(|| sized.targets.scatter_output(true), |r| r.targets.scatter_output());
+        let draws: Vec<PlaneDraw<'_>> = scene
+            .lights
+            .iter()
+            .zip(active.iter().zip(&marched))
+            .filter(|(_, (a, m))| **a && !**m)
+            .filter_map(|(l, _)| {
+                l.stage.map(|stage| PlaneDraw { light: &l.binding, shadow: &l.shadow, planes: &l.planes, stage })
+            })
+            .collect();
+        let marches: Vec<(&LightBinding, &ShadowMap)> = scene
+            .lights
+            .iter()
+            .zip(active.iter().zip(&marched))
+            .filter(|(_, (a, m))| **a && **m)
+            .map(|(l, _)| (&l.binding, &l.shadow))
+            .collect();
+        if !draws.is_empty() || (marches.is_empty() && output.clear) {
+            let ts = if any_active { timer.as_mut().and_then(|t| t.pass("scatter")) } else { None };
+            stats.scatter_draws += self.scatter.record(&mut encoder, output, &self.frame, &draws, ts);
+            output.clear = false;
+        }
+        if !marches.is_empty() {
+            let ts = timer.as_mut().and_then(|t| t.pass("scatter"));
+            let depth = reduced.map_or(&sized.depth, |r| &r.depth);
+            stats.scatter_draws += self.raymarch.record(&mut encoder, output, depth, &self.frame, &marches, ts);
         }
         let projection = camera.projection_matrix();
         let depth_from_ndc = [projection.z_axis.z, projection.w_axis.z];

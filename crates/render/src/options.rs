@@ -26,11 +26,26 @@ impl ScatterMethod {
     }
 }
 
-/// Everything that decides how a frame is rendered, apart from the scene and the camera.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FrameOptions {
-    /// The in-scattering method.
+/// How one light's in-scattering is drawn: the method and the knob it has per light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct LightQuality {
+    /// The method.
     pub method: ScatterMethod,
+    /// Sampling planes, for the plane methods (the count of an evenly or near-light spaced set; a fixed spacing
+    /// keeps its own).
+    pub plane_count: u32,
+    /// Steps per pixel, for the ray march.
+    pub raymarch_steps: u32,
+}
+
+/// Everything that decides how a frame is rendered, apart from the scene and the camera.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameOptions {
+    /// The in-scattering method of every light that [`FrameOptions::lights`] does not name.
+    pub method: ScatterMethod,
+    /// Per-light method and knob, by the scene's light index; lights past its end use `method`, `planes` and
+    /// `raymarch_steps`. Empty by default; [`crate::auto`] fills it.
+    pub lights: Vec<LightQuality>,
     /// Plane generation for the plane methods (`weights` is forced to `Fragment` for `PlanesFragment`).
     pub planes: PlaneSettings,
     /// Steps per pixel for the ray march.
@@ -98,6 +113,7 @@ impl FrameOptions {
                 Method::PlanesFragment => ScatterMethod::PlanesFragment,
                 Method::Raymarch => ScatterMethod::Raymarch,
             },
+            lights: Vec::new(),
             planes,
             raymarch_steps: settings.raymarch_steps,
             raymarch_jitter: false,
@@ -112,7 +128,36 @@ impl FrameOptions {
         }
     }
 
-    /// The plane settings as the chosen method uses them.
+    /// How light `index` is drawn.
+    pub fn light_quality(&self, index: usize) -> LightQuality {
+        self.lights.get(index).copied().unwrap_or(LightQuality {
+            method: self.method,
+            plane_count: match self.planes.spacing {
+                Spacing::Uniform { count } | Spacing::NearLight { count, .. } => count,
+                Spacing::Fixed { .. } => 0,
+            },
+            raymarch_steps: self.raymarch_steps,
+        })
+    }
+
+    /// The plane settings of a light drawn with `quality` (its method decides the weights; its count replaces
+    /// the spacing's).
+    pub fn plane_settings_for(&self, quality: &LightQuality) -> PlaneSettings {
+        let mut planes = self.planes;
+        planes.spacing = match planes.spacing {
+            Spacing::Uniform { .. } => Spacing::Uniform { count: quality.plane_count },
+            Spacing::NearLight { core, .. } => Spacing::NearLight { count: quality.plane_count, core },
+            fixed @ Spacing::Fixed { .. } => fixed,
+        };
+        if quality.method == ScatterMethod::PlanesFragment {
+            planes.weights = WeightMode::Fragment;
+        } else if planes.weights == WeightMode::Fragment {
+            planes.weights = WeightMode::Slab;
+        }
+        planes
+    }
+
+    /// The plane settings as the frame's method uses them.
     pub fn plane_settings(&self) -> PlaneSettings {
         let mut planes = self.planes;
         if self.method == ScatterMethod::PlanesFragment {

@@ -80,9 +80,9 @@ fn bloom_changes_only_the_display_image() {
     let camera = camera_for(&scene.camera, SIZE, SIZE);
     let mut r = renderer(&gpu, &scene);
     let plain = options(&scene);
-    r.render(&camera, SIZE, SIZE, &shafts_render::FrameOptions { bloom: 0.0, ..plain }).unwrap();
+    r.render(&camera, SIZE, SIZE, &shafts_render::FrameOptions { bloom: 0.0, ..plain.clone() }).unwrap();
     let (linear, display) = (r.read_linear().unwrap(), r.read_display().unwrap());
-    r.render(&camera, SIZE, SIZE, &shafts_render::FrameOptions { bloom: 0.5, ..plain }).unwrap();
+    r.render(&camera, SIZE, SIZE, &shafts_render::FrameOptions { bloom: 0.5, ..plain.clone() }).unwrap();
     let (linear_bloom, display_bloom) = (r.read_linear().unwrap(), r.read_display().unwrap());
     assert_eq!(linear, linear_bloom);
     assert_ne!(display, display_bloom);

@@ -92,8 +92,9 @@ impl IesProfile {
         if candela.len() != h.len() {
             return Err(format!("{} C-planes of candela for {} horizontal angles", candela.len(), h.len()));
         }
-        if let Some(bad) = candela.iter().flatten().find(|c| !c.is_finite()) {
-            return Err(format!("candela value {bad} overflows after the multiplier"));
+        // The renderer works in f32: a value past its range would become infinite there.
+        if let Some(bad) = candela.iter().flatten().find(|c| !(c.is_finite() && **c <= f64::from(f32::MAX))) {
+            return Err(format!("candela value {bad} (after the multiplier) is beyond the f32 range of the renderer"));
         }
         let symmetry = symmetry_of(&h);
         Ok(Self { vertical_degrees: v, horizontal_degrees: h, candela, symmetry })
@@ -460,6 +461,8 @@ TILT=NONE
             ("IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 2 1 1 2 0 0 0 1 1 1\n10 0\n0\n5 1\n", "not increasing"),
             ("IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 2 1 2 2 0 0 0 1 1 1\n0 10\n0\n5 1\n", "type"),
             ("IESNA:LM-63-2002\nTILT=NONE\n1 -1 0 2 1 1 2 0 0 0 1 1 1\n0 10\n0\n5 1\n", "multiplier"),
+            ("IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 2 1 1 2 0 0 0 1 1 1\n0 10\n0\n5 1e39\n", "f32 range"),
+            ("IESNA:LM-63-2002\nTILT=NONE\n1 -1 1e30 2 1 1 2 0 0 0 1 1 1\n0 10\n0\n5 1e10\n", "f32 range"),
         ] {
             let e = IesProfile::parse(text).unwrap_err();
             assert!(e.contains(expect), "{text:?}: {e}");

@@ -85,6 +85,6 @@ pub use loaded::{
 };
 pub use schema::{
     Aim, CURRENT_VERSION, Camera, GeometryRef, LightKind, LightSettings, MapPreset, MapRef, MediumSettings, Method,
-    PhaseSettings, PlaneSpacing, RenderSettings, ScatterResolution, Scene, SlabWeights, Transform,
+    PhaseSettings, PlaneSpacing, Quality, RenderSettings, ScatterResolution, Scene, SlabWeights, Transform,
 };
 pub use validate::Problem;

@@ -452,6 +452,26 @@ impl ScatterResolution {
     }
 }
 
+/// How a scene's quality knobs are chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub enum Quality {
+    /// As `method`, `plane_count`, `raymarch_steps` and `scatter_resolution` say. The default.
+    #[default]
+    Manual,
+    /// The renderer picks, per light, the method and its knob (plane count or ray-march steps), and the
+    /// scattering resolution, that it predicts reach a relative RMSE of I_s of at most `error` at the least cost
+    /// (`shafts_render::auto`). The four manual knobs are then ignored; the others still apply.
+    Auto {
+        /// The target relative RMSE of I_s, in [0.001, 0.5] (0.01 is 1%).
+        error: f32,
+    },
+}
+
+impl Quality {
+    /// The smallest and largest error target `Auto` accepts.
+    pub const ERROR_RANGE: (f32, f32) = (0.001, 0.5);
+}
+
 /// Render settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -478,6 +498,8 @@ pub struct RenderSettings {
     pub raymarch_steps: u32,
     /// The resolution the in-scattering is drawn at. Default `Full`.
     pub scatter_resolution: ScatterResolution,
+    /// Whether the knobs above are taken as they are or chosen for an error target. Default `Manual`.
+    pub quality: Quality,
 }
 
 impl Default for RenderSettings {
@@ -494,6 +516,7 @@ impl Default for RenderSettings {
             bloom: false,
             raymarch_steps: 64,
             scatter_resolution: ScatterResolution::Full,
+            quality: Quality::Manual,
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Semantic checks on a parsed [`Scene`]: every range the schema documents.
 
 use crate::ronpath::FieldPath;
-use crate::schema::{Aim, CURRENT_VERSION, LightKind, MapPreset, MapRef, PhaseSettings, PlaneSpacing, Scene};
+use crate::schema::{Aim, CURRENT_VERSION, LightKind, MapPreset, MapRef, PhaseSettings, PlaneSpacing, Quality, Scene};
 use glam::{Quat, Vec3};
 
 /// The largest width or height of a procedural or IES map, texture or image the schema accepts; the loader's
@@ -229,6 +229,12 @@ impl Scene {
         c.count(p.f("shadow_map_resolution"), r.shadow_map_resolution, 16, MAX_RESOLUTION);
         c.finite(p.f("exposure_ev"), r.exposure_ev);
         c.count(p.f("raymarch_steps"), r.raymarch_steps, 1, 4096);
+        if let Quality::Auto { error } = r.quality {
+            let (lo, hi) = Quality::ERROR_RANGE;
+            if !(error.is_finite() && (lo..=hi).contains(&error)) {
+                c.push(p.f("quality").f("error"), format!("{error} is out of range: expected [{lo}, {hi}]"));
+            }
+        }
         c.problems
     }
 }

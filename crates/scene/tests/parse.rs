@@ -215,7 +215,8 @@ fn other_ranges_are_checked() {
     ), (map: Image(path: ""))],
     geometry: [(path: "g.gltf", transform: (rotation: (0.0, 0.0, 0.0, 2.0), scale: (1.0, 0.0, 1.0)))],
     render: (image_size: (0, 10), plane_count: 0, plane_spacing: Uniform(delta_t: -0.07), quad_grid: (0, 2000),
-             shadow_map_resolution: 8, exposure_ev: inf, raymarch_steps: 0),
+             shadow_map_resolution: 8, exposure_ev: inf, raymarch_steps: 0,
+             quality: Auto(error: 2.0)),
 )"#;
     let errors = check_source(text, file());
     let fields: Vec<String> = errors.iter().map(|e| located(e).2).collect();
@@ -244,6 +245,7 @@ fn other_ranges_are_checked() {
         "render.shadow_map_resolution",
         "render.exposure_ev",
         "render.raymarch_steps",
+        "render.quality.error",
     ] {
         assert!(fields.iter().any(|f| f == expected), "no error for {expected}: {fields:#?}");
     }

@@ -4,8 +4,8 @@ use glam::{Quat, Vec3};
 use proptest::prelude::*;
 use shafts_scene::{
     Aim, Camera, GeometryRef, LightKind, LightSettings, MapPreset, MapRef, MediumSettings, Method, PhaseSettings,
-    PlaneSpacing, RenderSettings, ScatterResolution, Scene, SlabWeights, Transform, parse_unchecked, read, save,
-    to_ron_string,
+    PlaneSpacing, Quality, RenderSettings, ScatterResolution, Scene, SlabWeights, Transform, parse_unchecked, read,
+    save, to_ron_string,
 };
 use std::path::Path;
 
@@ -99,13 +99,14 @@ fn render() -> impl Strategy<Value = RenderSettings> {
     ];
     let weights = prop_oneof![Just(SlabWeights::PointSampled), Just(SlabWeights::Integrated)];
     let resolution = prop::sample::select(ScatterResolution::ALL.to_vec());
+    let quality = prop_oneof![Just(Quality::Manual), float().prop_map(|error| Quality::Auto { error })];
     (
-        (method, any::<(u32, u32)>(), any::<u32>(), spacing, weights),
+        (method, any::<(u32, u32)>(), any::<u32>(), spacing, weights, quality),
         (any::<(u32, u32)>(), any::<u32>(), float(), any::<bool>(), any::<u32>(), resolution),
     )
         .prop_map(
             |(
-                (method, image_size, plane_count, plane_spacing, slab_weights),
+                (method, image_size, plane_count, plane_spacing, slab_weights, quality),
                 (quad_grid, shadow_map_resolution, exposure_ev, bloom, raymarch_steps, scatter_resolution),
             )| RenderSettings {
                 method,
@@ -119,6 +120,7 @@ fn render() -> impl Strategy<Value = RenderSettings> {
                 bloom,
                 raymarch_steps,
                 scatter_resolution,
+                quality,
             },
         )
 }

@@ -45,9 +45,9 @@ pub fn raymarch_image(
     light: &Light,
     map: Option<&IlluminationMap>,
     params: &FrameParams,
+    steps: u32,
     camera: &FrameCamera,
-    width: u32,
-    height: u32,
+    (width, height): (u32, u32),
 ) -> Vec<[f32; 4]> {
     let device = &gpu.device;
     let layouts = SharedLayouts::new(device);
@@ -59,7 +59,7 @@ pub fn raymarch_image(
     let frame = FrameBinding::new(device, &layouts);
     frame.write(&gpu.queue, &FrameUniform::new(camera, params, width, height));
     let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);
-    light_binding.write(&gpu.queue, light, &LightParams::default());
+    light_binding.write(&gpu.queue, light, &LightParams { raymarch_steps: steps, ..LightParams::default() });
     let mut shadow_map = shadow.create_map(device, &gpu.queue, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
     let plan = shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[]);
     assert!(plan.no_casters);

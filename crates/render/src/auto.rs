@@ -1,0 +1,813 @@
+//! Quality chosen by an error target: [`shafts_scene::Quality::Auto`].
+//!
+//! [`plan`] predicts the relative RMSE of I_s that each candidate setting gives on a scene, a camera and an image
+//! size, and picks the cheapest one that it predicts meets the target. A candidate is a scattering resolution for
+//! the frame and, per light, a method and its knob: the ray march with 8 to 256 steps, or the sampling planes
+//! (slab weights, 20×20 quads, as the scene spaces them) with 8 to 128 planes.
+//!
+//! # The prediction
+//!
+//! A pilot, on the CPU, at a few hundred pixels: a 12×12 grid of cells with one pixel each, refined to 4×4 pixels
+//! in the cells around a light's projection and to every pixel within 8 of it, where I_s peaks. At each pilot pixel
+//! it evaluates
+//!
+//! - the ground truth, eq. (1) by [`shafts_model::reference::in_scattering`] up to the first surface (a ray cast
+//!   against the scene's triangles);
+//! - each candidate as the GPU computes it: the plane sum of [`shafts_planes::PlaneMesh::radiance`] (the CPU twin of
+//!   the scattering pass) and the ray march's midpoint sum (the twin of `raymarch.wgsl`) over the same clipped
+//!   interval; at half and quarter resolution at the reduced texels around the pixel, each ending at the reduced
+//!   depth (`downsample.wgsl`), combined by the nearest-depth upsample's rule (bilinear among the texels whose depth
+//!   agrees within 10%, else the nearest).
+//!
+//! Truth and candidates share one visibility per ray: shadow rays to the light at 48 points of the clipped
+//! interval, each change located by bisection, so the shadow volumes' edges count.
+//!
+//! The error is √(Σ w |C − T|²) / √(Σ w |T|²) over the pilot pixels, w the share of the image each stands for: the
+//! bench's relative RMSE, estimated. The shadow map's resolution is not modelled, and a sparse pilot samples the
+//! few pixels of silhouettes poorly: the plan aims at the target divided by [`ERROR_MARGIN`], and at reduced
+//! resolution by [`REDUCED_MARGIN`] as well; the predicted error it reports includes them. `shafts bench` checks
+//! the plans on the sample scenes against `shafts reference` (`docs/benchmarks.md`).
+//!
+//! Each light gets a share of the squared error in proportion to its own Σ w |T|², and the cheapest setting within
+//! its share; of the three resolutions the cheapest whose combined error (the sum over lights, per pixel) meets
+//! the target wins. When none does, the most accurate one is returned, with its predicted error.
+//!
+//! # The cost
+//!
+//! A model of the scattering passes' GPU time on lavapipe, from `shafts render benchmark --timings`: per pixel of
+//! the target a fixed cost for each ray-marched light, per covered pixel a cost per step or per plane, per quad a
+//! set-up cost, plus the planes' generation on the CPU and the down- and upsampling of a reduced resolution.
+
+use crate::options::{FrameOptions, LightQuality, ScatterMethod, ScatterResolution};
+use glam::{DVec3, Mat4, Vec2, Vec3};
+use shafts_model::reference::in_scattering;
+use shafts_model::reference::{LitMedium, ReferenceSettings};
+use shafts_model::{Light, Ray, Unoccluded, Visibility, sample_weight};
+use shafts_planes::{Camera, PlaneMesh};
+use shafts_scene::{LoadedScene, Quality};
+
+/// The plan aims at the target divided by this, for what the pilot does not see (the shadow map's resolution) and
+/// its sampling.
+pub const ERROR_MARGIN: f64 = 1.5;
+
+/// At half and quarter resolution the target is divided by this as well: the upsample's error sits at silhouettes
+/// and shadow edges, a few pixels that a sparse pilot samples poorly.
+pub const REDUCED_MARGIN: f64 = 2.0;
+
+/// Ray-march step counts tried.
+pub const MARCH_STEPS: [u32; 10] = [8, 12, 16, 24, 32, 48, 64, 96, 128, 256];
+
+/// Plane counts tried.
+pub const PLANE_COUNTS: [u32; 7] = [8, 16, 24, 32, 48, 64, 128];
+
+/// Pilot cells across and down.
+const GRID: u32 = 12;
+/// Pilot pixels across and down a refined cell.
+const REFINE: u32 = 4;
+/// Half-width, in pixels, of the block of pilot pixels around a light's projection.
+const PATCH: u32 = 8;
+/// Shadow rays along each pilot ray's clipped interval, and bisections per change of visibility found.
+const SHADOW_SAMPLES: u32 = 48;
+const BISECTIONS: u32 = 10;
+/// The nearest-depth upsample's relative depth tolerance (`nearest_depth.wgsl`).
+const DEPTH_TOLERANCE: f32 = 0.1;
+
+/// Cost model, nanoseconds on lavapipe (2 cores): per target pixel and ray-marched light.
+const MARCH_PIXEL_NS: f64 = 60.0;
+/// Per covered pixel and ray-marched light.
+const MARCH_COVERED_NS: f64 = 120.0;
+/// Per covered pixel and step.
+const MARCH_STEP_NS: f64 = 15.0;
+/// Per covered pixel and plane.
+const PLANE_FRAGMENT_NS: f64 = 75.0;
+/// Per quad drawn.
+const PLANE_QUAD_NS: f64 = 1700.0;
+/// Per plane generated, on the CPU.
+const PLANE_GENERATION_NS: f64 = 90_000.0;
+/// Per full-resolution pixel, for the down- and upsampling of a reduced resolution.
+const REDUCED_PIXEL_NS: f64 = 10.0;
+
+/// What [`plan`] chose and what it predicts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QualityPlan {
+    /// The options to render with: the caller's, with the scattering resolution and the per-light qualities set.
+    pub options: FrameOptions,
+    /// The target relative RMSE of I_s.
+    pub target: f64,
+    /// The predicted relative RMSE of I_s, all lights together, the margins included.
+    pub predicted_error: f64,
+    /// The predicted GPU time of the scattering, milliseconds on lavapipe.
+    pub predicted_cost_ms: f64,
+    /// Per light, in the scene's order.
+    pub lights: Vec<LightPlan>,
+    /// Pixels the pilot evaluated.
+    pub pilot_pixels: usize,
+    /// Whether the predicted error meets the target (with the margin).
+    pub met: bool,
+}
+
+/// One light's part of a [`QualityPlan`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightPlan {
+    /// How it is drawn.
+    pub quality: LightQuality,
+    /// Its predicted relative RMSE, against its own I_s; 0 where it adds nothing to the image.
+    pub predicted_error: f64,
+}
+
+impl QualityPlan {
+    /// A one-line summary: the predicted error, the resolution and each light's method, e.g.
+    /// `predicted 0.62% (target 1.00%), quarter resolution: raymarch 32 steps, planes 64`.
+    pub fn summary(&self) -> String {
+        let lights: Vec<String> = self.lights.iter().map(|l| quality_name(&l.quality)).collect();
+        format!(
+            "predicted {:.2}% (target {:.2}%{}), {} resolution: {}",
+            self.predicted_error * 100.0,
+            self.target * 100.0,
+            if self.met { "" } else { ", not met" },
+            self.options.scatter_resolution.name(),
+            if lights.is_empty() { "no lights".to_string() } else { lights.join(", ") }
+        )
+    }
+}
+
+/// `raymarch 32 steps` or `planes 64`.
+pub fn quality_name(quality: &LightQuality) -> String {
+    match quality.method {
+        ScatterMethod::Raymarch => format!("raymarch {} steps", quality.raymarch_steps),
+        m => format!("{} {}", m.name(), quality.plane_count),
+    }
+}
+
+/// Chooses the cheapest setting predicted to reach a relative RMSE of I_s of `target` on `scene` seen by `camera`
+/// at `width`×`height` (see the module docs). `base` gives everything else (exposure, shadows, plane spacing).
+pub fn plan(
+    scene: &LoadedScene,
+    camera: &Camera,
+    width: u32,
+    height: u32,
+    base: &FrameOptions,
+    target: f64,
+) -> QualityPlan {
+    let (width, height) = (width.max(1), height.max(1));
+    let target = if target.is_finite() && target > 0.0 { target } else { 0.01 };
+    let hits = SceneHits::new(scene);
+    let pilot = Pilot::new(scene, camera, width, height, &hits);
+    let candidates = candidates();
+    let scatters = scene.medium.scatters();
+    let lights: Vec<LightPilot> = scene
+        .lights
+        .iter()
+        .map(|loaded| {
+            let lit =
+                LitMedium { light: &loaded.light, map: loaded.map.as_ref(), medium: scene.medium, phase: scene.phase };
+            let emits = scatters && loaded.light.emission().max_element() > 0.0 && loaded.volumetric_multiplier > 0.0;
+            if emits {
+                let shadows = loaded.casts_volumetric_shadows;
+                LightPilot::evaluate(
+                    &pilot,
+                    &hits,
+                    &lit,
+                    loaded.volumetric_multiplier,
+                    shadows,
+                    camera,
+                    base,
+                    &candidates,
+                )
+            } else {
+                LightPilot::dark(&pilot, candidates.len())
+            }
+        })
+        .collect();
+    let signal: f64 = pilot.weighted_norm2(|p| lights.iter().fold(DVec3::ZERO, |s, l| s + l.truth[p]));
+    let per_light_signal: Vec<f64> = lights.iter().map(|l| pilot.weighted_norm2(|p| l.truth[p])).collect();
+    let signal_sum: f64 = per_light_signal.iter().sum();
+
+    let mut best: Option<Choice> = None;
+    for resolution in ScatterResolution::ALL {
+        let r = resolution_index(resolution);
+        let margin = ERROR_MARGIN * if resolution.divisor() > 1 { REDUCED_MARGIN } else { 1.0 };
+        let aim = target / margin;
+        let mut chosen = Vec::with_capacity(lights.len());
+        let mut cost = if resolution.divisor() > 1 { REDUCED_PIXEL_NS * f64::from(width * height) * 1e-6 } else { 0.0 };
+        for (l, light) in lights.iter().enumerate() {
+            let budget = aim * aim * signal * if signal_sum > 0.0 { per_light_signal[l] / signal_sum } else { 0.0 };
+            let costs: Vec<f64> =
+                (0..candidates.len()).map(|c| light.cost_ms(&candidates[c], c, resolution, width, height)).collect();
+            let errors: Vec<f64> =
+                (0..candidates.len()).map(|c| pilot.weighted_norm2(|p| light.error[r][c][p])).collect();
+            let mut order: Vec<usize> = (0..candidates.len()).collect();
+            order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]));
+            let pick =
+                order.iter().copied().find(|&c| errors[c] <= budget).unwrap_or_else(|| {
+                    (0..candidates.len()).min_by(|&a, &b| errors[a].total_cmp(&errors[b])).unwrap_or(0)
+                });
+            cost += costs[pick];
+            let own = per_light_signal[l];
+            chosen.push((pick, if own > 0.0 { margin * (errors[pick] / own).sqrt() } else { 0.0 }));
+        }
+        let combined = pilot.weighted_norm2(|p| {
+            lights.iter().zip(&chosen).fold(DVec3::ZERO, |s, (light, (c, _))| s + light.error[r][*c][p])
+        });
+        let error = if signal > 0.0 { margin * (combined / signal).sqrt() } else { 0.0 };
+        let met = error <= target;
+        let better = match &best {
+            None => true,
+            Some(b) => match (met, b.met) {
+                (true, false) => true,
+                (false, true) => false,
+                (true, true) => cost < b.cost,
+                (false, false) => error < b.error,
+            },
+        };
+        if better {
+            best = Some(Choice { met, error, cost, resolution, lights: chosen });
+        }
+    }
+    let Choice { met, error: predicted_error, cost: predicted_cost_ms, resolution, lights: chosen } =
+        best.unwrap_or(Choice {
+            met: true,
+            error: 0.0,
+            cost: 0.0,
+            resolution: ScatterResolution::Full,
+            lights: Vec::new(),
+        });
+    let lights: Vec<LightPlan> =
+        chosen.iter().map(|(c, e)| LightPlan { quality: candidates[*c], predicted_error: *e }).collect();
+    let mut options = base.clone();
+    options.scatter_resolution = resolution;
+    options.lights = lights.iter().map(|l| l.quality).collect();
+    if let Some(first) = lights.first() {
+        options.method = first.quality.method;
+    }
+    QualityPlan { options, target, predicted_error, predicted_cost_ms, lights, pilot_pixels: pilot.pixels.len(), met }
+}
+
+/// The options `scene` asks for at this camera and size: its settings as they are, or, with
+/// [`Quality::Auto`], those of a [`plan`] for its error target, which is returned too.
+pub fn scene_options(
+    scene: &LoadedScene,
+    camera: &Camera,
+    width: u32,
+    height: u32,
+) -> (FrameOptions, Option<QualityPlan>) {
+    let options = FrameOptions::from_settings(&scene.render);
+    match scene.render.quality {
+        Quality::Manual => (options, None),
+        Quality::Auto { error } => {
+            let plan = plan(scene, camera, width, height, &options, f64::from(error));
+            (plan.options.clone(), Some(plan))
+        }
+    }
+}
+
+/// One resolution's best setting: whether it meets the target, its predicted error (margins included) and cost,
+/// and per light the candidate's index and its own predicted error.
+struct Choice {
+    met: bool,
+    error: f64,
+    cost: f64,
+    resolution: ScatterResolution,
+    lights: Vec<(usize, f64)>,
+}
+
+fn candidates() -> Vec<LightQuality> {
+    let marches = MARCH_STEPS.iter().map(|&s| LightQuality {
+        method: ScatterMethod::Raymarch,
+        plane_count: 0,
+        raymarch_steps: s,
+    });
+    let planes =
+        PLANE_COUNTS.iter().map(|&n| LightQuality { method: ScatterMethod::Planes, plane_count: n, raymarch_steps: 0 });
+    marches.chain(planes).collect()
+}
+
+fn resolution_index(resolution: ScatterResolution) -> usize {
+    match resolution {
+        ScatterResolution::Full => 0,
+        ScatterResolution::Half => 1,
+        ScatterResolution::Quarter => 2,
+    }
+}
+
+/// The scene's triangles in world space, grouped by instance with their bounds, for the pilot's ray casts.
+struct SceneHits {
+    instances: Vec<(Vec3, Vec3, Vec<[Vec3; 3]>)>,
+}
+
+impl SceneHits {
+    fn new(scene: &LoadedScene) -> Self {
+        let instances = scene
+            .instances
+            .iter()
+            .filter_map(|instance| {
+                let mesh = scene.meshes.get(instance.mesh)?;
+                let m: Mat4 = instance.world_from_local;
+                let world: Vec<Vec3> = mesh.positions.iter().map(|p| m.transform_point3(*p)).collect();
+                let triangles: Vec<[Vec3; 3]> = mesh
+                    .indices
+                    .chunks_exact(3)
+                    .filter_map(|t| {
+                        Some([*world.get(t[0] as usize)?, *world.get(t[1] as usize)?, *world.get(t[2] as usize)?])
+                    })
+                    .collect();
+                let lo = world.iter().copied().fold(Vec3::splat(f32::INFINITY), Vec3::min);
+                let hi = world.iter().copied().fold(Vec3::splat(f32::NEG_INFINITY), Vec3::max);
+                (!triangles.is_empty() && lo.is_finite() && hi.is_finite()).then_some((lo, hi, triangles))
+            })
+            .collect();
+        Self { instances }
+    }
+
+    /// Whether a triangle lies on the segment from `origin` along the unit `dir` up to `limit`.
+    fn occluded(&self, origin: Vec3, dir: Vec3, limit: f32) -> bool {
+        self.nearest(origin, dir, limit, true) < limit
+    }
+
+    /// The distance along the unit `dir` from `origin` to the nearest triangle (either side), up to `limit`.
+    fn cast(&self, origin: Vec3, dir: Vec3, limit: f32) -> f32 {
+        self.nearest(origin, dir, limit, false)
+    }
+
+    fn nearest(&self, origin: Vec3, dir: Vec3, limit: f32, any: bool) -> f32 {
+        let mut nearest = limit;
+        let inv = dir.recip();
+        for (lo, hi, triangles) in &self.instances {
+            let (a, b) = ((*lo - origin) * inv, (*hi - origin) * inv);
+            let (near, far) = (a.min(b).max_element(), a.max(b).min_element());
+            if !(far >= near.max(0.0) && near < nearest) {
+                continue;
+            }
+            for [p0, p1, p2] in triangles {
+                let (e1, e2) = (*p1 - *p0, *p2 - *p0);
+                let pv = dir.cross(e2);
+                let det = e1.dot(pv);
+                if det.abs() < 1e-12 {
+                    continue;
+                }
+                let tv = origin - *p0;
+                let u = tv.dot(pv) / det;
+                if !(0.0..=1.0).contains(&u) {
+                    continue;
+                }
+                let qv = tv.cross(e1);
+                let v = dir.dot(qv) / det;
+                if v < 0.0 || u + v > 1.0 {
+                    continue;
+                }
+                let t = e2.dot(qv) / det;
+                if t > 1e-4 && t < nearest {
+                    nearest = t;
+                    if any {
+                        return nearest;
+                    }
+                }
+            }
+        }
+        nearest
+    }
+}
+
+/// Where the pilot evaluates: a view ray through a pixel centre or a reduced texel centre.
+#[derive(Clone, Copy, Debug)]
+struct Position {
+    ndc: Vec2,
+    /// Unit direction.
+    dir: Vec3,
+    /// Distance to the first surface (or the far plane) along `dir`.
+    length: f32,
+    /// View depth of that surface.
+    depth: f32,
+}
+
+/// A pilot pixel: its share of the image and, per resolution, the positions it reads with their weights.
+struct PilotPixel {
+    weight: f64,
+    taps: [Vec<(usize, f64)>; 3],
+}
+
+struct Pilot {
+    camera: Camera,
+    positions: Vec<Position>,
+    pixels: Vec<PilotPixel>,
+}
+
+impl Pilot {
+    fn new(scene: &LoadedScene, camera: &Camera, width: u32, height: u32, hits: &SceneHits) -> Self {
+        let size = glam::UVec2::new(width, height);
+        let forward = camera.forward();
+        let mut positions: Vec<Position> = Vec::new();
+        let mut index: std::collections::HashMap<(u32, u32, u32), usize> = std::collections::HashMap::new();
+        let mut position_at = |divisor: u32, x: u32, y: u32, positions: &mut Vec<Position>| -> usize {
+            *index.entry((divisor, x, y)).or_insert_with(|| {
+                let reduced = glam::UVec2::new(width.div_ceil(divisor), height.div_ceil(divisor));
+                let ndc = Camera::pixel_ndc(Vec2::new(x as f32, y as f32), reduced);
+                let ray = camera.ndc_direction(ndc);
+                let dir = ray.normalize_or(forward);
+                // The view depth the pass sees: the surface at a full-resolution pixel; at a reduced texel the
+                // nearest or (on a checkerboard) the farthest of its footprint's corner pixels, as
+                // `downsample.wgsl` reduces the depth.
+                let depth_at = |pixel: Vec2| {
+                    let ray = camera.ndc_direction(Camera::pixel_ndc(pixel, size));
+                    let dir = ray.normalize_or(forward);
+                    hits.cast(camera.position, dir, camera.far * ray.length()) * dir.dot(forward)
+                };
+                let depth = if divisor == 1 {
+                    depth_at(Vec2::new(x as f32, y as f32))
+                } else {
+                    let start = |t: u32, full: u32, reduced: u32| ((t * full) / reduced).min(full);
+                    let (x0, x1) = (
+                        start(x, width, reduced.x),
+                        start(x + 1, width, reduced.x).max(start(x, width, reduced.x) + 1),
+                    );
+                    let (y0, y1) = (
+                        start(y, height, reduced.y),
+                        start(y + 1, height, reduced.y).max(start(y, height, reduced.y) + 1),
+                    );
+                    let corners = [(x0, y0), (x1 - 1, y0), (x0, y1 - 1), (x1 - 1, y1 - 1)]
+                        .map(|(cx, cy)| depth_at(Vec2::new(cx.min(width - 1) as f32, cy.min(height - 1) as f32)));
+                    if (x + y) & 1 != 0 {
+                        corners.into_iter().fold(0.0, f32::max)
+                    } else {
+                        corners.into_iter().fold(f32::INFINITY, f32::min)
+                    }
+                };
+                let length = depth / dir.dot(forward).max(1e-6);
+                positions.push(Position { ndc, dir, length, depth });
+                positions.len() - 1
+            })
+        };
+        let samples = pilot_samples(scene, camera, width, height);
+        let mut pixels = Vec::with_capacity(samples.len());
+        for (px, py, weight) in samples {
+            let own = position_at(1, px, py, &mut positions);
+            let z = positions[own].depth;
+            let mut taps: [Vec<(usize, f64)>; 3] = [vec![(own, 1.0)], Vec::new(), Vec::new()];
+            for (r, divisor) in [(1usize, 2u32), (2, 4)] {
+                let reduced = glam::UVec2::new(width.div_ceil(divisor), height.div_ceil(divisor));
+                let scale = reduced.as_vec2() / size.as_vec2();
+                let q = (Vec2::new(px as f32, py as f32) + 0.5) * scale - 0.5;
+                let q0 = q.floor();
+                let f = q - q0;
+                let bilinear = [(1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y];
+                let mut matched = Vec::new();
+                let mut nearest = (f32::INFINITY, 0usize);
+                for (k, w) in bilinear.iter().enumerate() {
+                    let tx = (q0.x as i64 + (k & 1) as i64).clamp(0, i64::from(reduced.x) - 1) as u32;
+                    let ty = (q0.y as i64 + (k >> 1) as i64).clamp(0, i64::from(reduced.y) - 1) as u32;
+                    let t = position_at(divisor, tx, ty, &mut positions);
+                    let gap = (positions[t].depth - z).abs();
+                    if gap <= DEPTH_TOLERANCE * z {
+                        matched.push((t, f64::from(*w)));
+                    }
+                    if gap < nearest.0 {
+                        nearest = (gap, t);
+                    }
+                }
+                let total: f64 = matched.iter().map(|(_, w)| w).sum();
+                taps[r] = if total > 0.0 {
+                    matched.into_iter().map(|(t, w)| (t, w / total)).collect()
+                } else {
+                    vec![(nearest.1, 1.0)]
+                };
+            }
+            pixels.push(PilotPixel { weight, taps });
+        }
+        Self { camera: *camera, positions, pixels }
+    }
+
+    /// Σ w |v(p)|² over the pilot pixels.
+    fn weighted_norm2(&self, v: impl Fn(usize) -> DVec3) -> f64 {
+        self.pixels.iter().enumerate().map(|(p, pixel)| pixel.weight * v(p).length_squared()).sum()
+    }
+}
+
+/// The pilot's pixels and the share of the image each stands for: one per cell of a [`GRID`]² grid, [`REFINE`]²
+/// per cell in the cells around a light's projection, and every pixel within [`PATCH`] pixels of it (where I_s
+/// peaks). The strata do not overlap: a cell's samples stand for its pixels outside the patches.
+fn pilot_samples(scene: &LoadedScene, camera: &Camera, width: u32, height: u32) -> Vec<(u32, u32, f64)> {
+    let (w, h) = (i64::from(width), i64::from(height));
+    let total = (w * h) as f64;
+    let margin = i64::from(PATCH);
+    let light_pixels: Vec<(i64, i64)> = scene
+        .lights
+        .iter()
+        .filter_map(|l| camera.project(l.light.position()))
+        .map(|ndc| {
+            (((ndc.x + 1.0) * 0.5 * width as f32).floor() as i64, ((1.0 - ndc.y) * 0.5 * height as f32).floor() as i64)
+        })
+        .filter(|&(x, y)| x >= -margin && x < w + margin && y >= -margin && y < h + margin)
+        .collect();
+    let in_patch =
+        |x: i64, y: i64| light_pixels.iter().any(|&(lx, ly)| (x - lx).abs() <= margin && (y - ly).abs() <= margin);
+    let mut out = Vec::new();
+    for (k, &(lx, ly)) in light_pixels.iter().enumerate() {
+        for y in (ly - margin).max(0)..(ly + margin + 1).min(h) {
+            for x in (lx - margin).max(0)..(lx + margin + 1).min(w) {
+                let earlier =
+                    light_pixels[..k].iter().any(|&(ex, ey)| (x - ex).abs() <= margin && (y - ey).abs() <= margin);
+                if !earlier {
+                    out.push((x as u32, y as u32, 1.0 / total));
+                }
+            }
+        }
+    }
+    let edge = |i: i64, n: i64, size: i64| i * size / n;
+    let g = i64::from(GRID);
+    for cy in 0..g {
+        for cx in 0..g {
+            let (x0, x1, y0, y1) = (edge(cx, g, w), edge(cx + 1, g, w), edge(cy, g, h), edge(cy + 1, g, h));
+            let refined = light_pixels.iter().any(|&(lx, ly)| {
+                lx >= x0 - (x1 - x0) && lx < x1 + (x1 - x0) && ly >= y0 - (y1 - y0) && ly < y1 + (y1 - y0)
+            });
+            let n = if refined { i64::from(REFINE) } else { 1 };
+            for sy in 0..n {
+                for sx in 0..n {
+                    let (a0, a1) = (x0 + edge(sx, n, x1 - x0), x0 + edge(sx + 1, n, x1 - x0));
+                    let (b0, b1) = (y0 + edge(sy, n, y1 - y0), y0 + edge(sy + 1, n, y1 - y0));
+                    let (mx, my) = ((a0 + a1) / 2, (b0 + b1) / 2);
+                    let touches = light_pixels.iter().any(|&(lx, ly)| {
+                        lx + margin >= a0 && lx - margin < a1 && ly + margin >= b0 && ly - margin < b1
+                    });
+                    if !touches {
+                        if a1 > a0 && b1 > b0 {
+                            out.push((mx as u32, my as u32, ((a1 - a0) * (b1 - b0)) as f64 / total));
+                        }
+                        continue;
+                    }
+                    let mut outside = 0i64;
+                    let mut pick = None;
+                    for y in b0..b1 {
+                        for x in a0..a1 {
+                            if !in_patch(x, y) {
+                                outside += 1;
+                                let d = (x - mx).abs() + (y - my).abs();
+                                if pick.is_none_or(|(_, _, best)| d < best) {
+                                    pick = Some((x, y, d));
+                                }
+                            }
+                        }
+                    }
+                    if let Some((x, y, _)) = pick {
+                        out.push((x as u32, y as u32, outside as f64 / total));
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// One light's pilot: the truth per pilot pixel, the error of every candidate at every resolution, coverage and
+/// the planes' quad counts.
+struct LightPilot {
+    truth: Vec<DVec3>,
+    /// `error[resolution][candidate][pixel]`.
+    error: [Vec<Vec<DVec3>>; 3],
+    /// Share of the image where the light's clipped volume is in front of the surface.
+    coverage: f64,
+    /// Quads of each candidate's planes (0 for the ray march).
+    quads: Vec<u32>,
+}
+
+impl LightPilot {
+    fn dark(pilot: &Pilot, candidates: usize) -> Self {
+        let zero = vec![vec![DVec3::ZERO; pilot.pixels.len()]; candidates];
+        Self {
+            truth: vec![DVec3::ZERO; pilot.pixels.len()],
+            error: [zero.clone(), zero.clone(), zero],
+            coverage: 0.0,
+            quads: vec![0; candidates],
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate(
+        pilot: &Pilot,
+        hits: &SceneHits,
+        lit: &LitMedium<'_>,
+        multiplier: f32,
+        shadows: bool,
+        camera: &Camera,
+        base: &FrameOptions,
+        candidates: &[LightQuality],
+    ) -> Self {
+        let bound = shafts_planes::influence_radius(lit, base.planes.intensity_cutoff);
+        let meshes: Vec<Option<PlaneMesh>> = candidates
+            .iter()
+            .map(|q| {
+                (q.method != ScatterMethod::Raymarch)
+                    .then(|| shafts_planes::generate(camera, lit, &base.plane_settings_for(q)).unwrap_or_default())
+            })
+            .collect();
+        let quads = meshes.iter().map(|m| m.as_ref().map_or(0, |m| m.stats().quads)).collect();
+        // Every candidate at every position, and the truth and coverage at the pixels' own positions, all with the
+        // same visibility along each ray.
+        let origin = pilot.camera.position;
+        let casts = shadows && !hits.instances.is_empty();
+        let profile = |position: &Position| -> Option<ShadowProfile> {
+            let interval = clipped(lit, origin, position, bound)?;
+            casts
+                .then(|| ShadowProfile::new(hits, lit.light.position(), origin, position.dir, interval, SHADOW_SAMPLES))
+        };
+        let evaluate_position = |position: &Position| -> Vec<DVec3> {
+            let shadow = profile(position);
+            let h = visibility(&shadow);
+            candidates
+                .iter()
+                .zip(&meshes)
+                .map(|(q, mesh)| {
+                    let v = match mesh {
+                        Some(mesh) => mesh.radiance(lit, position.ndc, position.depth, h),
+                        None => march(lit, origin, position, bound, q.raymarch_steps, h),
+                    };
+                    v.as_dvec3() * f64::from(multiplier)
+                })
+                .collect()
+        };
+        let values = parallel_map(&pilot.positions, evaluate_position);
+        let own: Vec<usize> = pilot.pixels.iter().map(|p| p.taps[0][0].0).collect();
+        let settings = ReferenceSettings { rel_tol: 1e-4, ..ReferenceSettings::default() };
+        let truth_and_cover = parallel_map(&own, |&i| {
+            let position = &pilot.positions[i];
+            let ray = Ray {
+                origin: origin.as_dvec3(),
+                direction: position.dir.as_dvec3(),
+                length: f64::from(position.length),
+            };
+            let shadow = profile(position);
+            let truth =
+                in_scattering(&ray, lit, visibility(&shadow), &settings).map(|e| e.value * f64::from(multiplier));
+            (truth.ok().filter(|v| v.is_finite()), clipped(lit, origin, position, bound).is_some())
+        });
+        let mut coverage = 0.0;
+        let mut truth = Vec::with_capacity(pilot.pixels.len());
+        let mut skipped = Vec::with_capacity(pilot.pixels.len());
+        for (pixel, (t, covered)) in pilot.pixels.iter().zip(&truth_and_cover) {
+            coverage += if *covered { pixel.weight } else { 0.0 };
+            truth.push(t.unwrap_or(DVec3::ZERO));
+            skipped.push(t.is_none());
+        }
+        let error = std::array::from_fn(|r| {
+            (0..candidates.len())
+                .map(|c| {
+                    pilot
+                        .pixels
+                        .iter()
+                        .enumerate()
+                        .map(|(p, pixel)| {
+                            if skipped[p] {
+                                return DVec3::ZERO;
+                            }
+                            let value = pixel.taps[r].iter().fold(DVec3::ZERO, |s, (i, w)| s + values[*i][c] * *w);
+                            value - truth[p]
+                        })
+                        .collect()
+                })
+                .collect()
+        });
+        Self { truth, error, coverage, quads }
+    }
+
+    /// The predicted GPU (and plane-generation) time of candidate `c`, milliseconds.
+    fn cost_ms(&self, quality: &LightQuality, c: usize, resolution: ScatterResolution, width: u32, height: u32) -> f64 {
+        if self.coverage <= 0.0 {
+            return 0.0;
+        }
+        let d = f64::from(resolution.divisor());
+        let pixels = f64::from(width) * f64::from(height) / (d * d);
+        let covered = pixels * self.coverage;
+        let ns = match quality.method {
+            ScatterMethod::Raymarch => {
+                pixels * MARCH_PIXEL_NS
+                    + covered * (MARCH_COVERED_NS + MARCH_STEP_NS * f64::from(quality.raymarch_steps))
+            }
+            _ => {
+                let n = f64::from(quality.plane_count);
+                n * (covered * PLANE_FRAGMENT_NS + PLANE_GENERATION_NS) + f64::from(self.quads[c]) * PLANE_QUAD_NS
+            }
+        };
+        ns * 1e-6
+    }
+}
+
+/// The profile as a visibility, H = 1 without one.
+fn visibility(profile: &Option<ShadowProfile>) -> &dyn Visibility {
+    match profile {
+        Some(p) => p,
+        None => &Unoccluded,
+    }
+}
+
+/// Visibility from the light along one pilot ray: shadow rays at the midpoints of `samples` equal stretches of the
+/// clipped interval, and each change between two of them located by bisection. The truth and every candidate share
+/// it, so that the pilot sees the shadow volumes' edges as the sums on the GPU do (shadows thinner than a stretch
+/// are missed).
+struct ShadowProfile {
+    origin: Vec3,
+    dir: Vec3,
+    /// H before the first edge.
+    lit_first: bool,
+    /// Ray parameters where H changes, increasing.
+    edges: Vec<f32>,
+}
+
+impl ShadowProfile {
+    fn new(hits: &SceneHits, light: Vec3, origin: Vec3, dir: Vec3, [t0, t1]: [f32; 2], samples: u32) -> Self {
+        let lit_at = |t: f32| {
+            let point = origin + dir * t;
+            let to_light = light - point;
+            let distance = to_light.length();
+            distance <= 0.0 || !hits.occluded(point, to_light / distance, distance * (1.0 - 1e-4))
+        };
+        let dt = (t1 - t0) / samples as f32;
+        let ts: Vec<f32> = (0..samples).map(|k| t0 + (k as f32 + 0.5) * dt).collect();
+        let lit: Vec<bool> = ts.iter().map(|&t| lit_at(t)).collect();
+        let mut edges = Vec::new();
+        for k in 1..ts.len() {
+            if lit[k] != lit[k - 1] {
+                let (mut lo, mut hi) = (ts[k - 1], ts[k]);
+                for _ in 0..BISECTIONS {
+                    let mid = 0.5 * (lo + hi);
+                    if lit_at(mid) == lit[k - 1] {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                edges.push(0.5 * (lo + hi));
+            }
+        }
+        Self { origin, dir, lit_first: lit.first().copied().unwrap_or(true), edges }
+    }
+}
+
+impl Visibility for ShadowProfile {
+    fn is_lit(&self, point: DVec3) -> bool {
+        let t = (point - self.origin.as_dvec3()).dot(self.dir.as_dvec3());
+        let flips = self.edges.partition_point(|&e| f64::from(e) <= t);
+        self.lit_first ^ (flips % 2 == 1)
+    }
+
+    fn transitions(&self, _ray: &Ray, t0: f64, t1: f64, out: &mut Vec<f64>) -> bool {
+        // The profile's ray is the pilot ray (same origin and direction), so its parameter is the ray's.
+        out.extend(self.edges.iter().map(|&e| f64::from(e)).filter(|&t| t > t0 && t < t1));
+        true
+    }
+}
+
+/// The part of `position`'s ray the ray march covers: in front of the surface, inside the light's bounding sphere
+/// and, for a spot, its cone (`raymarch.wgsl`).
+fn clipped(lit: &LitMedium<'_>, camera: Vec3, position: &Position, bound: f64) -> Option<[f32; 2]> {
+    let dir = position.dir;
+    let (mut t0, mut t1) = (0.0f32, position.length);
+    if bound.is_finite() && bound > 0.0 {
+        let oc = camera - lit.light.position();
+        let b = oc.dot(dir);
+        let c = oc.length_squared() - (bound as f32).powi(2);
+        let disc = b * b - c;
+        if disc <= 0.0 {
+            return None;
+        }
+        let s = disc.sqrt();
+        t0 = t0.max(-b - s);
+        t1 = t1.min(-b + s);
+    }
+    shafts_planes::clip_to_cone(lit.light, camera, dir, t0, t1, 0.01)
+}
+
+/// The ray march's midpoint sum of `steps` samples (the CPU twin of `raymarch.wgsl`, shadows aside).
+fn march(lit: &LitMedium<'_>, camera: Vec3, position: &Position, bound: f64, steps: u32, h: &dyn Visibility) -> Vec3 {
+    let Some([t0, t1]) = clipped(lit, camera, position, bound) else {
+        return Vec3::ZERO;
+    };
+    let steps = steps.max(1);
+    let dt = (t1 - t0) / steps as f32;
+    let light: &Light = lit.light;
+    let mut sum = Vec3::ZERO;
+    for i in 0..steps {
+        let point = camera + position.dir * (t0 + (i as f32 + 0.5) * dt);
+        if !h.is_lit(point.as_dvec3()) {
+            continue;
+        }
+        let offset = point - light.position();
+        let towards = offset.try_normalize().unwrap_or(light.orientation() * Vec3::NEG_Z);
+        let weight = sample_weight(camera, point, light, &lit.medium, &lit.phase, dt);
+        sum += light.intensity_towards(towards, lit.map) * weight;
+    }
+    sum
+}
+
+/// `f` over `items` on the machine's cores, in order.
+fn parallel_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, 8);
+    if threads == 1 || items.len() < 16 {
+        return items.iter().map(f).collect();
+    }
+    let chunk = items.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> =
+            items.chunks(chunk).map(|part| scope.spawn(|| part.iter().map(&f).collect::<Vec<R>>())).collect();
+        handles.into_iter().flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
+    })
+}
