@@ -52,6 +52,8 @@ pub struct Config {
     pub label: String,
     /// Whether these are the scene's own settings (the paper's, for the Figure 6 scenes).
     pub paper: bool,
+    /// Whether these are `RenderSettings::default()`.
+    pub defaults: bool,
     /// Plane count (for a fixed spacing, the planes drawn are counted in [`BenchRow::planes_drawn`]).
     pub planes: Option<u32>,
     /// `uniform` (n planes over the light's depth range), `near-light` (n planes, denser near the light) or
@@ -117,6 +119,7 @@ impl Config {
                     method,
                     label: String::new(),
                     paper,
+                    defaults: false,
                     planes: None,
                     spacing: None,
                     grid: None,
@@ -148,6 +151,7 @@ impl Config {
                         method,
                         label: String::new(),
                         paper,
+                        defaults: false,
                         planes: count,
                         spacing: Some(spacing),
                         grid: Some(planes.grid),
@@ -185,6 +189,7 @@ impl Config {
             method: "auto",
             label: format!("target {}: {}{resolution}", pct(plan.target), lights.join(", ")),
             paper: false,
+            defaults: false,
             planes: None,
             spacing: None,
             grid: None,
@@ -203,7 +208,8 @@ impl Config {
 /// The error targets the bench plans `quality: Auto` for on every scene, to check that the prediction holds.
 pub const AUTO_TARGETS: [f64; 3] = [0.003, 0.01, 0.03];
 
-/// Every configuration the bench measures on `scene` at `width`×`height`: the [`sweep`], then one
+/// Every configuration the bench measures on `scene` at `width`×`height`: the [`sweep`] (whose first, the scene's
+/// own setting, is its plan when the scene asks for `quality: Auto`), the default render settings, then one
 /// [`Config::auto`] per [`AUTO_TARGETS`].
 pub fn scene_configs(
     scene: &LoadedScene,
@@ -213,6 +219,12 @@ pub fn scene_configs(
 ) -> Vec<Config> {
     let base = FrameOptions::from_settings(&scene.render);
     let mut configs = sweep(&base, quick, scene_depth(scene, camera));
+    if let (_, Some(plan)) = shafts_render::scene_options(scene, camera, width, height) {
+        let own = Config::auto(&plan);
+        configs[0] = Config { paper: true, label: format!("{} (scene's)", own.label), ..own };
+    }
+    let defaults = Config::new(FrameOptions::from_settings(&shafts_scene::RenderSettings::default()), false);
+    configs.push(Config { defaults: true, label: format!("{} (defaults)", defaults.label), ..defaults });
     for target in AUTO_TARGETS {
         configs.push(Config::auto(&shafts_render::auto::plan(scene, camera, width, height, &base, target)));
     }
@@ -628,6 +640,8 @@ pub struct SceneResult {
     pub fastest: FastestUnder,
     /// The scene's own setting against the fastest at its error.
     pub own_cost: Option<OwnSettingCost>,
+    /// The default render settings against the fastest at their error.
+    pub default_cost: Option<OwnSettingCost>,
     /// The `quality: Auto` plans for [`AUTO_TARGETS`], measured.
     pub auto: Vec<AutoCheck>,
     /// Pixels left out of the errors away from the lights.
@@ -669,6 +683,19 @@ struct SceneSetup<'a> {
     reference_scatter: &'a [glam::DVec3],
     reference_linear: &'a [glam::DVec3],
     near_lights: &'a [bool],
+}
+
+/// Frames a fresh renderer draws, unmeasured, before its first configuration: the first frames of a process pay
+/// for the driver's shader compilation and allocations, which would otherwise be charged to whichever
+/// configuration comes first (the scene's own).
+const PROCESS_WARM_UP_FRAMES: u32 = 3;
+
+fn warm_up(renderer: &mut Renderer, setup: &SceneSetup<'_>, config: &Config) -> Result<()> {
+    let (width, height) = setup.size;
+    for _ in 0..PROCESS_WARM_UP_FRAMES {
+        renderer.render(setup.camera, width, height, &config.options)?;
+    }
+    Ok(())
 }
 
 /// Measures one configuration.
@@ -855,13 +882,15 @@ impl FastestUnder {
     }
 }
 
-/// The scene's own setting against the fastest configuration of the sweep, of any method, that is at least as
-/// accurate in I_s.
+/// The scene's own setting, or the default render settings, against the fastest configuration of the sweep, of
+/// any method, that is at least as accurate in I_s.
 #[derive(Clone, Debug, Serialize)]
 pub struct OwnSettingCost {
     /// The scene.
     pub scene: String,
-    /// The scene's own setting.
+    /// `the scene's setting` or `the default settings`.
+    pub which: &'static str,
+    /// The setting.
     pub label: String,
     /// Its time, ms ([`BenchRow::time_ms`]).
     pub time_ms: f64,
@@ -875,9 +904,23 @@ pub struct OwnSettingCost {
     pub ratio: f64,
 }
 
-/// [`OwnSettingCost`] for `scene`, from the measured rows; `None` without the scene's own row.
+/// [`OwnSettingCost`] of the scene's own setting, from the measured rows; `None` without its row.
 pub fn own_setting_cost(rows: &[BenchRow], scene: &str) -> Option<OwnSettingCost> {
-    let own = rows.iter().find(|r| r.scene == scene && r.config.paper)?;
+    setting_cost(rows, scene, "the scene's setting", |c| c.paper)
+}
+
+/// [`OwnSettingCost`] of `RenderSettings::default()` on the scene, from the measured rows; `None` without its row.
+pub fn default_settings_cost(rows: &[BenchRow], scene: &str) -> Option<OwnSettingCost> {
+    setting_cost(rows, scene, "the default settings", |c| c.defaults)
+}
+
+fn setting_cost(
+    rows: &[BenchRow],
+    scene: &str,
+    which: &'static str,
+    is_it: impl Fn(&Config) -> bool,
+) -> Option<OwnSettingCost> {
+    let own = rows.iter().find(|r| r.scene == scene && is_it(&r.config))?;
     let error = own.scatter.rel_rmse;
     let fastest = rows
         .iter()
@@ -885,6 +928,7 @@ pub fn own_setting_cost(rows: &[BenchRow], scene: &str) -> Option<OwnSettingCost
         .min_by(|a, b| a.time_ms().total_cmp(&b.time_ms()))?;
     Some(OwnSettingCost {
         scene: scene.to_owned(),
+        which,
         label: format!("{} {}", own.config.method, own.config.label),
         time_ms: own.time_ms(),
         error,
@@ -898,9 +942,10 @@ impl OwnSettingCost {
     /// The line `bench` prints for the scene.
     pub fn line(&self) -> String {
         format!(
-            "{}: the scene's setting ({}) {:.2} ms at I_s {:.2}% costs {:.2}x the fastest at that error ({} {:.2} ms; \
-             goal <= 1.25: {})",
+            "{}: {} ({}) {:.2} ms at I_s {:.2}% costs {:.2}x the fastest at that error ({} {:.2} ms; goal <= 1.25: \
+             {})",
             self.scene,
+            self.which,
             self.label,
             self.time_ms,
             100.0 * self.error,
@@ -961,7 +1006,7 @@ impl AutoCheck {
 /// An [`AutoCheck`] per `auto` row of `scene`.
 pub fn auto_checks(rows: &[BenchRow], scene: &str) -> Vec<AutoCheck> {
     rows.iter()
-        .filter(|r| r.scene == scene)
+        .filter(|r| r.scene == scene && !r.config.paper)
         .filter_map(|r| {
             let (target, predicted) = (r.config.target?, r.config.predicted?);
             let fastest = rows
@@ -1046,6 +1091,9 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
             let mut renderer = Renderer::new(gpu.clone(), wgpu::TextureFormat::Rgba8UnormSrgb);
             renderer.set_scene(scene)?;
             let progress = Progress::new(configs.len() as u64, format!("{name}: sweep"));
+            if let Some(first) = configs.first() {
+                warm_up(&mut renderer, &setup, first)?;
+            }
             for config in &configs {
                 progress.set_message(format!("{name}: {} {}", config.method, config.label));
                 rows.push(measure(&mut renderer, &setup, config)?);
@@ -1062,7 +1110,8 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
         let fastest = fastest_under(&rows, &name, ERROR_TARGET);
         println!("{}", fastest.line());
         let own_cost = own_setting_cost(&rows, &name);
-        if let Some(c) = &own_cost {
+        let default_cost = default_settings_cost(&rows, &name);
+        for c in own_cost.iter().chain(&default_cost) {
             println!("{}", c.line());
         }
         let auto = auto_checks(&rows, &name);
@@ -1079,6 +1128,7 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
             equal_error_away: equal_away,
             fastest,
             own_cost,
+            default_cost,
             auto,
             near_light_pixels: near_lights.iter().filter(|b| **b).count(),
         });
@@ -1101,7 +1151,7 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
             println!("{}", e.line());
         }
         println!("{}", s.fastest.line());
-        if let Some(c) = &s.own_cost {
+        for c in s.own_cost.iter().chain(&s.default_cost) {
             println!("{}", c.line());
         }
         for a in &s.auto {
@@ -1299,6 +1349,9 @@ pub fn run_worker(args: &BenchArgs) -> Result<()> {
         near_lights: &near_lights,
     };
     let mut text = String::new();
+    if let Some(first) = configs.get(start) {
+        warm_up(&mut renderer, &setup, first)?;
+    }
     for (i, config) in configs.iter().enumerate().take(end).skip(start) {
         let row = measure(&mut renderer, &setup, config)?;
         let _ = writeln!(text, "{}", row_line(i, &row));
@@ -1436,7 +1489,7 @@ pub fn markdown(report: &BenchReport) -> String {
             let front = pareto_front(&mine.iter().map(|r| (r.time_ms(), r.scatter.rel_rmse)).collect::<Vec<_>>());
             for r in mine {
                 let on_front = front.iter().any(|&(t, e)| t == r.time_ms() && e == r.scatter.rel_rmse);
-                if !(on_front || r.config.paper || r.config.target.is_some()) {
+                if !(on_front || r.config.paper || r.config.defaults || r.config.target.is_some()) {
                     continue;
                 }
                 let _ = writeln!(
@@ -1462,7 +1515,7 @@ pub fn markdown(report: &BenchReport) -> String {
             let _ = writeln!(out, "- {}", e.line());
         }
         let _ = writeln!(out, "- {}", s.fastest.line());
-        if let Some(c) = &s.own_cost {
+        for c in s.own_cost.iter().chain(&s.default_cost) {
             let _ = writeln!(out, "- {}", c.line());
         }
         for a in &s.auto {

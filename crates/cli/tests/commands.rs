@@ -230,7 +230,9 @@ fn the_light_in_view_scenes_are_accurate_at_their_own_settings() {
         let reference = ok(Reference::new(&scene, options).render(&camera, w, h));
         let mut renderer = Renderer::new(gpu(), wgpu::TextureFormat::Rgba8UnormSrgb);
         renderer.set_scene(&scene).unwrap();
-        let frame = FrameOptions { separate_scatter: true, ..FrameOptions::from_settings(&scene.render) };
+        // The scene's own settings, `quality: Auto` included.
+        let (own, _) = shafts_render::scene_options(&scene, &camera, w, h);
+        let frame = FrameOptions { separate_scatter: true, ..own };
         renderer.render(&camera, w, h, &frame).unwrap();
         let error = compare(&renderer.read_scatter().unwrap(), &reference.scatter);
         eprintln!("{name} at {w}×{h}, its own settings: I_s relative RMSE {:.3}%", 100.0 * error.rel_rmse);
