@@ -534,14 +534,28 @@ fn map_panel(app: &mut EditorApp, ui: &mut Ui) {
         ui.label(RichText::new(w).color(ui.visuals().warn_fg_color));
     }
     if let Some(hf) = state.high_frequency {
+        let predicted = app.viewport.stats.as_ref().and_then(|s| s.predicted_error);
+        let render = &app.doc.scene.render;
+        // The planes with integrated slab weights look the map up prefiltered over each fragment's stretch of ray;
+        // the paper's point-sampled weights, ξ per fragment and the ray march sample it at points.
+        let prefiltered = render.method == Method::Planes && render.slab_weights == SlabWeights::Integrated;
         if state.will_alias() {
+            let figure = match predicted {
+                Some(e) => format!("predicted I_s error at these settings {:.2}%", 100.0 * e),
+                None => "predicted I_s error: after the next full-quality frame".to_owned(),
+            };
+            let how = if prefiltered {
+                "the map is looked up prefiltered over each fragment's stretch of ray"
+            } else {
+                "these settings sample the map at points and can alias: the planes with integrated slab weights \
+                 prefilter it"
+            };
             ui.label(
-                RichText::new(format!(
-                    "Warning: high-frequency content {hf:.2} (above {:.2}): this map will alias between sampling planes. \
-                     Prefer a smoother map or more planes.",
-                    shafts_scene::maps::DEFAULT_ALIAS_THRESHOLD
-                ))
-                .color(ui.visuals().warn_fg_color),
+                RichText::new(format!("High-frequency content {hf:.2}: {figure}; {how}.")).color(if prefiltered {
+                    ui.visuals().text_color()
+                } else {
+                    ui.visuals().warn_fg_color
+                }),
             );
         } else {
             ui.label(RichText::new(format!("High-frequency content {hf:.2}: smooth enough")).weak());

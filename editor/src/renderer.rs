@@ -24,7 +24,7 @@ pub fn create(render_state: &egui_wgpu::RenderState) -> Result<Box<dyn SceneRend
     let renderer = gpu
         .capture("creating the renderer", || Renderer::with_hdr_format(gpu.clone(), DISPLAY_FORMAT, EDITOR_HDR_FORMAT))
         .map_err(|e| e.to_string())?;
-    Ok(Box::new(ViewportRenderer { renderer, options: FrameOptions::default(), measure, auto: None }))
+    Ok(Box::new(ViewportRenderer { renderer, options: FrameOptions::default(), measure, auto: None, prediction: None }))
 }
 
 struct ViewportRenderer {
@@ -33,6 +33,15 @@ struct ViewportRenderer {
     measure: bool,
     /// With `quality: Auto`: the scene, its target, and the last plan with the view and size it was made for.
     auto: Option<AutoQuality>,
+    /// With a map that may alias between planes, and manual quality: the scene, and the last predicted I_s error
+    /// with the view and size it was made for.
+    prediction: Option<Prediction>,
+}
+
+/// The predicted error of manual settings ([`shafts_render::auto::predict`]) for a scene with a high-frequency map.
+struct Prediction {
+    scene: LoadedScene,
+    last: Option<(shafts_render::Camera, [u32; 2], f64)>,
 }
 
 /// What `quality: Auto` needs between frames: planning reads the scene on the CPU, and a plan holds while the view
@@ -109,6 +118,12 @@ impl ViewportRenderer {
                 auto.plan.as_ref().map_or_else(|| self.options.clone(), |(_, _, p)| p.options.clone())
             }
         };
+        if let (Some(p), false) = (&mut self.prediction, preview)
+            && !p.last.as_ref().is_some_and(|(c, s, _)| *c == camera && *s == [width, height])
+        {
+            let error = shafts_render::auto::predict(&p.scene, &camera, width, height, &options);
+            p.last = Some((camera, [width, height], error));
+        }
         self.renderer.render(&camera, width, height, &options).map_err(|e| e.to_string())
     }
 
@@ -126,6 +141,8 @@ impl SceneRenderer for ViewportRenderer {
             Quality::Manual => None,
             Quality::Auto { error } => Some(AutoQuality { scene: scene.clone(), target: f64::from(error), plan: None }),
         };
+        let aliasing = scene.lights.iter().any(|l| l.high_frequency > shafts_scene::maps::DEFAULT_ALIAS_THRESHOLD);
+        self.prediction = (aliasing && self.auto.is_none()).then(|| Prediction { scene: scene.clone(), last: None });
         self.renderer.set_scene(scene).map_err(|e| e.to_string())
     }
 
@@ -139,6 +156,11 @@ impl SceneRenderer for ViewportRenderer {
             passes_skipped: skipped_passes(&report),
             plane_spacing: None,
             quality_plan: if preview { None } else { self.plan_summary() },
+            predicted_error: if preview {
+                None
+            } else {
+                self.prediction.as_ref().and_then(|p| p.last.as_ref()).map(|(_, _, e)| *e as f32)
+            },
         })
     }
 

@@ -29,6 +29,9 @@ pub struct FrameStats {
     pub plane_spacing: Option<f32>,
     /// With `quality: Auto`, what the renderer chose and the error it predicts; `None` otherwise and for previews.
     pub quality_plan: Option<String>,
+    /// With manual quality and a map that may alias between planes, the relative RMSE of I_s predicted for the
+    /// current settings (`shafts_render::auto::predict`); `None` otherwise and for previews.
+    pub predicted_error: Option<f32>,
 }
 
 /// An image rendered to be written to a file.

@@ -229,19 +229,26 @@ fn maps_import_presets_and_warn_of_aliasing() {
     let mut harness = common::harness(common::app(Some(scene.clone()), &dialogs, Some(rs.clone())), rs, SIZE);
     harness.run();
 
-    // A checkerboard preset warns.
+    // A checkerboard preset gets a figure: the I_s error predicted for the current settings, which prefilter it.
     harness.get_by_role_and_label(Role::ComboBox, "Map").click();
     harness.run();
     click(&mut harness, "Preset: Checkerboard (high frequency)");
     assert!(harness.state().doc.maps[0].will_alias());
-    harness.get_by_label_contains("this map will alias");
+    for _ in 0..3 {
+        harness.run();
+    }
+    let predicted = harness.state().viewport.stats.as_ref().and_then(|s| s.predicted_error);
+    let predicted = predicted.expect("a full-quality frame predicts the error with a high-frequency map");
+    assert!(predicted.is_finite() && predicted >= 0.0, "{predicted}");
+    harness.get_by_label_contains("predicted I_s error at these settings");
+    harness.get_by_label_contains("looked up prefiltered");
 
     // Importing a PNG replaces it and the warning goes.
     dialogs.answer(Some(&png));
     click(&mut harness, "Import…");
     assert_eq!(harness.state().doc.scene.lights[0].map, MapRef::Image { path: "radial.png".into() });
     assert!(!harness.state().doc.maps[0].will_alias());
-    assert!(harness.query_by_label_contains("this map will alias").is_none());
+    assert!(harness.query_by_label_contains("predicted I_s error at these settings").is_none());
 
     // Save the map as EXR beside the scene: the light now uses that file.
     dialogs.answer(Some(&dir.path().join("copy.exr")));

@@ -4,8 +4,8 @@
 //! The cases start from the built-in benchmark scene (a floor, a sphere, a spot light from above) and push one
 //! thing to an extreme: σ from 0 to 50; the light exactly on a sampling plane (and on a vertex of its grid),
 //! inside the view, behind the camera; the camera inside the cone; near = 10⁻⁴ with far = 10⁵; cone half-angles
-//! from 0.1° to 89.9°; K from 0 to 10⁴; images from 1×1 to 4096×4096; an all-zero illumination map and a map of
-//! one texel.
+//! from 0.1° to 89.9°; K from 0 to 10⁴; images from 1×1 to 4096×4096; an all-zero illumination map, a map of
+//! one texel, a map of one-texel-wide stripes and (above the test level) a 4096² map.
 //!
 //! Each render is checked for
 //!
@@ -312,6 +312,18 @@ impl StressReport {
 /// The per-pixel bound on I_s for `scene` seen by `camera` (see the module docs).
 pub fn scatter_bound(scene: &LoadedScene, camera: &Camera, width: u32, height: u32) -> Vec<f64> {
     let mut out = Vec::with_capacity((width * height) as usize);
+    // Each light's peak, once: a map's maximum is a pass over all its texels.
+    let peaks: Vec<f64> = scene
+        .lights
+        .iter()
+        .map(|light| {
+            f64::from(light.light.emission().max_element())
+                * light.map.as_ref().map_or(1.0, |m| f64::from(m.max_value()))
+                * f64::from(light.volumetric_multiplier)
+                * f64::from(scene.medium.scattering)
+                * scene.phase.max_value()
+        })
+        .collect();
     for j in 0..height {
         for i in 0..width {
             let ndc = DVec2::new(
@@ -321,12 +333,7 @@ pub fn scatter_bound(scene: &LoadedScene, camera: &Camera, width: u32, height: u
             let (origin, direction, _, far) = Reference::view_ray(camera, ndc);
             let ray = Ray { origin, direction, length: far };
             let mut bound = 0.0;
-            for light in &scene.lights {
-                let peak = f64::from(light.light.emission().max_element())
-                    * light.map.as_ref().map_or(1.0, |m| f64::from(m.max_value()))
-                    * f64::from(light.volumetric_multiplier)
-                    * f64::from(scene.medium.scattering)
-                    * scene.phase.max_value();
+            for (light, &peak) in scene.lights.iter().zip(&peaks) {
                 if peak == 0.0 {
                     continue;
                 }
@@ -477,6 +484,25 @@ pub fn cases(level: StressLevel) -> Result<Vec<StressCase>> {
         l.map = Some(IlluminationMap::new(1, 1, vec![[0.5, 0.25, 1.0]])?);
     }
     out.push(case("one-texel-map".into(), one, view));
+    // Maps finer than any sampling: stripes one texel wide, which only the prefiltered lookups keep from aliasing,
+    // and (beyond the test level) a 4096² map, the largest the loader accepts, with its 13-level pyramid.
+    let mut stripes = base.clone();
+    if let Some(l) = stripes.lights.first_mut() {
+        l.map = Some(IlluminationMap::from_fn(512, 512, |uv| {
+            [if ((uv.x * 512.0) as u32).is_multiple_of(2) { 1.0 } else { 0.0 }; 3]
+        }));
+    }
+    out.push(case("one-texel-stripes-map".into(), stripes, view));
+    if level != StressLevel::Test {
+        let mut large = base.clone();
+        if let Some(l) = large.lights.first_mut() {
+            l.map = Some(IlluminationMap::from_fn(4096, 4096, |uv| {
+                let cells = ((uv.x * 64.0) as u32 + (uv.y * 64.0) as u32) % 2;
+                [0.2 + 0.8 * cells as f32, 0.5, uv.x]
+            }));
+        }
+        out.push(case("map-4096".into(), large, view));
+    }
     Ok(out)
 }
 

@@ -133,6 +133,41 @@ fn sample_map(uv: vec2<f32>) -> vec3<f32> {
     return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
 }
 
+// sample_map at mip level `level` of the map's pyramid (shafts_model::IlluminationMap::level).
+fn sample_map_level(uv: vec2<f32>, level: i32) -> vec3<f32> {
+    if !(uv.x >= 0.0 && uv.x <= 1.0 && uv.y >= 0.0 && uv.y <= 1.0) {
+        return vec3<f32>(0.0);
+    }
+    // The level's size from level 0's: lavapipe answers textureDimensions with a level that differs between
+    // neighbouring fragments wrongly.
+    let base = vec2<i32>(textureDimensions(light_map, 0));
+    let size = max(vec2<i32>(base.x >> u32(level), base.y >> u32(level)), vec2<i32>(1));
+    let p = uv * vec2<f32>(size) - 0.5;
+    let p0 = floor(p);
+    let f = p - p0;
+    let i0 = vec2<i32>(p0);
+    let hi = size - 1;
+    let a = textureLoad(light_map, clamp(i0, vec2<i32>(0), hi), level).rgb;
+    let b = textureLoad(light_map, clamp(i0 + vec2<i32>(1, 0), vec2<i32>(0), hi), level).rgb;
+    let c = textureLoad(light_map, clamp(i0 + vec2<i32>(0, 1), vec2<i32>(0), hi), level).rgb;
+    let d = textureLoad(light_map, clamp(i0 + vec2<i32>(1, 1), vec2<i32>(0), hi), level).rgb;
+    return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
+}
+
+// Trilinear: levels ⌊lod⌋ and ⌊lod⌋ + 1 mixed by the fraction, lod clamped to the pyramid
+// (shafts_model::IlluminationMap::sample_lod).
+fn sample_map_lod(uv: vec2<f32>, lod: f32) -> vec3<f32> {
+    let last = f32(textureNumLevels(light_map)) - 1.0;
+    let l = clamp(lod, 0.0, last);
+    let l0 = floor(l);
+    let f = l - l0;
+    let a = sample_map_level(uv, i32(l0));
+    if f > 0.0 {
+        return a + (sample_map_level(uv, i32(l0) + 1) - a) * f;
+    }
+    return a;
+}
+
 // I(θ,Φ) towards a world direction (unit): emission × falloff × map (shafts_model::Light::intensity_towards).
 fn intensity_towards(towards: vec3<f32>) -> vec3<f32> {
     return intensity_towards_local(to_light_local(towards));
@@ -151,6 +186,34 @@ fn intensity_towards_local(local: vec3<f32>) -> vec3<f32> {
         modulation = select(vec3<f32>(0.0), sample_map(uv.xy), uv.z != 0.0);
     }
     return light.emission.rgb * factor * modulation;
+}
+
+// intensity_towards_local with the map looked up at `lod` of its pyramid (shafts_model::Light::intensity_towards_lod).
+fn intensity_towards_local_lod(local: vec3<f32>, lod: f32) -> vec3<f32> {
+    if !USE_MAP {
+        return intensity_towards_local(local);
+    }
+    let factor = angular_factor(local);
+    let uv = map_uv(local);
+    if !(factor > 0.0) || uv.z == 0.0 {
+        return vec3<f32>(0.0);
+    }
+    return light.emission.rgb * factor * sample_map_lod(uv.xy, lod);
+}
+
+// Texels of the map (level 0) between the map coordinates of world points a and b, the short way across a
+// latitude–longitude seam; 0 where either is off the map (shafts_planes::eval::footprint_texels).
+fn footprint_texels(a: vec3<f32>, b: vec3<f32>) -> f32 {
+    let uv0 = map_uv(to_light_local(a - light.position.xyz));
+    let uv1 = map_uv(to_light_local(b - light.position.xyz));
+    if uv0.z == 0.0 || uv1.z == 0.0 {
+        return 0.0;
+    }
+    var du = uv1.xy - uv0.xy;
+    if light.position.w != 0.0 {
+        du.x -= round(du.x);
+    }
+    return length(du * vec2<f32>(textureDimensions(light_map, 0)));
 }
 
 // glTF's range window clamp(1 − (r/range)⁴, 0, 1)².

@@ -1,7 +1,7 @@
 // The baseline: a per-pixel ray march of the in-scattering integral, as most engines do it. N evenly spaced steps
 // over the part of the view ray in front of the scene that is inside the light's bounding sphere and, for a spot,
 // its cone — the same volume the planes are limited to, so that the comparison is fair — optionally jittered per
-// pixel and frame (interleaved gradient noise).
+// pixel and frame (interleaved gradient noise). Its CPU twin is shafts_render::auto::ray_march.
 
 @group(3) @binding(0) var scene_depth: texture_depth_2d;
 

@@ -46,16 +46,16 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
         return out;
     }
     let stretch = t / z;
-    if GEOMETRY == 1u {
-        let d = world - light.position.xyz;
-        out.g = (slab.y - slab.x) * stretch / max(dot(d, d) + light.extra.y, MIN_DISTANCE_SQUARED);
-        out.intensity = intensity_towards(direction_from_light(world));
-        return out;
-    }
     let d = v / t;
     let origin = frame.camera.xyz;
     let t0 = slab.x * stretch;
     let t1 = slab.y * stretch;
+    if GEOMETRY == 1u {
+        let to_light = world - light.position.xyz;
+        out.g = (slab.y - slab.x) * stretch / max(dot(to_light, to_light) + light.extra.y, MIN_DISTANCE_SQUARED);
+        out.intensity = stretch_intensity(world, d, t0, t1);
+        return out;
+    }
     // Wholly inside the inner cone, where I(θ,Φ) has no falloff, the plane's point stands for the stretch.
     let one_minus_cos = light.cone.x;
     let sin2 = one_minus_cos * (2.0 - one_minus_cos);
@@ -64,7 +64,7 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
         && in_forward_cone(origin + d * t1, axis, sin2);
     if light.position.w != 0.0 || in_inner {
         out.g = slab_geometry(d, t0, t1);
-        out.intensity = intensity_towards(direction_from_light(world));
+        out.intensity = stretch_intensity(world, d, t0, t1);
         return out;
     }
     let clipped = clip_to_cone(origin, d, t0, t1, 0.0);
@@ -89,18 +89,28 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
         let a1 = atan((hi - g.x) / g.y);
         // Equal sub-pieces of at most 0.16 rad: a stretch that passes the light turns the phase function's angle
         // through up to π, more than two nodes can follow under a forward lobe.
-        let pieces = clamp(ceil((a1 - a0) / 0.16), 1.0, 20.0);
+        // With a map, also at most EDGE_PIECE_TEXELS of it a sub-piece.
+        var span = (a1 - a0) / 0.16;
+        if USE_MAP {
+            span = max(span, footprint_texels(origin + d * lo, origin + d * hi) / EDGE_PIECE_TEXELS);
+        }
+        let pieces = clamp(ceil(span), 1.0, 64.0);
         let half = 0.5 * (a1 - a0) / pieces;
         for (var k = 0.0; k < pieces; k += 1.0) {
             let mid = a0 + (2.0 * k + 1.0) * half;
+            let tans = vec2<f32>(tan(mid - 0.5773503 * half), tan(mid + 0.5773503 * half));
+            let nodes = array<vec3<f32>, 2>(origin + d * (g.x + g.y * tans.x), origin + d * (g.x + g.y * tans.y));
+            // A map is looked up at the level whose texels match the nodes' spacing.
+            var lod = 0.0;
+            if USE_MAP {
+                lod = log2(max(footprint_texels(nodes[0], nodes[1]), 1.0));
+            }
             for (var i = 0; i < 2; i++) {
-                let x = select(0.5773503, -0.5773503, i == 0);
-                let w = 1.0;
-                let tan_a = tan(mid + half * x);
-                let p = origin + d * (g.x + g.y * tan_a);
+                let tan_a = tans[i];
+                let p = nodes[i];
                 // dt = h' sec²a da.
-                let dt = half * w * g.y * (1.0 + tan_a * tan_a);
-                sum += intensity_towards(direction_from_light(p)) * (sample_weight_density(p) * dt);
+                let dt = half * g.y * (1.0 + tan_a * tan_a);
+                sum += intensity_at_lod(p, lod) * (sample_weight_density(p) * dt);
             }
         }
     }
@@ -109,6 +119,54 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
     out.intensity = sum;
     out.replaces_weight = true;
     return out;
+}
+
+// I(θ,Φ) for the fragment at `world` standing for the stretch [t0, t1] of its view ray (unit direction d): the
+// map prefiltered over the stretch when it spans more than a texel, I towards `world` otherwise
+// (shafts_planes::eval::stretch_intensity): up to STRETCH_MAX_TAPS trilinear lookups at angles from the light
+// evenly spaced over the stretch, at the level whose texels match their spacing.
+const STRETCH_MAX_TAPS: f32 = 8.0;
+
+fn stretch_intensity(world: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32) -> vec3<f32> {
+    if !USE_MAP {
+        return intensity_towards(direction_from_light(world));
+    }
+    let origin = frame.camera.xyz;
+    let texels = footprint_texels(origin + d * t0, origin + d * t1);
+    if !(texels > 1.0) {
+        return intensity_towards(direction_from_light(world));
+    }
+    let taps = min(ceil(texels), STRETCH_MAX_TAPS);
+    let lod = max(log2(texels / taps), 0.0);
+    let g = ray_light_geometry(d);
+    let a0 = atan((t0 - g.x) / g.y);
+    let a1 = atan((t1 - g.x) / g.y);
+    var sum = vec3<f32>(0.0);
+    var weights = 0.0;
+    for (var k = 0.0; k < taps; k += 1.0) {
+        let a = a0 + (k + 0.5) * (a1 - a0) / taps;
+        let local = to_light_local(origin + d * (g.x + g.y * tan(a)) - light.position.xyz);
+        let factor = angular_factor(local);
+        let uv = map_uv(local);
+        // Weighted by the phase at the lookup's scattering angle, cos α = −sin a.
+        let w = phase(-sin(a));
+        weights += w;
+        if factor > 0.0 && uv.z != 0.0 {
+            sum += (w * factor) * sample_map_lod(uv.xy, lod);
+        }
+    }
+    if !(weights > 0.0) {
+        return intensity_towards(direction_from_light(world));
+    }
+    return light.emission.rgb * sum / weights;
+}
+
+// The most texels of a map one sub-piece of the cone-edge integration spans (shafts_planes::eval).
+const EDGE_PIECE_TEXELS: f32 = 2.0;
+
+// I(θ,Φ) towards p, a map looked up at `lod` of its pyramid.
+fn intensity_at_lod(p: vec3<f32>, lod: f32) -> vec3<f32> {
+    return intensity_towards_local_lod(to_light_local(p - light.position.xyz), lod);
 }
 
 // b and h' of the view ray with unit direction d.

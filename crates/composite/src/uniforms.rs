@@ -280,7 +280,7 @@ pub struct LightBinding {
 }
 
 impl LightBinding {
-    /// A light with `map` (linear RGB, stored as `Rgba32Float`), or none. A constant map is folded into the
+    /// A light with `map` (linear RGB, stored as `Rgba32Float` with its mip pyramid), or none. A constant map is folded into the
     /// emission by the caller and needs no texture: pass `None`, which binds a 1×1 texel and skips the fetch.
     pub fn new(
         device: &wgpu::Device,
@@ -289,26 +289,38 @@ impl LightBinding {
         map: Option<&shafts_model::IlluminationMap>,
     ) -> Self {
         let (width, height) = map.map_or((1, 1), |m| (m.width(), m.height()));
+        let levels = map.map_or(1, |m| m.level_count());
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("illumination map"),
             size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
+            mip_level_count: levels,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: wgpu::TextureFormat::Rgba32Float,
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
-        let texels: Vec<[f32; 4]> = match map {
-            Some(m) => m.texels().iter().map(|[r, g, b]| [*r, *g, *b, 1.0]).collect(),
-            None => vec![[1.0; 4]],
-        };
-        queue.write_texture(
-            texture.as_image_copy(),
-            bytemuck::cast_slice(&texels),
-            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(16 * width), rows_per_image: Some(height) },
-            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-        );
+        // The map and its mip pyramid, for the prefiltered lookups of `sample_map_lod`.
+        for level in 0..levels {
+            let (texels, w, h): (Vec<[f32; 4]>, u32, u32) = match map {
+                Some(m) => {
+                    let l = m.level(level);
+                    (l.texels().iter().map(|[r, g, b]| [*r, *g, *b, 1.0]).collect(), l.width(), l.height())
+                }
+                None => (vec![[1.0; 4]], 1, 1),
+            };
+            queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: level,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                bytemuck::cast_slice(&texels),
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(16 * w), rows_per_image: Some(h) },
+                wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            );
+        }
         let buffer = shafts_gpu::buffer_with_data(
             device,
             queue,
@@ -340,6 +352,9 @@ impl LightBinding {
 
     /// Bytes of GPU memory held.
     pub fn memory_bytes(&self) -> u64 {
-        u64::from(self.map.width()) * u64::from(self.map.height()) * 16 + self.buffer.size()
+        let texels: u64 = (0..self.map.mip_level_count())
+            .map(|l| u64::from((self.map.width() >> l).max(1)) * u64::from((self.map.height() >> l).max(1)))
+            .sum();
+        texels * 16 + self.buffer.size()
     }
 }

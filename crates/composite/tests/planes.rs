@@ -42,6 +42,12 @@ fn gpu_planes_match_the_cpu_evaluator() {
         let d = (uv - Vec2::splat(0.5)).length();
         [1.0 - d, 0.8, 0.5 + 0.5 * d]
     });
+    // Finer than the planes' spacing: looked up prefiltered over each fragment's stretch (stretch_intensity), at
+    // several levels of its pyramid; 250 × 97 texels make some levels round down.
+    let stripes = IlluminationMap::from_fn(250, 97, |uv| {
+        let on = ((uv.x * 250.0) as u32 + (uv.y * 97.0) as u32).is_multiple_of(2);
+        [if on { 1.0 } else { 0.1 }, 0.5, uv.x]
+    });
     let mut totals = Vec::new();
     let forward = Phase::HenyeyGreenstein { g: 0.6 };
     for (weights, map, per_fragment, phase) in [
@@ -54,6 +60,8 @@ fn gpu_planes_match_the_cpu_evaluator() {
         // Henyey–Greenstein's lobe integrated per fragment, and evaluated per fragment.
         (WeightMode::Slab, None, true, forward),
         (WeightMode::Fragment, None, false, forward),
+        (WeightMode::Slab, Some(&stripes), true, phase),
+        (WeightMode::Point, Some(&stripes), true, phase),
     ] {
         let lit = LitMedium { light: &light, map, medium, phase };
         let settings =

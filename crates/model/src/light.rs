@@ -239,6 +239,21 @@ impl Light {
         self.emission() * factor * modulation
     }
 
+    /// [`Light::intensity_towards`] with the map looked up at `lod` of its mip pyramid
+    /// ([`IlluminationMap::sample_lod`]), for a lookup that stands for a footprint of 2^lod texels.
+    pub fn intensity_towards_lod(&self, towards: Vec3, map: Option<&IlluminationMap>, lod: f32) -> Vec3 {
+        let local = self.orientation().inverse() * towards;
+        let factor = self.angular_factor(local);
+        if factor <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let modulation = match map {
+            Some(map) => self.map_uv(local).map_or(Vec3::ZERO, |uv| map.sample_lod(uv, lod)),
+            None => Vec3::ONE,
+        };
+        self.emission() * factor * modulation
+    }
+
     /// [`Light::intensity_towards`] in f64.
     pub fn intensity_towards_f64(&self, towards: DVec3, map: Option<&IlluminationMap>) -> DVec3 {
         let local = self.orientation().as_dquat().inverse() * towards;

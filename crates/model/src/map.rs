@@ -8,12 +8,23 @@ use glam::{DVec2, DVec3, Vec2, Vec3};
 /// corner. A light maps each direction to `uv` in [0, 1]² ([`crate::Light::map_uv`]); this type samples the image
 /// bilinearly at `uv`, with texel centres at `(i + ½)/width`, clamped to the edge inside the unit square and zero
 /// outside it. The GPU passes sample the same way.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Its mip pyramid ([`IlluminationMap::level`]) prefilters it for lookups that stand for a footprint wider than a
+/// texel ([`IlluminationMap::sample_lod`]); it is built on first use.
+#[derive(Clone, Debug)]
 pub struct IlluminationMap {
     width: u32,
     height: u32,
     texels: Vec<[f32; 3]>,
     monochrome: bool,
+    /// Levels 1.. of the mip pyramid.
+    pyramid: std::sync::OnceLock<Vec<IlluminationMap>>,
+}
+
+impl PartialEq for IlluminationMap {
+    fn eq(&self, other: &Self) -> bool {
+        (self.width, self.height) == (other.width, other.height) && self.texels == other.texels
+    }
 }
 
 impl IlluminationMap {
@@ -29,7 +40,7 @@ impl IlluminationMap {
             return Err(crate::ModelError::BadMap { reason: format!("texel value {bad} is not a finite value >= 0") });
         }
         let monochrome = texels.iter().all(|[r, g, b]| r == g && g == b);
-        Ok(Self { width, height, texels, monochrome })
+        Ok(Self { width, height, texels, monochrome, pyramid: std::sync::OnceLock::new() })
     }
 
     /// A 1×1 map of one value: the same as no map at all, scaled by `value`.
@@ -48,7 +59,7 @@ impl IlluminationMap {
             }
         }
         let monochrome = texels.iter().all(|[r, g, b]| r == g && g == b);
-        Self { width, height, texels, monochrome }
+        Self { width, height, texels, monochrome, pyramid: std::sync::OnceLock::new() }
     }
 
     /// Width in texels.
@@ -88,6 +99,70 @@ impl IlluminationMap {
         self.texels[y * self.width as usize + x]
     }
 
+    /// The number of mip levels: ⌊log₂ max(width, height)⌋ + 1, as a GPU texture with a full chain has.
+    pub fn level_count(&self) -> u32 {
+        32 - self.width.max(self.height).leading_zeros()
+    }
+
+    /// Mip level `level` (0 is the map itself, clamped to the last): max(1, ⌊width / 2^level⌋) ×
+    /// max(1, ⌊height / 2^level⌋) texels, each the mean of the texels of the level above whose centres fall in
+    /// its footprint (a 2×2 block, 2×3 or 3×3 at an odd edge).
+    pub fn level(&self, level: u32) -> &IlluminationMap {
+        if level == 0 {
+            return self;
+        }
+        let pyramid = self.pyramid.get_or_init(|| {
+            let mut levels: Vec<IlluminationMap> = Vec::new();
+            for l in 1..self.level_count() {
+                let source = levels.last().unwrap_or(self);
+                levels.push(source.halved((self.width >> l).max(1), (self.height >> l).max(1)));
+            }
+            levels
+        });
+        pyramid.get(level as usize - 1).or(pyramid.last()).unwrap_or(self)
+    }
+
+    /// This map reduced to `width` × `height` (at most its own size) by the mean over each texel's footprint.
+    fn halved(&self, width: u32, height: u32) -> IlluminationMap {
+        let span = |i: u32, from: u32, to: u32| {
+            let lo = (u64::from(i) * u64::from(from) / u64::from(to)) as u32;
+            let hi = ((u64::from(i + 1) * u64::from(from)).div_ceil(u64::from(to)) as u32).clamp(lo + 1, from);
+            lo..hi
+        };
+        let mut texels = Vec::with_capacity(width as usize * height as usize);
+        for y in 0..height {
+            let rows = span(y, self.height, height);
+            for x in 0..width {
+                let columns = span(x, self.width, width);
+                let mut sum = [0.0f64; 3];
+                for sy in rows.clone() {
+                    for sx in columns.clone() {
+                        let t = self.texels[sy as usize * self.width as usize + sx as usize];
+                        for c in 0..3 {
+                            sum[c] += f64::from(t[c]);
+                        }
+                    }
+                }
+                let n = (rows.len() * columns.len()) as f64;
+                texels.push(sum.map(|v| (v / n) as f32));
+            }
+        }
+        let monochrome = texels.iter().all(|[r, g, b]| r == g && g == b);
+        IlluminationMap { width, height, texels, monochrome, pyramid: std::sync::OnceLock::new() }
+    }
+
+    /// Trilinear sample at `uv`: [`IlluminationMap::sample`] of levels ⌊lod⌋ and ⌊lod⌋ + 1, mixed by the fraction,
+    /// `lod` clamped to [0, [`IlluminationMap::level_count`] − 1]. A lookup standing for a footprint of s texels
+    /// (of level 0) across takes lod = log₂ s.
+    pub fn sample_lod(&self, uv: Vec2, lod: f32) -> Vec3 {
+        let last = (self.level_count() - 1) as f32;
+        let lod = if lod.is_finite() { lod.clamp(0.0, last) } else { 0.0 };
+        let l0 = lod.floor();
+        let f = lod - l0;
+        let a = self.level(l0 as u32).sample(uv);
+        if f > 0.0 { a.lerp(self.level(l0 as u32 + 1).sample(uv), f) } else { a }
+    }
+
     /// Bilinear sample at `uv`; zero outside [0, 1]².
     pub fn sample(&self, uv: Vec2) -> Vec3 {
         self.sample_f64(uv.as_dvec2()).as_vec3()
@@ -113,6 +188,30 @@ impl IlluminationMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_pyramid_halves_to_one_texel_and_keeps_the_mean() {
+        let map = IlluminationMap::from_fn(12, 5, |uv| [uv.x * 3.0, uv.y, (uv.x * 40.0).sin().abs()]);
+        assert_eq!(map.level_count(), 4);
+        let sizes: Vec<(u32, u32)> = (0..5).map(|l| (map.level(l).width(), map.level(l).height())).collect();
+        assert_eq!(sizes, [(12, 5), (6, 2), (3, 1), (1, 1), (1, 1)]);
+        // An even size halves exactly: each texel is the mean of its 2×2 block, so the mean is kept.
+        let even = IlluminationMap::from_fn(8, 4, |uv| [uv.x, uv.y * uv.y, 1.0]);
+        let mean =
+            |m: &IlluminationMap| m.texels().iter().map(|t| f64::from(t[1])).sum::<f64>() / m.texels().len() as f64;
+        for l in 0..even.level_count() {
+            assert!((mean(even.level(l)) - mean(&even)).abs() < 1e-6, "level {l}");
+        }
+        // Level 0 is the bilinear sample; the last level is the mean everywhere.
+        let uv = Vec2::new(0.3, 0.7);
+        assert_eq!(even.sample_lod(uv, 0.0), even.sample(uv));
+        assert!((even.sample_lod(uv, 10.0).y as f64 - mean(&even)).abs() < 1e-6);
+        // Between levels it mixes linearly.
+        let half = even.sample_lod(uv, 0.5);
+        assert!((half - 0.5 * (even.level(0).sample(uv) + even.level(1).sample(uv))).abs().max_element() < 1e-6);
+        // Equality ignores whether the pyramid was built.
+        assert_eq!(even, IlluminationMap::from_fn(8, 4, |uv| [uv.x, uv.y * uv.y, 1.0]));
+    }
 
     #[test]
     fn bilinear_interpolates_between_texel_centres() {

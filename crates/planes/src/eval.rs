@@ -33,7 +33,7 @@ use crate::{Camera, PlaneMesh, WeightMode};
 use glam::{Vec2, Vec3};
 use shafts_model::reference::LitMedium;
 use shafts_model::terms::MIN_DISTANCE_SQUARED;
-use shafts_model::{Light, Phase, Visibility, sample_weight};
+use shafts_model::{IlluminationMap, Light, Phase, Visibility, sample_weight};
 
 /// The interpolated attributes of one fragment of one plane.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -286,15 +286,22 @@ pub fn fragment_sample(
 ) -> FragmentSample {
     let light = lit.light;
     let position = fragment.position;
+    if !stage.inverse_square_per_fragment {
+        return FragmentSample {
+            point: position,
+            geometry: 1.0,
+            intensity: intensity_at(lit, position),
+            replaces_weight: false,
+        };
+    }
+    // With the inverse square restored per fragment the slab's stretch of ray is known, and a map is looked up
+    // prefiltered over it ([`stretch_intensity`]).
     let at_plane = |geometry: f32| FragmentSample {
         point: position,
         geometry,
-        intensity: intensity_at(lit, position),
+        intensity: stretch_intensity(lit, camera, stage, position, fragment.slab),
         replaces_weight: false,
     };
-    if !stage.inverse_square_per_fragment {
-        return at_plane(1.0);
-    }
     let (Light::Spot(spot), WeightMode::Slab) = (light, stage.weights) else {
         return at_plane(geometry_factor(camera, light, stage, position, fragment.slab));
     };
@@ -331,17 +338,24 @@ pub fn fragment_sample(
         let (a0, a1) = (((lo - b) / hp).atan(), ((hi - b) / hp).atan());
         // Equal sub-pieces of at most EDGE_PIECE_ANGLE: a stretch that passes the light turns the phase function's
         // angle through up to π, more than two nodes can follow under a forward lobe.
-        let pieces = ((a1 - a0) / EDGE_PIECE_ANGLE).ceil().clamp(1.0, EDGE_MAX_PIECES);
+        // With a map, also at most EDGE_PIECE_TEXELS of it a sub-piece.
+        let span = lit.map.map_or((a1 - a0) / EDGE_PIECE_ANGLE, |map| {
+            ((a1 - a0) / EDGE_PIECE_ANGLE)
+                .max(footprint_texels(light, map, origin + d * lo, origin + d * hi) / EDGE_PIECE_TEXELS)
+        });
+        let pieces = span.ceil().clamp(1.0, EDGE_MAX_PIECES);
         let half = 0.5 * (a1 - a0) / pieces;
         let mut k = 0.0f32;
         while k < pieces {
             let mid = a0 + (2.0 * k + 1.0) * half;
-            for (x, w) in GAUSS_LEGENDRE_2 {
-                let tan_a = (mid + half * x).tan();
-                let p = origin + d * (b + hp * tan_a);
+            let tans = GAUSS_LEGENDRE_2.map(|(x, _)| (mid + half * x).tan());
+            let nodes = tans.map(|tan_a| origin + d * (b + hp * tan_a));
+            // A map is looked up at the level whose texels match the nodes' spacing.
+            let lod = lit.map.map_or(0.0, |map| footprint_texels(light, map, nodes[0], nodes[1]).max(1.0).log2());
+            for ((tan_a, p), (_, w)) in tans.into_iter().zip(nodes).zip(GAUSS_LEGENDRE_2) {
                 // dt = h' sec²a da.
                 let dt = half * w * hp * (1.0 + tan_a * tan_a);
-                sum += intensity_at(lit, p) * sample_weight(origin, p, light, &lit.medium, &lit.phase, dt);
+                sum += intensity_at_lod(lit, p, lod) * sample_weight(origin, p, light, &lit.medium, &lit.phase, dt);
             }
             k += 1.0;
         }
@@ -352,11 +366,99 @@ pub fn fragment_sample(
 /// The widest sub-piece, in the angle seen from the light, of the cone-edge integration in [`fragment_sample`].
 const EDGE_PIECE_ANGLE: f32 = 0.16;
 
+/// The most texels of a map one sub-piece of the cone-edge integration spans.
+const EDGE_PIECE_TEXELS: f32 = 2.0;
+
 /// The most sub-pieces of one piece of the cone-edge integration (a stretch spans less than π).
-const EDGE_MAX_PIECES: f32 = 20.0;
+const EDGE_MAX_PIECES: f32 = 64.0;
 
 /// 2-point Gauss–Legendre nodes and weights on [−1, 1].
 const GAUSS_LEGENDRE_2: [(f32, f32); 2] = [(-0.577_350_3, 1.0), (0.577_350_3, 1.0)];
+
+/// The most map lookups [`stretch_intensity`] takes along one stretch.
+pub const STRETCH_MAX_TAPS: f32 = 8.0;
+
+/// I(θ,Φ) for a fragment at `position` standing for the stretch of its view ray through `slab` (view depths):
+/// without a map, or where the stretch spans at most one texel of it, I towards `position`; otherwise the mean
+/// of I over the stretch, prefiltered so that a map finer than the planes' spacing does not alias between them.
+///
+/// The stretch's ends project to map coordinates uv₀ and uv₁, L = |uv₁ − uv₀| texels apart (across the seam of
+/// a latitude–longitude map the short way). K = min(⌈L⌉, [`STRETCH_MAX_TAPS`]) lookups at angles from the light
+/// evenly spaced over the stretch (so that each stands for an equal share of ∫ dt / r², the slab weight's
+/// dominant factor), each trilinear at lod = log₂(L / K) in the map's pyramid
+/// ([`shafts_model::IlluminationMap::sample_lod`]), so that together they cover the stretch's footprint. The
+/// falloff is taken at each lookup. `scatter.wgsl`'s `stretch_intensity` is the GPU twin.
+pub fn stretch_intensity(
+    lit: &LitMedium<'_>,
+    camera: &Camera,
+    stage: &FragmentStage,
+    position: Vec3,
+    slab: [f32; 2],
+) -> Vec3 {
+    let light = lit.light;
+    let Some(map) = lit.map else {
+        return intensity_at(lit, position);
+    };
+    let v = position - camera.position;
+    let (t, z) = (v.length(), v.dot(camera.forward()));
+    if !(z > 0.0 && t > 0.0) {
+        return intensity_at(lit, position);
+    }
+    let d = v / t;
+    let (t0, t1) = (slab[0] * t / z, slab[1] * t / z);
+    let origin = camera.position;
+    let to_local = light.orientation().inverse();
+    let texels = footprint_texels(light, map, origin + d * t0, origin + d * t1);
+    if !(texels > 1.0) {
+        return intensity_at(lit, position);
+    }
+    let taps = texels.ceil().min(STRETCH_MAX_TAPS);
+    let lod = (texels / taps).log2().max(0.0);
+    let (b, hp) = ray_light_geometry(camera, light, stage, d);
+    let (a0, a1) = (((t0 - b) / hp).atan(), ((t1 - b) / hp).atan());
+    let (mut sum, mut weights) = (Vec3::ZERO, 0.0f32);
+    let mut k = 0.0f32;
+    while k < taps {
+        let a = a0 + (k + 0.5) * (a1 - a0) / taps;
+        let local = to_local * (origin + d * (b + hp * a.tan()) - light.position());
+        let factor = light.angular_factor(local);
+        // Weighted by the phase at the lookup's scattering angle, cos α = −sin a.
+        let w = lit.phase.eval(-a.sin());
+        weights += w;
+        if let (true, Some(uv)) = (factor > 0.0, light.map_uv(local)) {
+            sum += (w * factor) * map.sample_lod(uv, lod);
+        }
+        k += 1.0;
+    }
+    if !(weights > 0.0) {
+        return intensity_at(lit, position);
+    }
+    light.emission() * sum / weights
+}
+
+/// How many texels of `map` (level 0) lie between the map coordinates of the world points `a` and `b` as `light`
+/// sees them (across the seam of a latitude–longitude map the short way); 0 where either is off the map.
+pub fn footprint_texels(light: &Light, map: &IlluminationMap, a: Vec3, b: Vec3) -> f32 {
+    let to_local = light.orientation().inverse();
+    let uv_at = |p: Vec3| light.map_uv(to_local * (p - light.position()));
+    let (Some(uv0), Some(uv1)) = (uv_at(a), uv_at(b)) else {
+        return 0.0;
+    };
+    let mut du = uv1 - uv0;
+    if matches!(light, Light::Point(_)) {
+        du.x -= du.x.round();
+    }
+    (du * Vec2::new(map.width() as f32, map.height() as f32)).length()
+}
+
+/// I(θ,Φ) towards `p`, a map looked up at `lod` of its pyramid (the light's axis at the light itself).
+fn intensity_at_lod(lit: &LitMedium<'_>, p: Vec3, lod: f32) -> Vec3 {
+    let light = lit.light;
+    let to_point = p - light.position();
+    let r = to_point.length();
+    let towards = if r > 0.0 { to_point / r } else { light.orientation() * Vec3::NEG_Z };
+    light.intensity_towards_lod(towards, lit.map, lod)
+}
 
 /// I(θ,Φ) towards `p` (the light's axis at the light itself).
 fn intensity_at(lit: &LitMedium<'_>, p: Vec3) -> Vec3 {

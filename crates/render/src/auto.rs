@@ -154,31 +154,7 @@ pub fn plan(
     let hits = SceneHits::new(scene);
     let pilot = Pilot::new(scene, camera, width, height, &hits);
     let candidates = candidates();
-    let scatters = scene.medium.scatters();
-    let lights: Vec<LightPilot> = scene
-        .lights
-        .iter()
-        .map(|loaded| {
-            let lit =
-                LitMedium { light: &loaded.light, map: loaded.map.as_ref(), medium: scene.medium, phase: scene.phase };
-            let emits = scatters && loaded.light.emission().max_element() > 0.0 && loaded.volumetric_multiplier > 0.0;
-            if emits {
-                let shadows = loaded.casts_volumetric_shadows;
-                LightPilot::evaluate(
-                    &pilot,
-                    &hits,
-                    &lit,
-                    loaded.volumetric_multiplier,
-                    shadows,
-                    camera,
-                    base,
-                    &candidates,
-                )
-            } else {
-                LightPilot::dark(&pilot, candidates.len())
-            }
-        })
-        .collect();
+    let lights = evaluate_lights(scene, camera, base, &pilot, &hits, |_| candidates.clone());
     let signal: f64 = pilot.weighted_norm2(|p| lights.iter().fold(DVec3::ZERO, |s, l| s + l.truth[p]));
     let per_light_signal: Vec<f64> = lights.iter().map(|l| pilot.weighted_norm2(|p| l.truth[p])).collect();
     let signal_sum: f64 = per_light_signal.iter().sum();
@@ -269,6 +245,59 @@ struct Choice {
     cost: f64,
     resolution: ScatterResolution,
     lights: Vec<(usize, f64)>,
+}
+
+/// The relative RMSE of I_s that `options` are predicted to give on `scene` seen by `camera` at `width`×`height`:
+/// the pilot of [`plan`] for that one setting, each light by [`FrameOptions::light_quality`] at the options'
+/// scattering resolution, the margins included.
+pub fn predict(scene: &LoadedScene, camera: &Camera, width: u32, height: u32, options: &FrameOptions) -> f64 {
+    let (width, height) = (width.max(1), height.max(1));
+    let hits = SceneHits::new(scene);
+    let pilot = Pilot::new(scene, camera, width, height, &hits);
+    let lights = evaluate_lights(scene, camera, options, &pilot, &hits, |i| vec![options.light_quality(i)]);
+    let r = resolution_index(options.scatter_resolution);
+    let signal: f64 = pilot.weighted_norm2(|p| lights.iter().fold(DVec3::ZERO, |s, l| s + l.truth[p]));
+    let error = pilot.weighted_norm2(|p| lights.iter().fold(DVec3::ZERO, |s, l| s + l.error[r][0][p]));
+    let margin = ERROR_MARGIN * if options.scatter_resolution.divisor() > 1 { REDUCED_MARGIN } else { 1.0 };
+    if signal > 0.0 { margin * (error / signal).sqrt() } else { 0.0 }
+}
+
+/// Each light's pilot over the candidates `candidates(light index)`.
+fn evaluate_lights(
+    scene: &LoadedScene,
+    camera: &Camera,
+    base: &FrameOptions,
+    pilot: &Pilot,
+    hits: &SceneHits,
+    candidates: impl Fn(usize) -> Vec<LightQuality>,
+) -> Vec<LightPilot> {
+    let scatters = scene.medium.scatters();
+    scene
+        .lights
+        .iter()
+        .enumerate()
+        .map(|(i, loaded)| {
+            let lit =
+                LitMedium { light: &loaded.light, map: loaded.map.as_ref(), medium: scene.medium, phase: scene.phase };
+            let emits = scatters && loaded.light.emission().max_element() > 0.0 && loaded.volumetric_multiplier > 0.0;
+            let candidates = candidates(i);
+            if emits {
+                let shadows = loaded.casts_volumetric_shadows;
+                LightPilot::evaluate(
+                    pilot,
+                    hits,
+                    &lit,
+                    loaded.volumetric_multiplier,
+                    shadows,
+                    camera,
+                    base,
+                    &candidates,
+                )
+            } else {
+                LightPilot::dark(pilot, candidates.len())
+            }
+        })
+        .collect()
 }
 
 fn candidates() -> Vec<LightQuality> {
@@ -776,8 +805,25 @@ fn clipped(lit: &LitMedium<'_>, camera: Vec3, position: &Position, bound: f64) -
     shafts_planes::clip_to_cone(lit.light, camera, dir, t0, t1, 0.01)
 }
 
-/// The ray march's midpoint sum of `steps` samples (the CPU twin of `raymarch.wgsl`, shadows aside).
+/// The ray march's midpoint sum of `steps` samples (the CPU twin of `raymarch.wgsl`, with `h` for its shadow map).
 fn march(lit: &LitMedium<'_>, camera: Vec3, position: &Position, bound: f64, steps: u32, h: &dyn Visibility) -> Vec3 {
+    ray_march(lit, camera, position.dir, position.length, bound, steps, h)
+}
+
+/// The ray march's sum for the view ray from `camera` along the unit `dir` that ends at `length` (the surface or
+/// the far plane), clipped to the light's bounding sphere of radius `bound` (when finite) and its cone:
+/// `raymarch.wgsl` for one light, `steps` midpoints unjittered, `visibility` in place of its shadow map.
+pub fn ray_march(
+    lit: &LitMedium<'_>,
+    camera: Vec3,
+    dir: Vec3,
+    length: f32,
+    bound: f64,
+    steps: u32,
+    visibility: &dyn Visibility,
+) -> Vec3 {
+    let h = visibility;
+    let position = &Position { ndc: Vec2::ZERO, dir, length, depth: 0.0 };
     let Some([t0, t1]) = clipped(lit, camera, position, bound) else {
         return Vec3::ZERO;
     };

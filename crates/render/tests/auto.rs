@@ -66,3 +66,53 @@ fn an_auto_plan_renders_what_it_chose() {
     assert_eq!(report.stats.planes_drawn == 0, marched, "{}: {:?}", plan.summary(), report.stats);
     assert!(r.read_scatter().unwrap().iter().flatten().all(|v| v.is_finite()));
 }
+
+#[test]
+fn the_ray_march_matches_its_cpu_twin_with_a_map() {
+    // Figure 6c's high-frequency map; no geometry, so every ray ends at the far plane and nothing casts shadows.
+    let mut scene = load("figure6c");
+    scene.instances.clear();
+    scene.meshes.clear();
+    let loaded = &scene.lights[0];
+    let map = loaded.map.as_ref().expect("figure6c's light has a map");
+    assert!(map.width() >= 64 && !map.is_constant());
+    let gpu = gpu();
+    let mut r = renderer(&gpu, &scene);
+    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    for steps in [4u32, 16, 64] {
+        let light = LightQuality { method: ScatterMethod::Raymarch, plane_count: 0, raymarch_steps: steps };
+        let o = shafts_render::FrameOptions { lights: vec![light], ..options(&scene) };
+        r.render(&camera, SIZE, SIZE, &o).unwrap();
+        let got = r.read_scatter().unwrap();
+        let lit = shafts_model::reference::LitMedium {
+            light: &loaded.light,
+            map: loaded.map.as_ref(),
+            medium: scene.medium,
+            phase: scene.phase,
+        };
+        let bound = shafts_planes::influence_radius(&lit, o.planes.intensity_cutoff);
+        let (mut diff, mut total) = (0.0f64, 0.0f64);
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let ndc =
+                    shafts_planes::Camera::pixel_ndc(glam::Vec2::new(x as f32, y as f32), glam::UVec2::splat(SIZE));
+                let ray = camera.ndc_direction(ndc);
+                let want = shafts_render::auto::ray_march(
+                    &lit,
+                    camera.position,
+                    ray.normalize(),
+                    camera.far * ray.length(),
+                    bound,
+                    steps,
+                    &shafts_model::Unoccluded,
+                ) * loaded.volumetric_multiplier;
+                let g = got[(y * SIZE + x) as usize];
+                diff += (f64::from(g[0]) - f64::from(want.x)).abs();
+                total += f64::from(want.x).abs();
+            }
+        }
+        let relative = diff / total;
+        eprintln!("{steps} steps: GPU vs CPU mean relative difference {relative:.2e}");
+        assert!(total > 0.0 && relative <= 1e-3, "{steps} steps: {relative}");
+    }
+}
