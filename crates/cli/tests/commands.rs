@@ -29,6 +29,21 @@ fn exr(path: &Path) -> (u32, u32, Vec<[f32; 3]>) {
     (image.width(), image.height(), image.pixels().map(|p| p.0).collect())
 }
 
+/// A sample scene, its camera at `w`×`h`, its reference there, and a renderer holding it.
+fn scene_with_reference(
+    name: &str,
+    w: u32,
+    h: u32,
+) -> (shafts_scene::LoadedScene, shafts_planes::Camera, shafts_cli::reference::ReferenceImage, Renderer) {
+    let scene = ok(shafts_cli::scenes::load(&scene_file(name)));
+    let camera = camera_for(&scene.camera, w, h);
+    let options = ReferenceOptions { progress: false, ..ReferenceOptions::default() };
+    let reference = ok(Reference::new(&scene, options).render(&camera, w, h));
+    let mut renderer = Renderer::new(gpu(), wgpu::TextureFormat::Rgba8UnormSrgb);
+    renderer.set_scene(&scene).unwrap();
+    (scene, camera, reference, renderer)
+}
+
 fn render_args(scene: &str, output: PathBuf) -> RenderArgs {
     RenderArgs {
         scene: scene_file(scene),
@@ -224,12 +239,7 @@ fn the_light_in_view_scenes_are_accurate_at_their_own_settings() {
     // beside the light weigh more, against the bounds measured at this size.
     let (w, h) = (96, 96);
     for (name, bound) in [("forward-scatter", 0.01), ("light-in-view", 0.01)] {
-        let scene = ok(shafts_cli::scenes::load(&scene_file(name)));
-        let camera = camera_for(&scene.camera, w, h);
-        let options = ReferenceOptions { progress: false, ..ReferenceOptions::default() };
-        let reference = ok(Reference::new(&scene, options).render(&camera, w, h));
-        let mut renderer = Renderer::new(gpu(), wgpu::TextureFormat::Rgba8UnormSrgb);
-        renderer.set_scene(&scene).unwrap();
+        let (scene, camera, reference, mut renderer) = scene_with_reference(name, w, h);
         // The scene's own settings, `quality: Auto` included.
         let (own, _) = shafts_render::scene_options(&scene, &camera, w, h);
         let frame = FrameOptions { separate_scatter: true, ..own };
@@ -471,12 +481,7 @@ fn auto_quality_meets_its_target_against_the_reference() {
     // the reference stays within the target, and a tighter target buys a costlier plan that is more accurate.
     let (w, h) = (96, 96);
     for name in ["benchmark", "light-in-view"] {
-        let scene = ok(shafts_cli::scenes::load(&scene_file(name)));
-        let camera = camera_for(&scene.camera, w, h);
-        let options = ReferenceOptions { progress: false, ..ReferenceOptions::default() };
-        let reference = ok(Reference::new(&scene, options).render(&camera, w, h));
-        let mut renderer = Renderer::new(gpu(), wgpu::TextureFormat::Rgba8UnormSrgb);
-        renderer.set_scene(&scene).unwrap();
+        let (scene, camera, reference, mut renderer) = scene_with_reference(name, w, h);
         let base = FrameOptions { separate_scatter: true, ..FrameOptions::from_settings(&scene.render) };
         let mut measured = Vec::new();
         for target in [0.03, 0.005] {
