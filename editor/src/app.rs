@@ -96,12 +96,17 @@ pub struct Automation {
     pub result: Arc<Mutex<Option<Result<String, String>>>>,
     /// A scripted drag of the first light, when asked for ([`Automation::with_drag`]).
     pub drag: Option<ScriptedDrag>,
+    /// Every error reported during the run (a failed load, a failed save, no renderer): any makes the run fail.
+    pub errors: Vec<String>,
     frame: u64,
     requested: bool,
     image: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
 }
 
 impl Automation {
+    /// Frames after the request within which the screenshot must arrive.
+    pub const SCREENSHOT_GRACE_FRAMES: u64 = 60;
+
     /// Runs `frames` frames, then writes `screenshot`.
     pub fn new(frames: u64, screenshot: Option<PathBuf>) -> Self {
         Self {
@@ -109,6 +114,7 @@ impl Automation {
             screenshot,
             result: Arc::default(),
             drag: None,
+            errors: Vec::new(),
             frame: 0,
             requested: false,
             image: Arc::default(),
@@ -123,6 +129,15 @@ impl Automation {
         self.frames = self.frames.max(drag.end() + 3);
         self.drag = Some(drag);
         self
+    }
+
+    /// The run's failure, when any error was reported.
+    fn failure(&self) -> Option<String> {
+        match self.errors.as_slice() {
+            [] => None,
+            [one] => Some(one.clone()),
+            [first, ..] => Some(format!("{first} (and {} more errors)", self.errors.len() - 1)),
+        }
     }
 }
 
@@ -256,7 +271,7 @@ impl EditorApp {
     /// default open and says why) and creates the renderer on the device.
     pub fn new(options: EditorOptions) -> Self {
         let EditorOptions { scene, dialogs, render_state, prefs, automation } = options;
-        let mut messages = Vec::new();
+        let mut errors = Vec::new();
         let adapter = render_state.as_ref().map(|rs| {
             let info = rs.adapter.get_info();
             format!("{} ({:?})", info.name, info.backend)
@@ -264,7 +279,7 @@ impl EditorApp {
         let gpu = render_state.and_then(|rs| match crate::renderer::create(&rs) {
             Ok(renderer) => Some(GpuViewport::new(rs, renderer)),
             Err(e) => {
-                messages.push(Message { level: Level::Error, text: format!("no renderer: {e}") });
+                errors.push(format!("no renderer: {e}"));
                 None
             }
         });
@@ -275,7 +290,7 @@ impl EditorApp {
             viewport: Viewport::new(camera, gpu),
             assets: SceneAssets::default(),
             prefs,
-            messages,
+            messages: Vec::new(),
             canvas: Canvas::default(),
             dialogs,
             modal: None,
@@ -285,6 +300,9 @@ impl EditorApp {
             adapter,
             title: None,
         };
+        for e in errors {
+            app.message(Level::Error, e);
+        }
         if let Some(path) = scene {
             app.open_scene(&path);
         }
@@ -296,6 +314,9 @@ impl EditorApp {
         let text = text.into();
         if level == Level::Error {
             eprintln!("shafts-editor: {text}");
+            if let Some(auto) = self.automation.as_mut() {
+                auto.errors.push(text.clone());
+            }
         }
         self.messages.push(Message { level, text });
         if self.messages.len() > 500 {
@@ -319,9 +340,13 @@ impl EditorApp {
 
     // ---- Files ----------------------------------------------------------------------------------------------
 
-    /// Replaces the document with the scene at `path`, with everything it refers to; on failure the current
-    /// document stays as it was and the error is shown. Returns whether it opened.
+    /// Replaces the document with the scene at `path`, with everything it refers to (a `.gltf` or `.glb` path opens
+    /// as [`Self::open_gltf`] does); on failure the current document stays as it was and the error is shown.
+    /// Returns whether it opened.
     pub fn open_scene(&mut self, path: &Path) -> bool {
+        if shafts_scene::is_gltf_path(path) {
+            return self.open_gltf(path);
+        }
         match shafts_scene::load(path) {
             Ok((loaded, warnings)) => {
                 let doc = Document::new(loaded.scene.clone(), Vec::new(), Some(path.to_path_buf()));
@@ -341,31 +366,21 @@ impl EditorApp {
         }
     }
 
-    /// Replaces the document with a new scene around the glTF file at `path`: its meshes, its lights (or one spot
-    /// light over it when it has none) and its camera. The scene has no file until it is saved.
+    /// Replaces the document with a new scene around the glTF file at `path` ([`Scene::from_gltf`]: its meshes,
+    /// its lights or one spot light over it, its camera or one that frames it). The scene has no file until it is
+    /// saved; on failure the current document stays as it was and the error is shown.
     pub fn open_gltf(&mut self, path: &Path) -> bool {
         match shafts_scene::gltf::read(path) {
-            Ok((imported, warnings)) => {
+            Ok((imported, mut warnings)) => {
                 let name = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-                let mut scene = Scene::from_gltf(&name, &imported);
-                let bounds = imported.bounds();
-                if scene.lights.is_empty() {
-                    scene.lights.push(spot_over(bounds));
-                }
-                if imported.cameras.is_empty()
-                    && let Some((lo, hi)) = bounds
-                {
-                    let centre = (lo + hi) * 0.5;
-                    let radius = ((hi - lo).length() * 0.5).max(0.1);
-                    scene.camera.position = centre + Vec3::new(0.0, radius * 0.3, radius * 2.5);
-                    scene.camera.aim = Aim::LookAt(centre);
-                    scene.camera.far = scene.camera.far.max(radius * 10.0);
-                }
+                let (scene, added) = Scene::from_gltf(path, &name, &imported);
+                warnings.extend(added);
                 let mut doc = Document::new(scene, Vec::new(), None);
                 let stem = path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
                 doc.unsaved_base = path.with_file_name(format!("{stem}.ron"));
                 doc.sync_maps();
                 self.replace_document(doc);
+                self.assets = SceneAssets::default();
                 for w in warnings {
                     self.message(Level::Warning, w.to_string());
                 }
@@ -1040,8 +1055,19 @@ impl EditorApp {
                 None => Ok(String::new()),
             };
             let drag = auto.drag.as_ref().map_or_else(String::new, |d| format!("\n{}", d.summary()));
-            let outcome = outcome.map(|s| s + &drag);
+            let outcome = auto.failure().map_or_else(|| outcome.map(|s| s + &drag), Err);
             *auto.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
+            self.allow_close = true;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            return;
+        }
+        // The screenshot comes back a frame or two after it is asked for; a run whose screenshot never arrives
+        // still ends.
+        if auto.requested && auto.frame >= auto.frames + Automation::SCREENSHOT_GRACE_FRAMES {
+            *auto.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(Err(format!(
+                "the screenshot did not arrive within {} frames of being asked for",
+                Automation::SCREENSHOT_GRACE_FRAMES
+            )));
             self.allow_close = true;
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             return;
@@ -1056,8 +1082,11 @@ impl EditorApp {
                 });
             } else {
                 let drag = auto.drag.as_ref().map_or_else(String::new, |d| format!("\n{}", d.summary()));
-                *auto.result.lock().unwrap_or_else(|e| e.into_inner()) =
-                    Some(Ok(format!("{} frames{drag}", self.viewport.frames_rendered)));
+                let outcome = match auto.failure() {
+                    Some(e) => Err(e),
+                    None => Ok(format!("{} frames{drag}", self.viewport.frames_rendered)),
+                };
+                *auto.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
                 self.allow_close = true;
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             }
@@ -1072,18 +1101,6 @@ impl EditorApp {
 
 fn action_loses_changes(action: &Pending) -> bool {
     matches!(action, Pending::Quit | Pending::New | Pending::Sample(_) | Pending::OpenScene(_) | Pending::OpenGltf(_))
-}
-
-/// A spot light 3 m above the middle of `bounds`, pointing down at it.
-fn spot_over(bounds: Option<(Vec3, Vec3)>) -> LightSettings {
-    let (lo, hi) = bounds.unwrap_or((Vec3::ZERO, Vec3::ZERO));
-    let centre = (lo + hi) * 0.5;
-    LightSettings {
-        name: "Spot 1".into(),
-        position: Vec3::new(centre.x, hi.y + 3.0, centre.z),
-        aim: Aim::LookAt(Vec3::new(centre.x, lo.y, centre.z)),
-        ..LightSettings::default()
-    }
 }
 
 impl eframe::App for EditorApp {

@@ -142,54 +142,9 @@ pub fn with_extension(path: PathBuf, accepted: &[&str], extension: &str) -> Path
     }
 }
 
-/// `path` relative to `base` (a directory) when it lies inside it or near it, with `/` separators; otherwise the
-/// absolute path. Scene files store asset paths this way.
-pub fn relative_to(path: &Path, base: &Path) -> String {
-    let path = absolute(path);
-    let base = absolute(base);
-    let p: Vec<_> = path.components().collect();
-    let b: Vec<_> = base.components().collect();
-    let common = p.iter().zip(&b).take_while(|(x, y)| x == y).count();
-    // Different roots (drives), or nothing but the root in common: keep it absolute.
-    if common <= 1 {
-        return path.to_string_lossy().replace('\\', "/");
-    }
-    let mut parts: Vec<String> = std::iter::repeat_n("..".to_owned(), b.len() - common).collect();
-    parts.extend(p[common..].iter().map(|c| c.as_os_str().to_string_lossy().into_owned()));
-    parts.join("/")
-}
-
-fn absolute(path: &Path) -> PathBuf {
-    let joined = if path.is_absolute() {
-        path.to_path_buf()
-    } else {
-        std::env::current_dir().map(|d| d.join(path)).unwrap_or_else(|_| path.to_path_buf())
-    };
-    // Lexical clean-up of `.` and `..`.
-    let mut out = PathBuf::new();
-    for c in joined.components() {
-        match c {
-            std::path::Component::CurDir => {}
-            std::path::Component::ParentDir => {
-                out.pop();
-            }
-            other => out.push(other.as_os_str()),
-        }
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn relative_paths() {
-        assert_eq!(relative_to(Path::new("/a/b/c.glb"), Path::new("/a/b")), "c.glb");
-        assert_eq!(relative_to(Path::new("/a/x/c.glb"), Path::new("/a/b")), "../x/c.glb");
-        assert_eq!(relative_to(Path::new("/a/b/./m/../c.png"), Path::new("/a/b/")), "c.png");
-        assert_eq!(relative_to(Path::new("/z/c.glb"), Path::new("/a/b")), "/z/c.glb");
-    }
 
     #[test]
     fn extensions_are_added_when_missing() {

@@ -129,7 +129,7 @@ impl Document {
     /// folder is virtual (the embedded samples).
     pub fn reference_to(&self, path: &Path) -> String {
         match self.source {
-            Source::FileSystem => crate::dialogs::relative_to(path, &self.base_dir()),
+            Source::FileSystem => shafts_scene::source::relative_to(path, &self.base_dir()),
             Source::Embedded => {
                 std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()).to_string_lossy().into_owned()
             }

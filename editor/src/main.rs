@@ -9,7 +9,8 @@ use std::path::PathBuf;
 #[derive(Parser, Debug)]
 #[command(version, about)]
 struct Args {
-    /// A scene file to open; without one the editor opens its embedded default scene.
+    /// A scene file (RON) or a glTF file (.gltf, .glb) to open; without one the editor opens its embedded default
+    /// scene.
     scene: Option<PathBuf>,
     /// Run this many frames, then exit (with --screenshot, after saving a screenshot of the window).
     #[arg(long, value_name = "N")]
@@ -26,6 +27,17 @@ struct Args {
     /// The window's size in points, WIDTHxHEIGHT.
     #[arg(long, value_name = "WxH", default_value = "1280x800", value_parser = parse_size)]
     size: [f32; 2],
+}
+
+/// Under `--frames`, ends the process (status 2) if the run has not finished long after its frames should have:
+/// automation never hangs, whatever state the window is in.
+fn watchdog(frames: u64) {
+    let limit = std::time::Duration::from_secs(60 + 5 * frames);
+    std::thread::spawn(move || {
+        std::thread::sleep(limit);
+        eprintln!("shafts-editor: the automated run did not finish within {} s; exiting", limit.as_secs());
+        std::process::exit(2);
+    });
 }
 
 fn parse_size(s: &str) -> Result<[f32; 2], String> {
@@ -52,6 +64,9 @@ fn main() -> anyhow::Result<()> {
         }
     };
     let result = automation.as_ref().map(|a| a.result.clone());
+    if let Some(a) = &automation {
+        watchdog(a.frames);
+    }
     let mut wgpu_options =
         egui_wgpu::WgpuConfiguration { wgpu_setup: shafts_editor::wgpu_setup(), ..Default::default() };
     // Fifo waits for the compositor; under automation the frames should run as fast as they render.

@@ -1,9 +1,9 @@
 //! Saving: the scene with its painted maps, rendered images, and the automation's screenshot.
 
-use crate::dialogs::relative_to;
 use crate::document::{Document, Source, rewrite_paths};
 use crate::viewport::RenderedImage;
 use shafts_scene::MapRef;
+use shafts_scene::source::relative_to;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 

@@ -369,3 +369,61 @@ fn auto_quality_shows_its_target_and_predicted_error() {
     assert!(plan.starts_with("predicted ") && plan.contains("target 1.00%"), "{plan}");
     assert!(harness.query_by_label_contains("Auto quality: predicted").is_some());
 }
+
+/// The editor under `--frames` automation, on `scene`.
+fn automated(
+    scene: Option<std::path::PathBuf>,
+    frames: u64,
+) -> (egui_kittest::Harness<'static, shafts_editor::EditorApp>, Outcome) {
+    let automation = shafts_editor::Automation::new(frames, None);
+    let watch = automation.result.clone();
+    let rs = common::render_state();
+    let app = shafts_editor::EditorApp::new(shafts_editor::EditorOptions {
+        scene,
+        dialogs: Box::new(ScriptedDialogs::new()),
+        render_state: Some(rs.clone()),
+        prefs: shafts_editor::Prefs::default(),
+        automation: Some(automation),
+    });
+    (common::harness(app, rs, SIZE), watch)
+}
+
+type Outcome = std::sync::Arc<std::sync::Mutex<Option<Result<String, String>>>>;
+
+fn outcome(watch: &Outcome) -> Option<Result<String, String>> {
+    watch.lock().unwrap().clone()
+}
+
+#[test]
+fn automation_ends_within_its_frames_and_fails_on_any_error() {
+    let dir = tempfile::tempdir().unwrap();
+    // A failed load: the error dialog stays open, and the run still ends on its last frame, failing with the error.
+    let misnamed = dir.path().join("room.ron");
+    std::fs::write(&misnamed, shafts_scene::generate::floor().to_glb()).unwrap();
+    let (mut harness, watch) = automated(Some(misnamed), 6);
+    harness.run_steps(6);
+    assert!(harness.state().error_dialog().is_some());
+    let Some(Err(e)) = outcome(&watch) else { panic!("the run fails: {:?}", outcome(&watch)) };
+    assert!(e.contains("room.ron:1:1: not a RON scene file: it looks like a binary glTF"), "{e}");
+
+    // An unsaved-changes prompt left open: the run ends on time, and succeeds (nothing went wrong).
+    let (mut harness, watch) = automated(None, 6);
+    harness.run_steps(2);
+    harness.state_mut().doc.edit(|d| d.scene.medium.extinction = 0.3);
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::N);
+    harness.run_steps(1);
+    harness.get_by_label("Unsaved changes");
+    harness.run_steps(3);
+    assert!(matches!(outcome(&watch), Some(Ok(_))), "{:?}", outcome(&watch));
+
+    // A glTF file named on the command line opens as a new scene around it.
+    let glb = dir.path().join("floor.glb");
+    std::fs::write(&glb, shafts_scene::generate::floor().to_glb()).unwrap();
+    let (mut harness, watch) = automated(Some(glb), 3);
+    harness.run_steps(3);
+    assert!(matches!(outcome(&watch), Some(Ok(_))), "{:?}", outcome(&watch));
+    let doc = &harness.state().doc;
+    assert_eq!(doc.scene.geometry[0].path, "floor.glb");
+    assert_eq!(doc.scene.lights.len(), 1, "a spot over a file without lights");
+    assert!(doc.path.is_none(), "not saved yet");
+}

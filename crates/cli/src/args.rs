@@ -23,6 +23,9 @@ pub enum Command {
     Reference(ReferenceArgs),
     /// Load and check a scene and everything it refers to; print each problem with file, line:column and field.
     Validate(ValidateArgs),
+    /// Write a scene file (RON) made from a glTF file, to edit and keep: the file's lights and camera, or ones made
+    /// up to frame it.
+    New(NewArgs),
     /// Measure run time against error for every method and its quality knobs.
     Bench(BenchArgs),
     /// Render extreme configurations by every method and check for NaN, Inf, bound violations and divergence.
@@ -55,7 +58,8 @@ impl From<MethodArg> for shafts_render::ScatterMethod {
 /// `shafts render`.
 #[derive(Clone, Debug, Args)]
 pub struct RenderArgs {
-    /// The scene file (RON), or the name of a built-in sample scene (`default`, `benchmark`, `figure6a`, …).
+    /// The scene: a RON file, a glTF file (`.gltf`, `.glb`: its lights and camera, or ones made up to frame it), or
+    /// the name of a built-in sample scene (`default`, `benchmark`, `figure6a`, …).
     pub scene: PathBuf,
     /// The output image: `.png` for the display image, `.exr` for linear, scene-referred radiance.
     #[arg(short, long)]
@@ -186,7 +190,8 @@ impl QualityArgs {
 /// `shafts reference`.
 #[derive(Clone, Debug, Args)]
 pub struct ReferenceArgs {
-    /// The scene file (RON), or the name of a built-in sample scene.
+    /// The scene: a RON file, a glTF file (`.gltf`, `.glb`: its lights and camera, or ones made up to frame it), or
+    /// the name of a built-in sample scene (`default`, `benchmark`, `figure6a`, …).
     pub scene: PathBuf,
     /// The output image: `.exr` (linear radiance) or `.png` (tone-mapped like the renderer's display image).
     #[arg(short, long)]
@@ -214,6 +219,16 @@ pub struct ValidateArgs {
     /// The scene files to check.
     #[arg(required = true)]
     pub scenes: Vec<PathBuf>,
+}
+
+/// `shafts new`.
+#[derive(Clone, Debug, Args)]
+pub struct NewArgs {
+    /// The glTF file (`.gltf`, `.glb`).
+    pub input: PathBuf,
+    /// The scene file to write (RON); its path to the glTF file is relative to where it is written.
+    #[arg(short, long)]
+    pub output: PathBuf,
 }
 
 /// `shafts bench`.

@@ -28,12 +28,14 @@
 //! | `shafts render SCENE -o OUT.png\|OUT.exr` | [`render::render`] | the display image (PNG) or linear radiance (EXR); I_s alone with `--scatter-only` |
 //! | `shafts reference SCENE -o OUT.exr` | [`reference::reference`] | the f64 ground truth, linear (EXR) or tone-mapped (PNG) |
 //! | `shafts validate SCENE...` | [`validate::validate`] | nothing: every problem on stdout, non-zero exit on any |
+//! | `shafts new MODEL.glb -o SCENE.ron` | [`scenes::new_scene`] | a RON scene made from a glTF file |
 //! | `shafts bench [--quick] [--out DIR] [SCENES...]` | [`bench::bench`] | `DIR/bench.csv`, `bench.json`, `pareto.png`, `bench.md` |
 //! | `shafts stress [--quick]` | [`stress::stress`] | nothing: a report on stdout, non-zero exit on any failure |
 //! | `shafts memory` | [`bench::measure_memory`] | nothing: the renderer's GPU memory at 1920×1080 |
 //!
-//! A SCENE is a RON file, or the name of a sample scene built into the binary (`default`, `benchmark`,
-//! `figure6a`, …). Progress bars go to stderr, and appear only for work that takes more than a second.
+//! A SCENE is a RON file, a glTF file (`.gltf` or `.glb`, opened as [`shafts_scene::Scene::from_gltf`] makes a
+//! scene of it: its lights and camera, or ones made up to frame it), or the name of a sample scene built into the
+//! binary (`default`, `benchmark`, `figure6a`, …). Progress bars go to stderr, and appear only for work that takes more than a second.
 //!
 //! # Conventions
 //!
@@ -69,6 +71,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Render(a) => render::render(&a).map(|_| ExitCode::SUCCESS),
         Command::Reference(a) => reference::reference(&a).map(|_| ExitCode::SUCCESS),
         Command::Validate(a) => Ok(ok(validate::validate(&a).is_ok())),
+        Command::New(a) => scenes::new_scene(&a).map(|_| ExitCode::SUCCESS),
         Command::Bench(a) if a.worker_reference.is_some() => bench::run_worker(&a).map(|_| ExitCode::SUCCESS),
         Command::Bench(a) => bench::bench(&a).map(|_| ExitCode::SUCCESS),
         Command::Stress(a) => stress::stress(&a).map(|r| ok(r.passed())),

@@ -4,7 +4,9 @@
 //! `mesa-vulkan-drivers`.
 
 use glam::DVec3;
-use shafts_cli::args::{BenchArgs, Cli, MethodArg, QualityArgs, ReferenceArgs, RenderArgs, StressLevel, ValidateArgs};
+use shafts_cli::args::{
+    BenchArgs, Cli, MethodArg, NewArgs, QualityArgs, ReferenceArgs, RenderArgs, StressLevel, ValidateArgs,
+};
 use shafts_cli::metrics::compare;
 use shafts_cli::reference::{Reference, ReferenceOptions, ShadowRays};
 use shafts_model::reference::{LitMedium, ReferenceSettings, in_scattering};
@@ -172,6 +174,73 @@ fn render_writes_display_pngs_and_linear_exrs() {
     ok(shafts_cli::render::render(&RenderArgs { scene: "default".into(), ..render_args("default", named.clone()) }));
     assert!(named.exists());
     assert!(shafts_cli::render::render(&render_args("benchmark", dir.path().join("x.jpg"))).is_err());
+}
+
+#[test]
+fn gltf_files_render_as_they_come_and_become_scene_files() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("models")).unwrap();
+    let glb = dir.path().join("models/floor.glb");
+    std::fs::write(&glb, shafts_scene::generate::floor().to_glb()).unwrap();
+
+    // `shafts render model.glb`: the made-up spot and camera, against `shafts reference` on the same file.
+    let (w, h) = (32, 24);
+    let exr_path = dir.path().join("floor.exr");
+    let out = ok(shafts_cli::render::render(&RenderArgs {
+        scene: glb.clone(),
+        scatter_only: true,
+        width: Some(w),
+        height: Some(h),
+        ..render_args("default", exr_path.clone())
+    }));
+    assert_eq!(out.report.stats.lights, 1, "the spot added over a file without lights");
+    let (_, _, gpu_scatter) = exr(&exr_path);
+    let reference_path = dir.path().join("floor-reference.exr");
+    let truth = ok(shafts_cli::reference::reference(&ReferenceArgs {
+        scene: glb.clone(),
+        output: reference_path.clone(),
+        width: Some(w),
+        height: Some(h),
+        scatter_only: true,
+        tolerance: 1e-5,
+        visibility_samples: 32,
+    }))
+    .image
+    .scatter;
+    assert!(truth.iter().filter(|p| p.y > 0.0).count() > (w * h / 10) as usize, "the beam is in view");
+    let error = compare(&gpu_scatter, &truth);
+    assert!(error.rel_rmse < 0.02, "I_s of the glb scene at its default settings: {error:?}");
+
+    // `shafts new model.glb -o scene.ron`: the same scene as RON, its path to the file relative to the RON's.
+    std::fs::create_dir(dir.path().join("scenes")).unwrap();
+    let ron = dir.path().join("scenes/floor.ron");
+    let written = ok(shafts_cli::scenes::new_scene(&NewArgs { input: glb.clone(), output: ron.clone() }));
+    assert_eq!(written.geometry[0].path, "../models/floor.glb");
+    let (reloaded, _) = shafts_scene::load(&ron).unwrap();
+    let (direct, _) = shafts_scene::load(&glb).unwrap();
+    assert_eq!(reloaded.lights, direct.lights);
+    assert_eq!(reloaded.camera, direct.camera);
+    assert_eq!(reloaded.triangle_count(), direct.triangle_count());
+    // Only glTF files make scenes; a failed `new` leaves the old file as it was.
+    let before = std::fs::read(&ron).unwrap();
+    let e = shafts_cli::scenes::new_scene(&NewArgs { input: ron.clone(), output: ron.clone() }).unwrap_err();
+    assert!(format!("{e:#}").contains("not a glTF file"), "{e:#}");
+    let broken = dir.path().join("models/broken.glb");
+    std::fs::write(&broken, b"glTF\x02\0\0\0").unwrap();
+    assert!(shafts_cli::scenes::new_scene(&NewArgs { input: broken, output: ron.clone() }).is_err());
+    assert_eq!(std::fs::read(&ron).unwrap(), before);
+
+    // A binary glTF named as a scene says what it is and what to do, not "not valid UTF-8".
+    let misnamed = dir.path().join("room.ron");
+    std::fs::copy(&glb, &misnamed).unwrap();
+    let e =
+        shafts_cli::render::render(&RenderArgs { scene: misnamed, ..render_args("default", dir.path().join("x.png")) })
+            .unwrap_err();
+    let text = format!("{e:#}");
+    assert!(
+        text.contains("room.ron:1:1: not a RON scene file: it looks like a binary glTF") && text.contains("shafts new"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -464,6 +533,9 @@ fn command_lines_parse() {
     let cli = Cli::parse_from(["shafts", "stress", "--quick"]);
     assert!(matches!(cli.command, shafts_cli::args::Command::Stress(ref s) if s.level() == StressLevel::Quick));
     assert!(Cli::try_parse_from(["shafts", "validate"]).is_err());
+    let cli = Cli::parse_from(["shafts", "new", "room.glb", "-o", "room.ron"]);
+    assert!(matches!(cli.command, shafts_cli::args::Command::New(ref n) if n.output == Path::new("room.ron")));
+    assert!(Cli::try_parse_from(["shafts", "new", "room.glb"]).is_err(), "the output is required");
     let cli = Cli::parse_from(["shafts", "render", "a.ron", "-o", "b.exr", "--auto", "0.02"]);
     assert!(matches!(cli.command, shafts_cli::args::Command::Render(ref a) if a.auto == Some(0.02)));
     // Auto chooses the method and its knobs: naming them too is an error, as is a target out of range.

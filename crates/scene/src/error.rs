@@ -137,6 +137,16 @@ pub enum SceneError {
         /// What the parser expected.
         message: String,
     },
+    /// A file given as a RON scene is something else: a glTF file, an image, an IES profile, binary data.
+    #[error("{location}: not a RON scene file: it looks like {looks_like}. {hint}")]
+    NotScene {
+        /// The file, at line 1, column 1 (or at the first byte that is not UTF-8 text).
+        location: Location,
+        /// What the file looks like, e.g. "a binary glTF (.glb) file".
+        looks_like: &'static str,
+        /// What to do instead.
+        hint: &'static str,
+    },
     /// The scene file's `version` is not one this build reads.
     #[error("{location}: unsupported scene version {found}; this build reads versions 1 to {supported}")]
     UnsupportedVersion {
@@ -216,6 +226,7 @@ impl SceneError {
             | SceneError::Write { path, .. }
             | SceneError::Encode { path, .. } => path,
             SceneError::Syntax { location, .. }
+            | SceneError::NotScene { location, .. }
             | SceneError::UnsupportedVersion { location, .. }
             | SceneError::Invalid { location, .. }
             | SceneError::Asset { location, .. } => &location.file,
@@ -227,6 +238,7 @@ impl SceneError {
     pub fn scene_location(&self) -> Option<&Location> {
         match self {
             SceneError::Syntax { location, .. }
+            | SceneError::NotScene { location, .. }
             | SceneError::UnsupportedVersion { location, .. }
             | SceneError::Invalid { location, .. } => Some(location),
             SceneError::Read { referenced_from, .. }
@@ -303,6 +315,11 @@ pub enum WarningKind {
     },
     /// A map image has a non-opaque alpha channel, which is ignored.
     AlphaIgnored,
+    /// A glTF file opened as a scene has no spot or point light, so one was added.
+    LightAdded {
+        /// The added light, in words.
+        light: String,
+    },
 }
 
 impl fmt::Display for WarningKind {
@@ -320,6 +337,9 @@ impl fmt::Display for WarningKind {
                  expect aliasing between sampling planes; prefer a smoother map"
             ),
             WarningKind::AlphaIgnored => f.write_str("the image's alpha channel is ignored"),
+            WarningKind::LightAdded { light } => {
+                write!(f, "the file has no spot or point light: added {light}")
+            }
         }
     }
 }

@@ -125,18 +125,65 @@ pub fn to_ron_string(scene: &Scene) -> Result<String, SceneError> {
     Ok(format!("// A shafts scene, format version {}.\n{body}\n", scene.version))
 }
 
-/// Reads and parses a scene file, without opening its assets (see [`crate::load`] for that).
+/// Reads and parses a RON scene file, without opening its assets (see [`crate::load`] for that, which also opens
+/// glTF files as scenes).
 pub fn read(path: &Path) -> Result<Scene, SceneError> {
     let bytes = std::fs::read(path).map_err(|e| SceneError::read(path, e))?;
-    let source = std::str::from_utf8(&bytes).map_err(|e| SceneError::Syntax {
-        location: Location::file(path).at(Position::from_offset(
-            // The valid prefix positions the first bad byte.
-            std::str::from_utf8(&bytes[..e.valid_up_to()]).unwrap_or(""),
-            e.valid_up_to(),
-        )),
-        message: format!("the file is not valid UTF-8: {e}"),
-    })?;
-    parse(source, path)
+    parse(scene_text(&bytes, path)?, path)
+}
+
+/// The text of a file given as a RON scene. A file that is recognisably something else (a glTF file, an image, an
+/// IES profile) is a [`SceneError::NotScene`] that says what it looks like and what to do with it; other bytes
+/// that are not UTF-8 are a syntax error at the first bad byte.
+pub(crate) fn scene_text<'a>(bytes: &'a [u8], path: &Path) -> Result<&'a str, SceneError> {
+    if let Some((looks_like, hint)) = looks_like(bytes) {
+        return Err(SceneError::NotScene {
+            location: Location::file(path).at(Position { line: 1, column: 1 }),
+            looks_like,
+            hint,
+        });
+    }
+    std::str::from_utf8(bytes).map_err(|e| {
+        // The valid prefix positions the first bad byte.
+        let prefix = std::str::from_utf8(&bytes[..e.valid_up_to()]).unwrap_or("");
+        SceneError::Syntax {
+            location: Location::file(path).at(Position::from_offset(prefix, prefix.len())),
+            message: format!("the file is not valid UTF-8 text, as RON scene files are: {e}"),
+        }
+    })
+}
+
+const GLTF_HINT: &str = "Scenes are RON text. Render or open the glTF file itself, named .glb or .gltf \
+    (`shafts render model.glb`, `shafts-editor model.glb`), or make a scene file from it: \
+    `shafts new model.glb -o scene.ron`";
+const IMAGE_HINT: &str =
+    "Scenes are RON text. To shine a light through this image, name it in the light's `map: Image(path: \"…\")`";
+const IES_HINT: &str = "Scenes are RON text. To give a light this profile, name it in the light's \
+    `map: Ies(path: \"…\")`";
+
+/// What a file that is not a RON scene looks like, from its first bytes, and what to do with it; `None` when it
+/// looks like nothing in particular.
+fn looks_like(bytes: &[u8]) -> Option<(&'static str, &'static str)> {
+    let text = bytes.iter().position(|b| !b.is_ascii_whitespace()).map_or(&[][..], |i| &bytes[i..]);
+    let head = &text[..text.len().min(4096)];
+    let contains = |needle: &[u8]| head.windows(needle.len()).any(|w| w == needle);
+    if bytes.starts_with(b"glTF") {
+        Some(("a binary glTF (.glb) file", GLTF_HINT))
+    } else if text.starts_with(b"{") && contains(b"\"asset\"") {
+        Some(("a glTF (.gltf) JSON file", GLTF_HINT))
+    } else if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+        Some(("a PNG image", IMAGE_HINT))
+    } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+        Some(("a JPEG image", IMAGE_HINT))
+    } else if bytes.starts_with(&[0x76, 0x2F, 0x31, 0x01]) {
+        Some(("an OpenEXR image", IMAGE_HINT))
+    } else if bytes.starts_with(b"#?RADIANCE") || bytes.starts_with(b"#?RGBE") {
+        Some(("a Radiance HDR image", IMAGE_HINT))
+    } else if text.starts_with(b"IESNA") || text.starts_with(b"IES:") {
+        Some(("an IES photometric profile", IES_HINT))
+    } else {
+        None
+    }
 }
 
 /// Writes the scene to `path` atomically: the text goes to a temporary file in the same directory, which is flushed

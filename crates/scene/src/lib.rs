@@ -35,7 +35,8 @@
 //! - [`load`]: the single entry point that turns a scene file into a [`LoadedScene`] (meshes, textures, maps, and
 //!   [`shafts_model`] lights, medium and phase function) plus [`Warning`]s; [`validate_file`] reports every problem
 //!   instead of the first.
-//! - [`gltf`]: glTF 2.0 import, and the list of what it does not support.
+//! - [`gltf`]: glTF 2.0 import, and the list of what it does not support; [`mod@from_gltf`]: a glTF file opened as
+//!   a scene of its own ([`Scene::from_gltf`]), which [`load`] does for any `.gltf` or `.glb` path.
 //! - [`maps`]: illumination maps from PNG, JPEG, EXR and HDR and back to PNG and EXR; procedural presets; the
 //!   high-frequency measure behind aliasing warnings.
 //! - [`ies`]: IES LM-63 profiles as maps in the model's projective and lat-long mappings, keeping absolute candela.
@@ -67,6 +68,7 @@
 pub mod embedded;
 pub mod error;
 pub mod file;
+pub mod from_gltf;
 pub mod generate;
 pub mod gltf;
 pub mod ies;
@@ -79,6 +81,7 @@ pub mod validate;
 
 pub use error::{AssetKind, Location, Position, SceneError, Warning, WarningKind};
 pub use file::{check_source, parse, parse_unchecked, read, save, to_ron_string};
+pub use from_gltf::is_gltf_path;
 pub use loaded::{
     CameraView, LightOrigin, LoadOptions, LoadedLight, LoadedScene, Report, load, load_scene, load_with, validate_file,
     validate_with,

@@ -214,7 +214,8 @@ impl Report {
 }
 
 /// Loads a scene file and everything it refers to, from disk, with default [`LoadOptions`]: the single entry point
-/// for the renderer and the editor. Fails with the first problem; [`validate_file`] reports them all.
+/// for the renderer and the editor. A `.gltf` or `.glb` path opens as the scene [`Scene::from_gltf`] makes of it;
+/// anything else is read as RON. Fails with the first problem; [`validate_file`] reports them all.
 pub fn load(path: impl AsRef<Path>) -> Result<(LoadedScene, Vec<Warning>), SceneError> {
     load_with(path.as_ref(), &FileSystem, &LoadOptions::default())
 }
@@ -274,14 +275,19 @@ struct Loader<'a> {
     options: &'a LoadOptions,
     errors: Vec<SceneError>,
     warnings: Vec<Warning>,
+    /// A glTF file already imported (the one opened as the scene), by its resolved path.
+    preloaded: Option<(PathBuf, ImportedGltf)>,
 }
 
 impl<'a> Loader<'a> {
     fn new(path: &'a Path, source: &'a dyn AssetSource, options: &'a LoadOptions) -> Self {
-        Self { path, source, options, errors: Vec::new(), warnings: Vec::new() }
+        Self { path, source, options, errors: Vec::new(), warnings: Vec::new(), preloaded: None }
     }
 
     fn run(&mut self) -> Option<LoadedScene> {
+        if crate::from_gltf::is_gltf_path(self.path) {
+            return self.run_gltf();
+        }
         let bytes = match self.source.read(self.path, self.options.max_file_bytes) {
             Ok(b) => b,
             Err(e) => {
@@ -289,14 +295,10 @@ impl<'a> Loader<'a> {
                 return None;
             }
         };
-        let text = match std::str::from_utf8(&bytes) {
+        let text = match crate::file::scene_text(&bytes, self.path) {
             Ok(t) => t,
             Err(e) => {
-                let prefix = std::str::from_utf8(&bytes[..e.valid_up_to()]).unwrap_or("");
-                self.errors.push(SceneError::Syntax {
-                    location: Location::file(self.path).at(Position::from_offset(prefix, prefix.len())),
-                    message: format!("the file is not valid UTF-8: {e}"),
-                });
+                self.errors.push(e);
                 return None;
             }
         };
@@ -327,6 +329,26 @@ impl<'a> Loader<'a> {
             None
         };
         loaded.filter(|_| self.errors.is_empty())
+    }
+
+    /// A glTF file opened as a scene ([`Scene::from_gltf`]), imported once.
+    fn run_gltf(&mut self) -> Option<LoadedScene> {
+        let imported = match crate::gltf::read_with(self.path, self.source, self.options) {
+            Ok((imported, warnings)) => {
+                self.warnings.extend(warnings);
+                imported
+            }
+            Err(e) => {
+                self.errors.push(e);
+                return None;
+            }
+        };
+        let reference = self.path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let (scene, warnings) = Scene::from_gltf(self.path, &reference, &imported);
+        self.warnings.extend(warnings);
+        self.preloaded = Some((resolve(self.path, &reference), imported));
+        let loaded = self.assemble(scene, None);
+        Some(loaded).filter(|_| self.errors.is_empty())
     }
 
     /// Where a field of the scene is, for asset errors: located in the source when there is one.
@@ -430,6 +452,9 @@ impl<'a> Loader<'a> {
 
     fn gltf(&mut self, relative: &str, at: &Location) -> Option<ImportedGltf> {
         let path = resolve(self.path, relative);
+        if self.preloaded.as_ref().is_some_and(|(p, _)| *p == path) {
+            return self.preloaded.take().map(|(_, imported)| imported);
+        }
         match crate::gltf::read_with(&path, self.source, self.options) {
             Ok((imported, warnings)) => {
                 self.warnings.extend(warnings);
@@ -532,21 +557,5 @@ impl<'a> Loader<'a> {
             volumetric_multiplier: settings.volumetric_multiplier,
             origin: LightOrigin::Scene(0),
         })
-    }
-}
-
-impl Scene {
-    /// A scene built around an imported glTF file: the file as its only geometry (at `gltf_path`, relative to where
-    /// the scene will be saved), its lights as the scene's lights, and its first camera if it has one.
-    pub fn from_gltf(gltf_path: &str, imported: &ImportedGltf) -> Scene {
-        let mut scene = Scene {
-            lights: imported.lights.iter().map(|l| l.settings.clone()).collect(),
-            geometry: vec![crate::schema::GeometryRef { path: gltf_path.to_string(), ..Default::default() }],
-            ..Scene::default()
-        };
-        if let Some(c) = imported.cameras.first() {
-            scene.camera = c.camera.clone();
-        }
-        scene
     }
 }

@@ -247,13 +247,82 @@ fn in_memory_scenes_load_relative_to_a_path() {
 
 #[test]
 fn scenes_from_gltf_files() {
-    let (imported, _) =
-        shafts_scene::gltf::read(&Fixture::new().write("s.gltf", generate::stage().to_gltf().as_bytes())).unwrap();
-    let scene = shafts_scene::Scene::from_gltf("s.gltf", &imported);
+    let f = Fixture::new();
+    let (imported, _) = shafts_scene::gltf::read(&f.write("s.gltf", generate::stage().to_gltf().as_bytes())).unwrap();
+    let (scene, warnings) = shafts_scene::Scene::from_gltf(Path::new("s.gltf"), "s.gltf", &imported);
+    assert!(warnings.is_empty(), "{warnings:?}");
     assert!(scene.problems().is_empty(), "{:?}", scene.problems());
     assert_eq!(scene.lights.len(), 2);
     assert_eq!(scene.camera, imported.cameras[0].camera);
     assert_eq!(scene.geometry[0].path, "s.gltf");
+    assert!(!scene.geometry[0].import_lights, "the lights are the scene's own, not imported twice");
+}
+
+#[test]
+fn a_gltf_path_loads_as_a_scene_with_its_lights_and_camera() {
+    let f = Fixture::new();
+    let path = f.dir.path().join("stage.gltf");
+    let (loaded, warnings) = load(&path).unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    assert_eq!(loaded.path, path);
+    assert_eq!(loaded.lights.len(), 2, "the file's spot and point");
+    assert_eq!(loaded.meshes.len(), 10);
+    assert_eq!(loaded.scene.geometry[0].path, "stage.gltf");
+    assert_eq!(loaded.scene.camera, loaded.gltf_cameras[0].camera);
+    // The same through the validator.
+    let report = validate_file(&path, &LoadOptions::default());
+    assert!(report.is_ok(), "{:?}", report.errors);
+}
+
+#[test]
+fn a_gltf_without_lights_or_camera_gets_a_spot_and_a_framing_camera() {
+    let f = Fixture::new();
+    let (loaded, warnings) = load(f.dir.path().join("floor.glb")).unwrap();
+    let [w] = warnings.as_slice() else { panic!("one warning: {warnings:?}") };
+    assert!(matches!(w.kind, shafts_scene::WarningKind::LightAdded { .. }), "{w}");
+    assert!(w.to_string().contains("floor.glb: warning: the file has no spot or point light: added a spot"), "{w}");
+    let (lo, hi) = loaded.bounds().unwrap();
+    let centre = (lo + hi) * 0.5;
+    let radius = (hi - lo).length() * 0.5;
+    // The spot is above the scene, aimed at its centre, its cone covering it.
+    let [light] = loaded.lights.as_slice() else { panic!("{:?}", loaded.lights) };
+    let spot = light.light.as_spot().unwrap();
+    assert!(spot.position.y > hi.y, "{:?} above {hi}", spot.position);
+    assert!(spot.direction().dot((centre - spot.position).normalize()) > 0.9999);
+    // The camera sees the whole bounding sphere: the centre straight ahead, at a distance that fits it.
+    let view = &loaded.camera;
+    let to_centre = centre - view.position;
+    assert!(view.forward().dot(to_centre.normalize()) > 0.9999);
+    let half_fov = view.fov_y * 0.5;
+    assert!((to_centre.length() * half_fov.sin() - radius).abs() < 1e-3 * radius, "{to_centre} for r = {radius}");
+    assert!(view.far > to_centre.length() + radius && view.near < to_centre.length() - radius);
+    // A floor 10 m or more across keeps the medium thin enough to see through.
+    assert!(loaded.medium.extinction * 2.0 * radius <= 1.0 + 1e-5, "{:?}", loaded.medium);
+}
+
+#[test]
+fn files_that_are_not_ron_say_what_they_are() {
+    let f = Fixture::new();
+    let cases: [(&str, Vec<u8>, &str, &str); 5] = [
+        ("glb.ron", generate::floor().to_glb(), "a binary glTF (.glb) file", "shafts new"),
+        ("gltf.ron", generate::floor().to_gltf().into_bytes(), "a glTF (.gltf) JSON file", "shafts new"),
+        ("png.ron", std::fs::read(f.dir.path().join("good.png")).unwrap(), "a PNG image", "map: Image"),
+        ("ies.ron", generate::downlight_ies().into_bytes(), "an IES photometric profile", "map: Ies"),
+        ("exr.ron", maps::encode_exr(&IlluminationMap::uniform(1.0)).unwrap(), "an OpenEXR image", "map: Image"),
+    ];
+    for (name, bytes, looks, hint) in cases {
+        let path = f.write(name, &bytes);
+        for e in [load(&path).unwrap_err(), shafts_scene::read(&path).unwrap_err()] {
+            let SceneError::NotScene { location, looks_like, .. } = &e else { panic!("{name}: {e:?}") };
+            assert_eq!(*looks_like, looks, "{name}");
+            assert_eq!(location.position, Some(shafts_scene::Position { line: 1, column: 1 }), "{name}");
+            let text = e.to_string();
+            assert!(text.contains(&format!("{name}:1:1: not a RON scene file: it looks like {looks}")), "{text}");
+            assert!(text.contains(hint) && !text.contains("UTF-8"), "{text}");
+        }
+        let report = validate_file(&path, &LoadOptions::default());
+        assert!(matches!(report.errors.as_slice(), [SceneError::NotScene { .. }]), "{name}: {:?}", report.errors);
+    }
 }
 
 #[test]

@@ -1,0 +1,85 @@
+//! A scene made from a glTF file alone: what `shafts render model.glb`, `shafts new model.glb` and
+//! `shafts-editor model.glb` open.
+
+use crate::gltf::ImportedGltf;
+use crate::schema::{Aim, GeometryRef, LightKind, LightSettings, MediumSettings, Scene};
+use crate::{Location, Warning, WarningKind};
+use glam::Vec3;
+use std::path::Path;
+
+/// Whether `path` names a glTF file (`.gltf` or `.glb`, in any case): [`crate::load`] opens such a file as a scene
+/// of its own, and any other file as RON.
+pub fn is_gltf_path(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
+}
+
+impl Scene {
+    /// A scene around one glTF file: the file as its only geometry (`reference`: the path to it from where the
+    /// scene file is, as scene files store it), its spot and point lights, its first camera, and the default render
+    /// settings. `file` names the glTF file in warnings.
+    ///
+    /// What the file lacks is made up, so that the scene renders something:
+    /// - without a camera, one frames the scene's bounding sphere from the front (+Z) and a little above, with a
+    ///   45° vertical field of view;
+    /// - without a spot or point light, a spot light is aimed at the scene's centre from one bounding radius above
+    ///   its top, its cone just covering the scene (15° to 60° half-angle), its intensity 100 cd × (d / 5 m)² at
+    ///   distance d, so that the centre receives the 4 lux that the default light gives 5 m below it. A
+    ///   [`WarningKind::LightAdded`] says so.
+    /// - The medium is the default one (σ = σ_s = 0.1 m⁻¹), thinned to σ = 1 / diameter for scenes wider than
+    ///   10 m, so that light crosses the whole scene with an optical depth of at most 1.
+    pub fn from_gltf(file: &Path, reference: &str, imported: &ImportedGltf) -> (Scene, Vec<Warning>) {
+        let mut scene = Scene {
+            lights: imported.lights.iter().map(|l| l.settings.clone()).collect(),
+            geometry: vec![GeometryRef { path: reference.to_string(), ..GeometryRef::default() }],
+            ..Scene::default()
+        };
+        let mut warnings = Vec::new();
+        let bounds = imported.bounds().filter(|(lo, hi)| lo.is_finite() && hi.is_finite());
+        let (lo, hi) = bounds.unwrap_or((Vec3::ZERO, Vec3::ZERO));
+        let centre = (lo + hi) * 0.5;
+        let radius = ((hi - lo).length() * 0.5).max(0.1);
+        match imported.cameras.first() {
+            Some(c) => scene.camera = c.camera.clone(),
+            None if bounds.is_some() => {
+                let fov = scene.camera.fov_y_degrees.to_radians();
+                let distance = radius / (fov * 0.5).sin();
+                scene.camera.position = centre + Vec3::new(0.0, 0.3, 1.0).normalize() * distance;
+                scene.camera.aim = Aim::LookAt(centre);
+                scene.camera.near = (distance * 0.01).clamp(1e-3, 1.0);
+                scene.camera.far = scene.camera.far.max(4.0 * (distance + radius));
+            }
+            None => {}
+        }
+        if scene.lights.is_empty() {
+            let height = (hi.y - centre.y) + radius;
+            let half_extent = 0.5 * (hi.x - lo.x).max(hi.z - lo.z);
+            let outer = (half_extent / height).atan().clamp(15f32.to_radians(), 60f32.to_radians()).to_degrees();
+            let light = LightSettings {
+                name: "Spot (added)".into(),
+                kind: LightKind::Spot { inner_angle_degrees: 0.8 * outer, outer_angle_degrees: outer },
+                position: centre + Vec3::Y * height,
+                aim: Aim::LookAt(centre),
+                intensity_candela: 100.0 * (height / 5.0).powi(2),
+                ..LightSettings::default()
+            };
+            warnings.push(Warning {
+                location: Location::file(file),
+                kind: WarningKind::LightAdded {
+                    light: format!(
+                        "a spot light of {:.0} cd, {outer:.0}° half-angle, {height:.2} m above the scene's centre",
+                        light.intensity_candela
+                    ),
+                },
+            });
+            scene.lights.push(light);
+        }
+        let diameter = 2.0 * radius;
+        if bounds.is_some() && diameter > 10.0 {
+            let sigma = 1.0 / diameter;
+            scene.medium = MediumSettings { extinction: sigma, scattering: sigma, ..MediumSettings::default() };
+        }
+        (scene, warnings)
+    }
+}
