@@ -12,11 +12,12 @@
 //!   light against every triangle ([`ShadowRays`]); the integrator finds shadow edges by sampling H at
 //!   [`ReferenceOptions::visibility_samples`] points per ray and bisecting each change to machine precision.
 //!   Lights that do not cast volumetric shadows use H = 1, as the renderer does.
-//! - **I_o β(T)**, the surface term, shades the hit with the renderer's surface model (`surface.wgsl`): Lambert
-//!   with the interpolated vertex normal (flipped on back faces), albedo = base colour factor × the base-colour
-//!   texture (sRGB-decoded, bilinear, repeating, as the GPU's sampler does), and per light
-//!   I(θ,Φ) · H · cos θ_i · w(r) · e^{−σr} / max(r² + ε², 10⁻¹²), plus the renderer's ambient fraction of the
-//!   albedo (given to the first light only), all times β(T) = e^{−σT}. H is an exact shadow ray here, where the
+//! - **I_o β(T)**, the surface term, shades the hit as the renderer's `surface.wgsl` does, with
+//!   [`shafts_model::surface`]: glTF's metallic-roughness BRDF with the interpolated vertex normal (flipped on back
+//!   faces), base colour = factor × the base-colour texture (sRGB-decoded, bilinear, repeating, as the GPU's sampler
+//!   does), and per light f_r cos θ_i · I(θ,Φ) · H · w(r) · e^{−σr} / max(r² + ε², 10⁻¹²); plus, once, the
+//!   ambient fraction [`shafts_model::surface::AMBIENT`] of the base colour and the emission (factor × emissive
+//!   texture); all times β(T) = e^{−σT}. H is an exact shadow ray here, where the
 //!   renderer uses a shadow map with PCF, so shadow edges differ by the shadow map's resolution and filter.
 //!
 //! What the reference leaves out: anti-aliasing (one sample per pixel, at its centre, like the renderer), bloom,
@@ -83,11 +84,12 @@ struct TracedTriangle {
     material: Option<usize>,
 }
 
-/// A material as the surface pass sees it: a linear base colour factor and maybe a texture.
+/// A material as the surface pass sees it: the model's material and maybe a base-colour and an emissive texture.
 #[derive(Clone, Debug)]
-struct SurfaceMaterial {
-    color: DVec3,
+struct TracedMaterial {
+    surface: shafts_model::SurfaceMaterial,
     texture: Option<usize>,
+    emissive_texture: Option<usize>,
 }
 
 /// A base-colour texture decoded to linear f64.
@@ -150,7 +152,7 @@ pub struct Hit {
 pub struct SceneTracer {
     bvh: Option<CwBvh>,
     triangles: Vec<TracedTriangle>,
-    materials: Vec<SurfaceMaterial>,
+    materials: Vec<TracedMaterial>,
     textures: Vec<LinearTexture>,
 }
 
@@ -219,9 +221,10 @@ impl SceneTracer {
         let materials = scene
             .materials
             .iter()
-            .map(|m| SurfaceMaterial {
-                color: m.base_color_factor.truncate().as_dvec3(),
+            .map(|m| TracedMaterial {
+                surface: m.surface(),
                 texture: m.base_color_texture.filter(|&t| t < scene.textures.len()),
+                emissive_texture: m.emissive_texture.filter(|&t| t < scene.textures.len()),
             })
             .collect();
         let textures = scene.textures.iter().map(LinearTexture::new).collect();
@@ -382,7 +385,6 @@ pub struct Reference<'a> {
     scene: &'a LoadedScene,
     tracer: SceneTracer,
     settings: ReferenceSettings,
-    ambient: f64,
     options: ReferenceOptions,
 }
 
@@ -395,8 +397,7 @@ impl std::fmt::Debug for Reference<'_> {
 impl<'a> Reference<'a> {
     /// Prepares the reference of `scene` (builds its BVH).
     pub fn new(scene: &'a LoadedScene, options: ReferenceOptions) -> Self {
-        let ambient = f64::from(shafts_render::FrameOptions::from_settings(&scene.render).ambient);
-        Self { scene, tracer: SceneTracer::new(scene), settings: options.settings(), ambient, options }
+        Self { scene, tracer: SceneTracer::new(scene), settings: options.settings(), options }
     }
 
     /// The scene's triangles.
@@ -476,30 +477,45 @@ impl<'a> Reference<'a> {
             normal = -normal;
         }
         let material = tri.material.and_then(|m| self.tracer.materials.get(m));
-        let mut albedo = material.map_or(DVec3::ONE, |m| m.color);
-        if let Some(texture) = material.and_then(|m| m.texture).and_then(|t| self.tracer.textures.get(t)) {
-            albedo *= texture.sample(tri.uv[0] * w + tri.uv[1] * u + tri.uv[2] * v);
+        let surface = material.map_or_else(shafts_model::SurfaceMaterial::default, |m| m.surface);
+        let uv = tri.uv[0] * w + tri.uv[1] * u + tri.uv[2] * v;
+        let texture = |t: Option<usize>| t.and_then(|t| self.tracer.textures.get(t)).map(|t| t.sample(uv));
+        let mut albedo = DVec3::from(surface.base_color.map(f64::from));
+        if let Some(texel) = texture(material.and_then(|m| m.texture)) {
+            albedo *= texel;
         }
+        let mut emission = DVec3::from(surface.emissive.map(f64::from));
+        if let Some(texel) = texture(material.and_then(|m| m.emissive_texture)) {
+            emission *= texel;
+        }
+        let to_viewer = -dir;
         let sigma = f64::from(self.scene.medium.extinction);
         let mut radiance = DVec3::ZERO;
         for (i, light) in self.scene.lights.iter().enumerate() {
             if i == 0 {
-                radiance += albedo * self.ambient;
+                radiance += albedo * f64::from(shafts_model::surface::AMBIENT) + emission;
             }
             let position = light.light.position().as_dvec3();
             let to_light = position - point;
             let r2 = to_light.length_squared();
             let r = r2.sqrt();
             let l = to_light / r.max(1e-20);
-            let cos_in = normal.dot(l).max(0.0);
-            if cos_in > 0.0 && !self.tracer.occluded(point, position, Some(hit.triangle)) {
+            if normal.dot(l) > 0.0 && !self.tracer.occluded(point, position, Some(hit.triangle)) {
                 let radius = f64::from(light.light.radius());
                 let irradiance = light.light.intensity_towards_f64(-l, light.map.as_ref())
                     * light.light.range_window(r)
                     * (-sigma * r).exp()
-                    / (r2 + radius * radius).max(MIN_DISTANCE_SQUARED)
-                    * cos_in;
-                radiance += albedo / std::f64::consts::PI * irradiance;
+                    / (r2 + radius * radius).max(MIN_DISTANCE_SQUARED);
+                let (metallic, roughness) = (f64::from(surface.metallic), f64::from(surface.roughness));
+                let reflectance = shafts_model::surface::reflectance(
+                    albedo.to_array(),
+                    metallic,
+                    roughness,
+                    normal.to_array(),
+                    l.to_array(),
+                    to_viewer.to_array(),
+                );
+                radiance += DVec3::from(reflectance) * irradiance;
             }
         }
         radiance * (-sigma * hit.t).exp()

@@ -243,6 +243,77 @@ fn gltf_files_render_as_they_come_and_become_scene_files() {
     );
 }
 
+/// A glossy, textured floor under a spot light and a textured emissive box beside the beam, as a glTF file.
+fn glossy_scene() -> Vec<u8> {
+    use shafts_scene::generate::{GltfBuilder, MeshData, NodeSpec, checker_png};
+    let mut b = GltfBuilder::new();
+    let floor = b.material("glossy floor", [0.9, 0.7, 0.5, 1.0], Some(&checker_png(4, 8)));
+    b.set_surface(floor, 0.3, 0.35, [0.0; 3]);
+    let glow = b.material("glow", [0.2, 0.2, 0.2, 1.0], None);
+    b.set_surface(glow, 0.0, 0.8, [2.0, 1.0, 0.5]);
+    b.set_emissive_texture(glow, &checker_png(2, 4));
+    let place = |b: &mut GltfBuilder, name: &str, data: MeshData, material: usize| {
+        let mesh = b.mesh(name, &data, material);
+        b.node(NodeSpec { name: name.into(), mesh: Some(mesh), ..NodeSpec::default() });
+    };
+    place(&mut b, "floor", MeshData::plane(8.0, 8.0, 2.0), floor);
+    place(&mut b, "glow", MeshData::cuboid(glam::Vec3::new(-3.2, 0.5, -1.5), glam::Vec3::splat(0.4)), glow);
+    let spot = b.spot_light("spot", 60.0, [1.0, 1.0, 1.0], 28f32.to_radians(), 35f32.to_radians());
+    b.node(NodeSpec {
+        name: "spot".into(),
+        light: Some(spot),
+        translation: glam::Vec3::new(0.0, 4.0, 0.0),
+        rotation: glam::Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+        ..NodeSpec::default()
+    });
+    let camera = b.camera("view", 60f32.to_radians(), 0.05, 50.0);
+    let eye = glam::Vec3::new(0.0, 2.0, 3.5);
+    b.node(NodeSpec {
+        name: "camera".into(),
+        camera: Some(camera),
+        translation: eye,
+        rotation: shafts_model::light::orientation_towards(glam::Vec3::new(0.0, 0.0, 0.5) - eye),
+        ..NodeSpec::default()
+    });
+    b.to_glb()
+}
+
+#[test]
+fn glossy_and_emissive_surfaces_agree_with_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("glossy.glb");
+    std::fs::write(&path, glossy_scene()).unwrap();
+    let (scene, warnings) = shafts_scene::load(&path).unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let (w, h) = (48, 36);
+    let camera = camera_for(&scene.camera, w, h);
+    let options = ReferenceOptions { progress: false, visibility_samples: 16, ..ReferenceOptions::default() };
+    let tracer = Reference::new(&scene, options);
+    let reference = ok(tracer.render(&camera, w, h));
+    let mut renderer = Renderer::new(gpu(), wgpu::TextureFormat::Rgba8UnormSrgb);
+    renderer.set_scene(&scene).unwrap();
+    let frame = FrameOptions { separate_scatter: true, ..FrameOptions::from_settings(&scene.render) };
+    renderer.render(&camera, w, h, &frame).unwrap();
+    let (linear, scatter) = (renderer.read_linear().unwrap(), renderer.read_scatter().unwrap());
+    let gpu_surface: Vec<[f32; 3]> =
+        linear.iter().zip(&scatter).map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2]]).collect();
+    // Away from silhouettes, where the rasteriser's sub-pixel precision decides what a pixel shows.
+    let edges = tracer.silhouettes(&camera, w, h, 0.5);
+    let keep = |i: &usize| !edges[*i];
+    let pick = |v: &[[f32; 3]]| -> Vec<[f32; 3]> { (0..v.len()).filter(keep).map(|i| v[i]).collect() };
+    let pick_truth: Vec<DVec3> = (0..reference.surface.len()).filter(keep).map(|i| reference.surface[i]).collect();
+    let surface = compare(&pick(&gpu_surface), &pick_truth);
+    assert!(surface.rel_rmse < 2e-3, "surface term: {surface:?}");
+    // The highlight and the emission are there. The brightest a Lambert floor could be is E c/π under the light, E
+    // = 60 cd / (4 m)², c the base colour's red times the checker's light squares (sRGB 214/255, 0.672 linear).
+    let brightest = pick_truth.iter().map(|c| c.x).fold(0.0, f64::max);
+    let lit_floor = 60.0 / 16.0 * 0.9 * 0.672 / std::f64::consts::PI;
+    assert!(brightest > 1.5 * lit_floor, "a specular highlight: {brightest} against Lambert {lit_floor}");
+    // The box's orange (2, 1, 0.5): redder than the floor's base colour (0.9, 0.7, 0.5) can be.
+    let glowing = pick_truth.iter().filter(|c| c.x > 0.2 && c.z < 0.3 * c.x).count();
+    assert!(glowing > 15, "the emissive box: {glowing} pixels");
+}
+
 #[test]
 fn reference_writes_the_ground_truth_and_agrees_with_the_renderer() {
     let dir = tempfile::tempdir().unwrap();

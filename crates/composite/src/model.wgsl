@@ -27,9 +27,8 @@ struct Frame {
 struct Light {
     // xyz: position; w: kind (0 spot, 1 point).
     position: vec4<f32>,
-    // Rows of the world-to-light rotation (the inverse of the light's orientation). x.w: the surface pass's ambient
-    // fraction; y.w: the planes' minimum ray distance; z.w: ray-march
-    // steps.
+    // Rows of the world-to-light rotation (the inverse of the light's orientation). x.w: unused; y.w: the planes'
+    // minimum ray distance; z.w: ray-march steps.
     to_local_x: vec4<f32>,
     to_local_y: vec4<f32>,
     to_local_z: vec4<f32>,
@@ -313,4 +312,36 @@ fn clip_to_cone_of(one_minus_cos: f32, origin: vec3<f32>, dir: vec3<f32>, t0: f3
     }
     let pad = pad_fraction * (end - start);
     return vec2<f32>(max(t0, start - pad), min(t1, end + pad));
+}
+
+// glTF's metallic-roughness BRDF times n·l, for a punctual light's perpendicular irradiance
+// (shafts_model::surface::reflectance): n the unit shading normal, l the unit direction to the light, v to the viewer.
+fn surface_reflectance(base: vec3<f32>, metallic: f32, roughness: f32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    let n_dot_l = dot(n, l);
+    if !(n_dot_l > 0.0) {
+        return vec3<f32>(0.0);
+    }
+    let n_dot_v = max(dot(n, v), 1e-4);
+    let h_sum = l + v;
+    let h_len = length(h_sum);
+    var h = n;
+    if h_len > 1e-6 {
+        h = h_sum / h_len;
+    }
+    let n_dot_h = clamp(dot(n, h), 0.0, 1.0);
+    let v_dot_h = clamp(dot(v, h), 0.0, 1.0);
+    let rho = clamp(roughness, 0.045, 1.0);
+    let alpha = rho * rho;
+    let a2 = alpha * alpha;
+    let d_denominator = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0;
+    let distribution = a2 / (PI * d_denominator * d_denominator);
+    let smith = n_dot_l * sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2) + n_dot_v * sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2);
+    let visibility = 0.5 / smith;
+    let x = 1.0 - v_dot_h;
+    let x2 = x * x;
+    let schlick = x2 * x2 * x;
+    let f0 = vec3<f32>(0.04) + (base - vec3<f32>(0.04)) * metallic;
+    let fresnel = f0 + (vec3<f32>(1.0) - f0) * schlick;
+    let diffuse = (vec3<f32>(1.0) - fresnel) * (1.0 - metallic) * base / PI;
+    return (diffuse + fresnel * distribution * visibility) * n_dot_l;
 }

@@ -4,6 +4,7 @@ use crate::targets::{DEPTH_FORMAT, FrameTargets};
 use crate::uniforms::{FrameBinding, LightBinding, SharedLayouts};
 use glam::Mat4;
 use shafts_gpu::{GpuMesh, MeshVertex};
+use shafts_model::SurfaceMaterial;
 use shafts_shadow::{ShadowMap, ShadowPass};
 use wgpu::util::DeviceExt;
 
@@ -21,11 +22,13 @@ struct InstanceUniform {
     model: [f32; 16],
     normal: [f32; 16],
     base_color: [f32; 4],
+    surface: [f32; 4],
+    emissive: [f32; 4],
 }
 
-/// A linear-RGBA8 or sRGB texture for a mesh's base colour.
+/// An sRGB RGBA8 texture of a mesh's material: its base colour or its emission.
 #[derive(Clone, Debug)]
-pub struct BaseColorTexture {
+pub struct SurfaceTexture {
     /// Width in texels.
     pub width: u32,
     /// Height in texels.
@@ -41,19 +44,21 @@ pub struct InstanceDesc {
     pub mesh: usize,
     /// Local-to-world transform.
     pub transform: Mat4,
-    /// Linear RGBA base-colour factor.
-    pub base_color: [f32; 4],
+    /// Base colour factor, metallic, roughness and emission ([`shafts_model::surface`]).
+    pub material: SurfaceMaterial,
     /// Index of its base-colour texture in the slice given to [`SurfacePass::create_instances`].
     pub texture: Option<usize>,
+    /// Index of its emissive texture in the same slice.
+    pub emissive_texture: Option<usize>,
 }
 
-/// The scene's mesh instances, ready to draw: their transforms and colours in one storage buffer indexed by the
-/// draw's instance index, and one bind group per base-colour texture, the draws sorted by it. Switching bind
+/// The scene's mesh instances, ready to draw: their transforms and materials in one storage buffer indexed by the
+/// draw's instance index, and one bind group per pair of base-colour and emissive textures, the draws sorted by
+/// it. Switching bind
 /// groups per draw costs about 2 ms a draw on lavapipe; drawing with another instance index costs nearly nothing.
 #[derive(Debug, Default)]
 pub struct SurfaceInstances {
-    buffer: Option<wgpu::Buffer>,
-    /// One per texture in use (the first for untextured instances).
+    /// One per pair of textures in use (the first for untextured instances).
     groups: Vec<wgpu::BindGroup>,
     /// (mesh, bind group, instance index), sorted by bind group.
     draws: Vec<(usize, usize, u32)>,
@@ -69,28 +74,27 @@ impl SurfaceInstances {
     pub fn is_empty(&self) -> bool {
         self.draws.is_empty()
     }
-
-    /// Moves instance `index` (in the order given to [`SurfacePass::create_instances`]) and sets its colour.
-    pub fn set_transform(&self, queue: &wgpu::Queue, index: usize, transform: Mat4, base_color: [f32; 4]) {
-        if let Some(buffer) = &self.buffer
-            && index < self.draws.len()
-        {
-            let offset = (index * std::mem::size_of::<InstanceUniform>()) as u64;
-            queue.write_buffer(buffer, offset, bytemuck::bytes_of(&InstanceUniform::new(transform, base_color)));
-        }
-    }
 }
 
 impl InstanceUniform {
-    fn new(transform: Mat4, base_color: [f32; 4]) -> Self {
-        Self { model: transform.to_cols_array(), normal: transform.inverse().transpose().to_cols_array(), base_color }
+    fn new(desc: &InstanceDesc, textured: bool, emissive_textured: bool) -> Self {
+        let m = &desc.material;
+        let [r, g, b] = m.base_color;
+        let [er, eg, eb] = m.emissive;
+        Self {
+            model: desc.transform.to_cols_array(),
+            normal: desc.transform.inverse().transpose().to_cols_array(),
+            base_color: [r, g, b, f32::from(u8::from(textured))],
+            surface: [m.metallic, m.roughness, f32::from(u8::from(emissive_textured)), 0.0],
+            emissive: [er, eg, eb, 0.0],
+        }
     }
 }
 
 /// Draws lit surfaces into [`FrameTargets::surface`] and [`FrameTargets::depth`].
 #[derive(Debug)]
 pub struct SurfacePass {
-    pipelines: [wgpu::RenderPipeline; 2],
+    pipelines: [wgpu::RenderPipeline; 4],
     instance_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     white: wgpu::TextureView,
@@ -134,6 +138,16 @@ impl SurfacePass {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
             ],
         });
         let module = crate::pipeline::module(device, "surface", source());
@@ -147,8 +161,13 @@ impl SurfacePass {
             ],
             immediate_size: 0,
         });
-        let pipelines = [false, true].map(|use_map| {
-            let constants = [("USE_MAP", f64::from(u8::from(use_map)))];
+        // Indexed by 2 × (first light) + (map bound).
+        let pipelines = [(false, false), (false, true), (true, false), (true, true)].map(|(first, use_map)| {
+            let constants = [
+                ("USE_MAP", f64::from(u8::from(use_map))),
+                ("FIRST_LIGHT", f64::from(u8::from(first))),
+                ("AMBIENT", f64::from(shafts_model::surface::AMBIENT)),
+            ];
             crate::pipeline::render_pipeline(
                 device,
                 &crate::pipeline::PipelineSpec {
@@ -158,15 +177,17 @@ impl SurfacePass {
                     vertex: "vs_main",
                     fragment: "fs_main",
                     buffers: &[Some(MeshVertex::LAYOUT)],
+                    // The first light's pass draws the nearest surface as usual (overdraw replaces); the others
+                    // add their light to that surface only, its depth already final.
                     depth: Some(wgpu::DepthStencilState {
                         format: DEPTH_FORMAT,
-                        depth_write_enabled: Some(true),
+                        depth_write_enabled: Some(first),
                         depth_compare: Some(wgpu::CompareFunction::LessEqual),
                         stencil: Default::default(),
                         bias: Default::default(),
                     }),
                     format: hdr,
-                    blend: Some(crate::ADDITIVE),
+                    blend: (!first).then_some(crate::ADDITIVE),
                     constants: &constants,
                 },
             )
@@ -179,7 +200,7 @@ impl SurfacePass {
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
-        let white = BaseColorTexture { width: 1, height: 1, rgba8_srgb: vec![255; 4] };
+        let white = SurfaceTexture { width: 1, height: 1, rgba8_srgb: vec![255; 4] };
         let white = upload_texture(device, queue, "white", &white);
         Self { pipelines, instance_layout, sampler, white }
     }
@@ -190,15 +211,12 @@ impl SurfacePass {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         descs: &[InstanceDesc],
-        textures: &[BaseColorTexture],
+        textures: &[SurfaceTexture],
     ) -> SurfaceInstances {
+        let valid = |t: Option<usize>| t.filter(|&t| t < textures.len());
         let data: Vec<InstanceUniform> = descs
             .iter()
-            .map(|d| {
-                let textured = d.texture.is_some_and(|t| t < textures.len());
-                let [r, g, b, _] = d.base_color;
-                InstanceUniform::new(d.transform, [r, g, b, f32::from(u8::from(textured))])
-            })
+            .map(|d| InstanceUniform::new(d, valid(d.texture).is_some(), valid(d.emissive_texture).is_some()))
             .collect();
         let buffer = (!data.is_empty()).then(|| {
             shafts_gpu::buffer_with_data(
@@ -209,37 +227,48 @@ impl SurfacePass {
                 wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             )
         });
-        // The textures in use, in order of first use; group 0 is the white texture.
-        let mut used: Vec<usize> = Vec::new();
+        // One bind group per pair of textures in use; group 0 is the untextured one.
+        let mut pairs: Vec<(Option<usize>, Option<usize>)> = vec![(None, None)];
         let group_of: Vec<usize> = descs
             .iter()
-            .map(|d| match d.texture.filter(|&t| t < textures.len()) {
-                None => 0,
-                Some(t) => match used.iter().position(|&u| u == t) {
-                    Some(i) => i + 1,
-                    None => {
-                        used.push(t);
-                        used.len()
-                    }
-                },
+            .map(|d| {
+                let pair = (valid(d.texture), valid(d.emissive_texture));
+                pairs.iter().position(|&p| p == pair).unwrap_or_else(|| {
+                    pairs.push(pair);
+                    pairs.len() - 1
+                })
             })
             .collect();
-        let views: Vec<wgpu::TextureView> =
-            used.iter().map(|&t| upload_texture(device, queue, "base colour", &textures[t])).collect();
+        let mut views: Vec<Option<wgpu::TextureView>> = (0..textures.len()).map(|_| None).collect();
+        for &(base, emissive) in &pairs {
+            for t in [base, emissive].into_iter().flatten() {
+                if views[t].is_none() {
+                    views[t] = Some(upload_texture(device, queue, "surface texture", &textures[t]));
+                }
+            }
+        }
+        let view = |t: Option<usize>| t.and_then(|t| views[t].as_ref()).unwrap_or(&self.white);
         let groups = match &buffer {
             None => Vec::new(),
-            Some(buffer) => std::iter::once(&self.white)
-                .chain(&views)
-                .map(|view| {
+            Some(buffer) => pairs
+                .iter()
+                .map(|&(base, emissive)| {
                     device.create_bind_group(&wgpu::BindGroupDescriptor {
                         label: Some("surface instances"),
                         layout: &self.instance_layout,
                         entries: &[
                             wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
-                            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(view) },
+                            wgpu::BindGroupEntry {
+                                binding: 1,
+                                resource: wgpu::BindingResource::TextureView(view(base)),
+                            },
                             wgpu::BindGroupEntry {
                                 binding: 2,
                                 resource: wgpu::BindingResource::Sampler(&self.sampler),
+                            },
+                            wgpu::BindGroupEntry {
+                                binding: 3,
+                                resource: wgpu::BindingResource::TextureView(view(emissive)),
                             },
                         ],
                     })
@@ -249,7 +278,8 @@ impl SurfacePass {
         let mut draws: Vec<(usize, usize, u32)> =
             descs.iter().zip(&group_of).enumerate().map(|(i, (d, &g))| (d.mesh, g, i as u32)).collect();
         draws.sort_by_key(|&(_, group, index)| (group, index));
-        SurfaceInstances { buffer, groups, draws }
+        // The bind groups keep the buffer alive.
+        SurfaceInstances { groups, draws }
     }
 
     /// Records one pass per light (the first clears the targets), adding each light's contribution. With no
@@ -290,7 +320,7 @@ impl SurfacePass {
             let Some((light, shadow)) = lights.get(i) else {
                 continue;
             };
-            pass.set_pipeline(&self.pipelines[usize::from(light.has_map())]);
+            pass.set_pipeline(&self.pipelines[2 * usize::from(first) + usize::from(light.has_map())]);
             pass.set_bind_group(0, &frame.bind_group, &[]);
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);
@@ -317,7 +347,7 @@ impl SurfacePass {
 }
 
 /// A base-colour texture on the GPU, sRGB RGBA8 without mips, and its view.
-fn upload_texture(device: &wgpu::Device, queue: &wgpu::Queue, label: &str, t: &BaseColorTexture) -> wgpu::TextureView {
+fn upload_texture(device: &wgpu::Device, queue: &wgpu::Queue, label: &str, t: &SurfaceTexture) -> wgpu::TextureView {
     device
         .create_texture_with_data(
             queue,

@@ -1,17 +1,28 @@
-// The surface pass: the first term of eq. (1), I_o β(T). Each light's pass adds its diffuse light, shadowed and
-// masked by its map, attenuated by the medium on the way in (e^{−σr}) and on the way to the camera (β(T)).
+// The surface pass: the first term of eq. (1), I_o β(T) (shafts_model::surface). Each light's pass adds its light
+// reflected by glTF's metallic-roughness BRDF, shadowed and masked by its map, attenuated by the medium on the way
+// in (e^{−σr}) and on the way to the camera (β(T)); the first light's pass also adds the ambient term and emission.
 
 struct Instance {
     model: mat4x4<f32>,
     normal: mat4x4<f32>,
     // rgb: linear base colour factor; a: 1 when a base-colour texture is bound.
     base_color: vec4<f32>,
+    // x: metallic; y: roughness; z: 1 when an emissive texture is bound; w: unused.
+    surface: vec4<f32>,
+    // rgb: emitted radiance factor; a: unused.
+    emissive: vec4<f32>,
 }
+
+// The pass of the first light adds what belongs to no light: the ambient term and emission.
+override FIRST_LIGHT: bool = false;
+// shafts_model::surface::AMBIENT.
+override AMBIENT: f32 = 0.02;
 
 // Every instance's, indexed by the draw's instance index (one storage buffer for the scene).
 @group(3) @binding(0) var<storage, read> instances: array<Instance>;
 @group(3) @binding(1) var base_texture: texture_2d<f32>;
 @group(3) @binding(2) var base_sampler: sampler;
+@group(3) @binding(3) var emissive_texture: texture_2d<f32>;
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
@@ -19,6 +30,8 @@ struct VertexOut {
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) @interpolate(flat) base_color: vec4<f32>,
+    @location(4) @interpolate(flat) surface: vec4<f32>,
+    @location(5) @interpolate(flat) emissive: vec4<f32>,
 }
 
 @vertex
@@ -36,6 +49,8 @@ fn vs_main(
     out.normal = (instance.normal * vec4<f32>(normal, 0.0)).xyz;
     out.uv = uv;
     out.base_color = instance.base_color;
+    out.surface = instance.surface;
+    out.emissive = instance.emissive;
     return out;
 }
 
@@ -53,15 +68,22 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let r2 = dot(to_light, to_light);
     let r = sqrt(r2);
     let l = to_light / max(r, 1e-20);
-    let cos_in = max(dot(n, l), 0.0);
-    var radiance = albedo * light.to_local_x.w;
-    if cos_in > 0.0 {
+    let v = normalize(frame.camera.xyz - in.world);
+    var radiance = vec3<f32>(0.0);
+    if FIRST_LIGHT {
+        var emission = in.emissive.rgb;
+        if in.surface.z != 0.0 {
+            emission *= textureSample(emissive_texture, base_sampler, in.uv).rgb;
+        }
+        radiance = albedo * AMBIENT + emission;
+    }
+    if dot(n, l) > 0.0 {
         // Offset along the normal by about a shadow texel at this distance, against acne.
         let offset = n * (3.0 * r * shadow.params.x);
         let visibility = shadow_visibility(in.world + offset);
         let irradiance = intensity_towards(-l) * range_window(r) * exp(-frame.medium.x * r)
-            / max(r2 + light.extra.y, MIN_DISTANCE_SQUARED) * cos_in * visibility;
-        radiance += albedo / PI * irradiance;
+            / max(r2 + light.extra.y, MIN_DISTANCE_SQUARED) * visibility;
+        radiance += surface_reflectance(albedo, in.surface.x, in.surface.y, n, l, v) * irradiance;
     }
     let t = distance(frame.camera.xyz, in.world);
     return vec4<f32>(radiance * exp(-frame.medium.x * t) * frame.camera.w, 1.0);

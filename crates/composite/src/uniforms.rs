@@ -118,8 +118,6 @@ pub struct LightParams {
     pub volumetric_shadows: bool,
     /// Distance beyond which the light contributes nothing (its range or intensity cut-off); 0 for unbounded.
     pub bound: f32,
-    /// Ambient fraction added by this light's surface pass (the renderer gives it to the first light only).
-    pub ambient: f32,
     /// The planes' minimum ray distance for the slab geometry factor
     /// ([`shafts_planes::FragmentStage::min_ray_distance`]).
     pub min_ray_distance: f32,
@@ -133,7 +131,6 @@ impl Default for LightParams {
             volumetric_multiplier: 1.0,
             volumetric_shadows: true,
             bound: 0.0,
-            ambient: 0.0,
             min_ray_distance: 1e-4,
             raymarch_steps: 64,
         }
@@ -177,7 +174,7 @@ impl LightUniform {
         };
         Self {
             position: [p.x, p.y, p.z, kind],
-            to_local_x: row(0, params.ambient),
+            to_local_x: row(0, 0.0),
             to_local_y: row(1, params.min_ray_distance),
             to_local_z: row(2, params.raymarch_steps.max(1) as f32),
             emission: [e.x, e.y, e.z, params.volumetric_multiplier],

@@ -37,6 +37,7 @@
 //! - [`mod@reference`]: the f64 ground truth for one ray, by adaptive Gauss–Kronrod in an angular variable.
 //! - [`closed_form`]: exact special cases, used as test oracles.
 //! - [`poisson`]: the bound on a uniform plane sum's error near the light, and the spacing for a target error.
+//! - [`surface`]: the surface term I_o, glTF's metallic-roughness BRDF, and the ambient constant.
 //!
 //! # Conventions
 //!
@@ -62,6 +63,7 @@ pub mod phase;
 pub mod poisson;
 pub mod ray;
 pub mod reference;
+pub mod surface;
 pub mod terms;
 pub mod visibility;
 
@@ -70,6 +72,7 @@ pub use map::IlluminationMap;
 pub use medium::Medium;
 pub use phase::Phase;
 pub use ray::{LightGeometry, Ray};
+pub use surface::SurfaceMaterial;
 pub use terms::{incident_radiance, incident_radiance_f64, sample_weight, sample_weight_f64};
 pub use visibility::{SphereOccluder, Unoccluded, Visibility};
 

@@ -46,7 +46,7 @@ use shafts_composite::bloom::{BloomChain, BloomPass};
 use shafts_composite::downsample::DepthDownsamplePass;
 use shafts_composite::raymarch::RaymarchPass;
 use shafts_composite::scatter::{PlaneBuffers, PlaneDraw, ScatterPass};
-use shafts_composite::surface::{BaseColorTexture, InstanceDesc, SurfaceInstances, SurfacePass};
+use shafts_composite::surface::{InstanceDesc, SurfaceInstances, SurfacePass, SurfaceTexture};
 use shafts_composite::targets::{FrameTargets, ReducedTargets};
 use shafts_composite::tonemap::{ScatterInput, ToneSettings, TonemapPass};
 use shafts_composite::uniforms::{
@@ -55,7 +55,7 @@ use shafts_composite::uniforms::{
 use shafts_composite::upsample::UpsamplePass;
 use shafts_gpu::{GpuMesh, MeshVertex, PassTimer};
 use shafts_model::reference::LitMedium;
-use shafts_model::{IlluminationMap, Light, Medium, Phase};
+use shafts_model::{IlluminationMap, Light, Medium, Phase, SurfaceMaterial};
 pub use shafts_planes::Camera;
 use shafts_scene::{CameraView, LoadedLight, LoadedScene};
 use shafts_shadow::{ShadowCaster, ShadowMap, ShadowPass, ShadowSettings};
@@ -271,6 +271,9 @@ fn geometry_key(scene: &LoadedScene) -> u64 {
     for material in &scene.materials {
         material.base_color_factor.to_array().map(f32::to_bits).hash(&mut h);
         material.base_color_texture.hash(&mut h);
+        [material.metallic, material.roughness].map(f32::to_bits).hash(&mut h);
+        material.emissive_factor.to_array().map(f32::to_bits).hash(&mut h);
+        material.emissive_texture.hash(&mut h);
     }
     scene.textures.len().hash(&mut h);
     h.finish()
@@ -365,10 +368,10 @@ impl Renderer {
                     .iter()
                     .map(|m| GpuMesh::new(device, queue, &m.name, &mesh_vertices(m), &m.indices))
                     .collect();
-                let textures: Vec<BaseColorTexture> = scene
+                let textures: Vec<SurfaceTexture> = scene
                     .textures
                     .iter()
-                    .map(|t| BaseColorTexture { width: t.width, height: t.height, rgba8_srgb: t.rgba8.clone() })
+                    .map(|t| SurfaceTexture { width: t.width, height: t.height, rgba8_srgb: t.rgba8.clone() })
                     .collect();
                 let mut descs = Vec::new();
                 let mut casters = Vec::new();
@@ -380,8 +383,9 @@ impl Renderer {
                     descs.push(InstanceDesc {
                         mesh: instance.mesh,
                         transform: instance.world_from_local,
-                        base_color: material.map_or([1.0; 4], |m| m.base_color_factor.to_array()),
+                        material: material.map_or_else(SurfaceMaterial::default, shafts_scene::gltf::Material::surface),
                         texture: material.and_then(|m| m.base_color_texture),
+                        emissive_texture: material.and_then(|m| m.emissive_texture),
                     });
                     casters.push((instance.mesh, instance.world_from_local));
                 }
@@ -590,7 +594,6 @@ impl Renderer {
                 volumetric_multiplier: light.loaded.volumetric_multiplier,
                 volumetric_shadows: light.loaded.casts_volumetric_shadows,
                 bound: if bound.is_finite() { bound as f32 } else { 0.0 },
-                ambient: if i == 0 { options.ambient } else { 0.0 },
                 min_ray_distance: plane_settings.slab.min_ray_distance,
                 raymarch_steps: quality.raymarch_steps,
             };

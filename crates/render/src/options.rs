@@ -62,8 +62,6 @@ pub struct FrameOptions {
     pub scatter_resolution: ScatterResolution,
     /// PCF radius of the shadow lookups, texels.
     pub pcf_radius: u32,
-    /// Ambient light on surfaces, a fraction of their base colour.
-    pub ambient: f32,
     /// Read GPU timestamps back after the frame (waits for the GPU).
     pub measure: bool,
     /// Keep the in-scattering I_s in an HDR target of its own, so that [`crate::Renderer::read_scatter`] can read
@@ -122,7 +120,6 @@ impl FrameOptions {
             shadow_resolution: settings.shadow_map_resolution,
             scatter_resolution: settings.scatter_resolution,
             pcf_radius: 1,
-            ambient: 0.02,
             measure: false,
             separate_scatter: false,
         }

@@ -227,8 +227,32 @@ impl GltfBuilder {
                 metallic_factor: 0.0,
                 roughness_factor: 1.0,
             },
+            emissive_factor: [0.0; 3],
+            emissive_texture: None,
         });
         self.materials.len() - 1
+    }
+
+    /// Embeds `png` as a material's emissive texture (on the base colour's texture coordinates); an index past
+    /// the materials is ignored.
+    pub fn set_emissive_texture(&mut self, material: usize, png: &[u8]) {
+        if material >= self.materials.len() {
+            return;
+        }
+        let view = self.view(png, None);
+        self.images.push(ImageJ { name: format!("emissive {material}"), buffer_view: view, mime_type: "image/png" });
+        self.textures.push(TextureJ { source: self.images.len() - 1 });
+        self.materials[material].emissive_texture = Some(TextureInfoJ { index: self.textures.len() - 1 });
+    }
+
+    /// Sets a material's metallic and roughness factors (by default a rough dielectric: 0 and 1) and its emissive
+    /// factor (by default black). An index past the materials is ignored.
+    pub fn set_surface(&mut self, material: usize, metallic: f32, roughness: f32, emissive: [f32; 3]) {
+        if let Some(m) = self.materials.get_mut(material) {
+            m.pbr_metallic_roughness.metallic_factor = metallic;
+            m.pbr_metallic_roughness.roughness_factor = roughness;
+            m.emissive_factor = emissive;
+        }
     }
 
     /// Adds a mesh with one triangle primitive.
@@ -482,6 +506,14 @@ struct PrimitiveJ {
 struct MaterialJ {
     name: String,
     pbr_metallic_roughness: PbrJ,
+    #[serde(skip_serializing_if = "is_black")]
+    emissive_factor: [f32; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    emissive_texture: Option<TextureInfoJ>,
+}
+
+fn is_black(c: &[f32; 3]) -> bool {
+    *c == [0.0; 3]
 }
 
 #[derive(Debug, Serialize)]
@@ -545,7 +577,7 @@ struct BufferJ {
 }
 
 /// A grey checkerboard PNG, `cells` × `cells` squares of `cell` texels.
-fn checker_png(cells: u32, cell: u32) -> Vec<u8> {
+pub fn checker_png(cells: u32, cell: u32) -> Vec<u8> {
     let n = cells * cell;
     let mut data = Vec::with_capacity((n * n * 3) as usize);
     for y in 0..n {

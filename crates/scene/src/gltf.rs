@@ -9,8 +9,9 @@
 //!   honoured), and sparse accessors are applied.
 //! - **Node transforms**: the default scene (else the first; else every root node) is walked from its roots, and
 //!   each placement of a mesh is a [`MeshInstance`] with its world matrix.
-//! - **Materials**: the base-colour factor (linear RGBA) and base-colour texture, and `doubleSided`.
-//! - **Textures**: the images base-colour textures use, decoded to RGBA8. The colour channels stay **sRGB-encoded**
+//! - **Materials**: the base-colour factor (linear RGBA) and texture, the metallic and roughness factors, the
+//!   emissive factor (times `KHR_materials_emissive_strength`) and texture, and `doubleSided`.
+//! - **Textures**: the images base-colour and emissive textures use, decoded to RGBA8. The colour channels stay **sRGB-encoded**
 //!   as glTF stores them (upload as `Rgba8UnormSrgb`; [`Texture::linear_rgba`] decodes one texel); alpha is linear.
 //! - **Cameras**: perspective cameras, as scene [`Camera`]s in world space (the node's rotation; scale is dropped).
 //! - **Lights**: `KHR_lights_punctual` spot and point lights, as scene [`LightSettings`] in world space, with
@@ -20,10 +21,10 @@
 //!
 //! Animations (the rest pose is used); skins (drawn unskinned); morph targets (the base shape); points and lines
 //! (skipped); orthographic cameras (skipped); directional lights (skipped: shafts renders spot and point lights);
-//! scenes other than the default; vertex colours; material properties other than the base colour (surfaces are
-//! drawn as rough dielectrics, so metallic > 0, roughness < 1, metallic-roughness, normal, occlusion and emissive
-//! textures and emissive factors warn; alpha modes other than opaque are drawn opaque); texture
-//! samplers other than linear filtering with repeat; every extension but `KHR_lights_punctual` (a required one is
+//! scenes other than the default; vertex colours; metallic-roughness, normal and occlusion textures (the factors
+//! and the vertex normals are used); alpha modes other than opaque (drawn opaque); texture samplers other than
+//! linear filtering with repeat; every extension but `KHR_lights_punctual` and `KHR_materials_emissive_strength` (a
+//! required one is
 //! still reported as a warning, and the import goes on without it). Light cones of 90° or wider are narrowed to just
 //! under 90°, the model's limit, with a warning.
 //!
@@ -55,7 +56,8 @@ pub struct Mesh {
     pub positions: Vec<Vec3>,
     /// Unit vertex normals, one per position.
     pub normals: Vec<Vec3>,
-    /// Texture coordinates for the base-colour texture, one per position; empty when the material has none.
+    /// Texture coordinates for the base-colour and emissive textures, one per position; empty when the material has
+    /// neither.
     pub tex_coords: Vec<Vec2>,
     /// Three indices per triangle, counter-clockwise front faces.
     pub indices: Vec<u32>,
@@ -88,7 +90,7 @@ impl MeshInstance {
     }
 }
 
-/// A material: glTF's base colour.
+/// A material: glTF's metallic-roughness model (as [`shafts_model::surface`] shades it) with emission.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     /// The glTF name, or `material N`.
@@ -97,8 +99,31 @@ pub struct Material {
     pub base_color_factor: Vec4,
     /// Index into the textures, multiplied with the factor.
     pub base_color_texture: Option<usize>,
+    /// Metallic factor, in [0, 1].
+    pub metallic: f32,
+    /// Perceptual roughness factor, in [0, 1].
+    pub roughness: f32,
+    /// Emitted radiance, linear RGB: `emissiveFactor` × `KHR_materials_emissive_strength`, in cd/m² as the
+    /// lights' candela imply.
+    pub emissive_factor: Vec3,
+    /// Index into the textures, multiplied with the emissive factor; it uses the base colour's texture
+    /// coordinates.
+    pub emissive_texture: Option<usize>,
     /// Whether back faces are drawn too.
     pub double_sided: bool,
+}
+
+impl Material {
+    /// The material as [`shafts_model::surface`] shades it (the base colour's alpha is dropped: surfaces are opaque).
+    pub fn surface(&self) -> shafts_model::SurfaceMaterial {
+        let c = self.base_color_factor;
+        shafts_model::SurfaceMaterial {
+            base_color: [c.x, c.y, c.z],
+            metallic: self.metallic,
+            roughness: self.roughness,
+            emissive: self.emissive_factor.to_array(),
+        }
+    }
 }
 
 /// A decoded texture image.
@@ -156,7 +181,8 @@ pub struct ImportedGltf {
     pub instances: Vec<MeshInstance>,
     /// Materials, indexed by [`Mesh::material`].
     pub materials: Vec<Material>,
-    /// Base-colour textures, indexed by [`Material::base_color_texture`].
+    /// Base-colour and emissive textures, indexed by [`Material::base_color_texture`] and
+    /// [`Material::emissive_texture`].
     pub textures: Vec<Texture>,
     /// Perspective cameras.
     pub cameras: Vec<GltfCamera>,
@@ -336,7 +362,7 @@ impl Importer<'_> {
     }
 
     fn check_features(&mut self) {
-        const SUPPORTED: &[&str] = &["KHR_lights_punctual"];
+        const SUPPORTED: &[&str] = &["KHR_lights_punctual", "KHR_materials_emissive_strength"];
         let required: Vec<String> = self.doc.extensions_required().map(str::to_string).collect();
         let used: Vec<String> = self.doc.extensions_used().map(str::to_string).collect();
         for ext in used.iter().chain(&required) {
@@ -373,41 +399,43 @@ impl Importer<'_> {
                 return Err(self.error(&field, "non-finite baseColorFactor"));
             }
             let base_color_texture = match pbr.base_color_texture() {
+                Some(info) => Some(self.material_texture(info.texture())?),
+                None => None,
+            };
+            let emissive_factor = Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
+            if !emissive_factor.is_finite() || emissive_factor.min_element() < 0.0 {
+                return Err(self.error(&field, "emissiveFactor × emissiveStrength is not finite and ≥ 0"));
+            }
+            let emissive_texture = match m.emissive_texture() {
                 Some(info) => {
-                    let texture = info.texture();
-                    let sampler = texture.sampler();
-                    let repeat = ::gltf::texture::WrappingMode::Repeat;
-                    if sampler.wrap_s() != repeat
-                        || sampler.wrap_t() != repeat
-                        || sampler.mag_filter() == Some(::gltf::texture::MagFilter::Nearest)
-                    {
+                    let base_set = pbr.base_color_texture().map_or(info.tex_coord(), |b| b.tex_coord());
+                    if info.tex_coord() != base_set {
                         self.unsupported(
-                            Some(format!("samplers[{}]", sampler.index().unwrap_or(0))),
-                            "texture sampler settings",
-                            "textures are sampled with linear filtering and repeat",
+                            Some(format!("{field}.emissiveTexture.texCoord")),
+                            "an emissive texture on other texture coordinates than the base colour's",
+                            "it is read with the base colour's",
                         );
                     }
-                    Some(self.texture(texture.source())?)
+                    Some(self.material_texture(info.texture())?)
                 }
                 None => None,
             };
+            let (metallic, roughness) = (pbr.metallic_factor(), pbr.roughness_factor());
+            if !(0.0..=1.0).contains(&metallic) || !(0.0..=1.0).contains(&roughness) {
+                return Err(self.error(&field, "metallicFactor and roughnessFactor must lie in [0, 1]"));
+            }
             let mut ignored = Vec::new();
             if m.normal_texture().is_some() {
-                ignored.push("normalTexture");
+                ignored.push(("normalTexture", "ignored: the interpolated vertex normals are used"));
             }
             if m.occlusion_texture().is_some() {
-                ignored.push("occlusionTexture");
+                ignored.push(("occlusionTexture", "ignored"));
             }
-            if m.emissive_texture().is_some() || m.emissive_factor() != [0.0; 3] {
-                ignored.push("emissive");
+            if pbr.metallic_roughness_texture().is_some() {
+                ignored.push(("metallicRoughnessTexture", "ignored: the metallic and roughness factors are used"));
             }
-            // Surfaces are drawn diffuse: only a rough dielectric (metallic 0, roughness 1) looks as the file means.
-            if pbr.metallic_roughness_texture().is_some() || pbr.metallic_factor() > 0.0 || pbr.roughness_factor() < 1.0
-            {
-                ignored.push("metallic-roughness");
-            }
-            for what in ignored {
-                self.unsupported(Some(field.clone()), format!("material property {what}"), "ignored");
+            for (what, consequence) in ignored {
+                self.unsupported(Some(field.clone()), format!("material property {what}"), consequence);
             }
             if m.alpha_mode() != ::gltf::material::AlphaMode::Opaque {
                 self.unsupported(
@@ -420,10 +448,31 @@ impl Importer<'_> {
                 name: m.name().map_or_else(|| format!("material {index}"), str::to_string),
                 base_color_factor,
                 base_color_texture,
+                metallic,
+                roughness,
+                emissive_factor,
+                emissive_texture,
                 double_sided: m.double_sided(),
             });
         }
         Ok(())
+    }
+
+    /// A material's texture, warning about sampler settings the renderer does not follow.
+    fn material_texture(&mut self, texture: ::gltf::Texture<'_>) -> Result<usize, SceneError> {
+        let sampler = texture.sampler();
+        let repeat = ::gltf::texture::WrappingMode::Repeat;
+        if sampler.wrap_s() != repeat
+            || sampler.wrap_t() != repeat
+            || sampler.mag_filter() == Some(::gltf::texture::MagFilter::Nearest)
+        {
+            self.unsupported(
+                Some(format!("samplers[{}]", sampler.index().unwrap_or(0))),
+                "texture sampler settings",
+                "textures are sampled with linear filtering and repeat",
+            );
+        }
+        self.texture(texture.source())
     }
 
     /// Decodes an image once, returning its texture index.
@@ -590,7 +639,11 @@ impl Importer<'_> {
             None => None,
         };
         let material = primitive.material();
-        let tex_set = material.pbr_metallic_roughness().base_color_texture().map(|info| info.tex_coord());
+        let tex_set = material
+            .pbr_metallic_roughness()
+            .base_color_texture()
+            .map(|info| info.tex_coord())
+            .or_else(|| material.emissive_texture().map(|info| info.tex_coord()));
         let tex_coords: Vec<Vec2> = match tex_set {
             Some(set) => match primitive.get(&Semantic::TexCoords(set)) {
                 Some(a) => {

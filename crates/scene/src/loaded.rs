@@ -410,6 +410,7 @@ impl<'a> Loader<'a> {
                 out.textures.extend(imported.textures.iter().cloned());
                 out.materials.extend(imported.materials.iter().cloned().map(|mut m| {
                     m.base_color_texture = m.base_color_texture.map(|t| t + texture_base);
+                    m.emissive_texture = m.emissive_texture.map(|t| t + texture_base);
                     m
                 }));
                 out.meshes.extend(imported.meshes.iter().cloned().map(|mut m| {
