@@ -4,7 +4,7 @@
 //!
 //! The phase angle α is the angle between the light's direction of travel at the point P (from the light towards P)
 //! and the direction from P towards the camera. α = 0 is forward scattering: the light keeps going straight into the
-//! camera. Every function here takes `cos α`, never α, so no `acos` is ever needed (see `shared/notes/model.md`).
+//! camera. Every function here takes `cos α`, never α, so no `acos` is ever needed (see `docs/model.md`, "Float32 traps").
 
 use num_traits::Float;
 use serde::{Deserialize, Serialize};

@@ -4,7 +4,7 @@
 //!
 //! I_s = ∫₀^T σ_s F(α) H I(θ,Φ) w(r) e^{−σ(t + r)} / (r² + ε²) dt,
 //!
-//! with adaptive Gauss–Kronrod quadrature ([`bilby`]) in the angular variable of `shared/notes/model.md`: with b
+//! with adaptive Gauss–Kronrod quadrature ([`bilby`]) in the angular variable of `docs/model.md`: with b
 //! and h the ray's [`LightGeometry`] and h' = √(h² + ε²), substitute t − b = h' tan(2ξ − π/2). Then
 //! dt / (r² + ε²) = (2/h') dξ exactly, the integrand is bounded however close the ray passes the light, and for an
 //! ideal point light (ε = 0) the phase angle is exactly α = 2ξ and t + r = b + h tan ξ.

@@ -32,7 +32,7 @@ pub struct Camera {
 }
 
 impl Default for Camera {
-    /// The benchmark scene of `shared/notes/model.md`: at (0, 1.5, 6) looking at (0, 1.2, 0), a 50° vertical field
+    /// The benchmark scene (`assets/scenes/benchmark.ron`, `docs/benchmarks.md`): at (0, 1.5, 6) looking at (0, 1.2, 0), a 50° vertical field
     /// of view, a square viewport, near 0.1 m and far 20 m.
     fn default() -> Self {
         Self::looking_at(Vec3::new(0.0, 1.5, 6.0), Vec3::new(0.0, 1.2, 0.0), Vec3::Y)

@@ -8,7 +8,7 @@
 //!
 //! the part of the in-scattering integral of eq. (1) that the fragment shader does not supply (it multiplies by
 //! I(θ,Φ) and H at the plane). With b and h the ray's [`shafts_model::LightGeometry`] and h' = √(h² + ε²), the
-//! substitution t − b = h' tan(2ξ − π/2) of `shared/notes/model.md` turns dt / (r² + ε²) into (2/h') dξ, so
+//! substitution t − b = h' tan(2ξ − π/2) of `docs/model.md` ("The angular variable") turns dt / (r² + ε²) into (2/h') dξ, so
 //!
 //! W = σ_s (2/h') ∫_{ξ₀}^{ξ₁} F(α) A(ξ) dξ,  A = e^{−σ(t + r)} w(r),  ξ = π/4 + ½ atan((t − b)/h').
 //!

@@ -19,10 +19,11 @@ fn lights_add_up() {
     let gpu = gpu();
     let mut both = load("benchmark");
     let mut second = both.lights[0].clone();
-    if let Light::Spot(s) = &mut second.light {
-        s.position = Vec3::new(1.5, 5.0, 0.0);
-        s.color = Vec3::new(1.0, 0.5, 0.2);
-    }
+    let Light::Spot(s) = &mut second.light else {
+        panic!("the benchmark scene's light is a spot");
+    };
+    s.position = Vec3::new(1.5, 5.0, 0.0);
+    s.color = Vec3::new(1.0, 0.5, 0.2);
     both.lights.push(second.clone());
     let camera = camera_for(&both.camera, SIZE, SIZE);
     for method in [ScatterMethod::Planes, ScatterMethod::Raymarch] {
@@ -102,5 +103,8 @@ fn timings_come_back_when_measured() {
         assert!(names.contains(&"surface") && names.contains(&"scatter"), "{names:?}");
         assert!(report.passes.iter().all(|p| p.milliseconds.is_finite() && p.milliseconds >= 0.0));
         assert!(report.gpu_ms().is_some());
+    } else {
+        // Without timestamp queries the report says so rather than inventing figures.
+        assert!(report.passes.is_empty() && report.gpu_ms().is_none(), "{:?}", report.passes);
     }
 }

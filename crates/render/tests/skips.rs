@@ -26,9 +26,10 @@ fn shadow_maps_are_drawn_once_and_reused_while_nothing_moves() {
     moved.position.x += 0.5;
     assert_eq!(r.render(&moved, SIZE, SIZE, &options).unwrap().stats.shadow_maps_reused, 1);
     let mut edited = scene.clone();
-    if let Light::Spot(s) = &mut edited.lights[0].light {
-        s.position.x += 0.2;
-    }
+    let Light::Spot(s) = &mut edited.lights[0].light else {
+        panic!("the benchmark scene's light is a spot");
+    };
+    s.position.x += 0.2;
     r.set_scene(&edited).unwrap();
     assert_eq!(r.render(&camera, SIZE, SIZE, &options).unwrap().stats.shadow_maps_rendered, 1);
 }
@@ -38,9 +39,10 @@ fn no_shadow_pass_without_casters_in_the_volume() {
     let gpu = gpu();
     let mut scene = load("benchmark");
     // Aim the spot at the sky: nothing is in its cone.
-    if let Light::Spot(s) = &mut scene.lights[0].light {
-        s.orientation = shafts_model::light::orientation_towards(Vec3::Y);
-    }
+    let Light::Spot(s) = &mut scene.lights[0].light else {
+        panic!("the benchmark scene's light is a spot");
+    };
+    s.orientation = shafts_model::light::orientation_towards(Vec3::Y);
     let mut r = renderer(&gpu, &scene);
     let stats = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &options(&scene)).unwrap().stats;
     assert_eq!((stats.shadow_maps_rendered, stats.shadow_maps_skipped, stats.shadow_draws), (0, 1, 0), "{stats:?}");
@@ -71,9 +73,10 @@ fn no_scattering_pass_without_scattering_or_out_of_view() {
         away.position = Vec3::new(0.0, 1.5, 30.0);
         r.set_scene(&scene).unwrap();
         let mut bounded = scene.clone();
-        if let Light::Spot(s) = &mut bounded.lights[0].light {
-            s.range = Some(8.0);
-        }
+        let Light::Spot(s) = &mut bounded.lights[0].light else {
+            panic!("the benchmark scene's light is a spot");
+        };
+        s.range = Some(8.0);
         r.set_scene(&bounded).unwrap();
         let stats = r.render(&away, SIZE, SIZE, &options).unwrap().stats;
         assert!(stats.scatter_pass_skipped && stats.scatter_skipped == 1, "{method:?}: {stats:?}");

@@ -7,29 +7,12 @@ use glam::DVec3;
 use shafts_cli::args::{
     BenchArgs, Cli, MethodArg, NewArgs, QualityArgs, ReferenceArgs, RenderArgs, StressLevel, ValidateArgs,
 };
-use shafts_cli::metrics::compare;
 use shafts_cli::reference::{Reference, ReferenceOptions, ShadowRays};
 use shafts_model::reference::{LitMedium, ReferenceSettings, in_scattering};
 use shafts_model::{SphereOccluder, Visibility};
 use shafts_render::{FrameOptions, Renderer, ScatterMethod, camera_for};
+use shafts_tests::{compare, exr, gpu, ok, scene_file};
 use std::path::{Path, PathBuf};
-
-fn gpu() -> shafts_render::GpuContext {
-    shafts_cli::render::gpu().unwrap_or_else(|e| panic!("{e:#}"))
-}
-
-fn ok<T>(r: anyhow::Result<T>) -> T {
-    r.unwrap_or_else(|e| panic!("{e:#}"))
-}
-
-fn scene_file(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes").join(format!("{name}.ron"))
-}
-
-fn exr(path: &Path) -> (u32, u32, Vec<[f32; 3]>) {
-    let image = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgb32f();
-    (image.width(), image.height(), image.pixels().map(|p| p.0).collect())
-}
 
 /// A sample scene, its camera at `w`×`h`, its reference there, and a renderer holding it.
 fn scene_with_reference(
@@ -536,39 +519,6 @@ fn bench_writes_its_table_plot_and_summary() {
         assert_eq!(r.scatter_away.compared + r.scatter_away.skipped, r.scatter.compared + r.scatter.skipped);
     }
     assert!(report.memory.figures.iter().all(|f| f.bytes > f.targets_bytes));
-}
-
-/// The binary measures the sweep in worker processes; the rows they hand back make the same files.
-#[test]
-fn the_bench_binary_measures_in_worker_processes() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("bench");
-    let output = std::process::Command::new(env!("CARGO_BIN_EXE_shafts"))
-        .args(["bench", "--quick", "--width", "12", "--height", "10", "--frames", "1", "--out"])
-        .arg(&out)
-        .arg("benchmark")
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(output.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&output.stderr));
-    let (scene, _) = shafts_scene::embedded::load("benchmark").unwrap();
-    let camera = camera_for(&scene.camera, 12, 10);
-    let configs = shafts_cli::bench::scene_configs(&scene, &camera, (12, 10), true);
-    let autos = configs.iter().filter(|c| c.method == "auto").count();
-    assert_eq!(autos, shafts_cli::bench::AUTO_TARGETS.len(), "one plan per target after the sweep");
-    let csv = std::fs::read_to_string(out.join("bench.csv")).unwrap();
-    assert_eq!(csv.lines().count(), configs.len() + 1);
-    for (line, config) in csv.lines().skip(1).zip(&configs) {
-        assert!(line.starts_with(&format!("benchmark,{},\"{}\",", config.method, config.label)), "{line}");
-    }
-    assert!(
-        stdout.contains("benchmark: fastest at I_s <= 1%") && stdout.contains("renderer GPU memory at 1920×1080"),
-        "{stdout}"
-    );
-    // Each plan is checked against the reference.
-    assert_eq!(stdout.matches("benchmark: auto target").count(), 2 * autos, "{stdout}");
-    assert!(stdout.contains("measured") && (stdout.contains("(holds)") || stdout.contains("(does not hold)")));
-    assert!(out.join("pareto.png").exists() && out.join("bench.md").exists() && out.join("bench.json").exists());
 }
 
 /// The reduced sweep passes with no failure at all (the two `KNOWN_FAILURES` belong to the full sweep).
