@@ -2,6 +2,7 @@
 //! that do not come from the GPU's display target.
 
 use anyhow::{Context, Result, bail};
+use shafts_model::display::{aces, srgb_encode};
 use std::path::Path;
 
 /// What an output path asks for.
@@ -26,17 +27,6 @@ impl ImageFormat {
             _ => bail!("{}: the output must end in .png or .exr", path.display()),
         }
     }
-}
-
-/// Narkowicz's fit to the ACES filmic curve, exactly as `tonemap.wgsl` applies it.
-pub fn aces(x: f32) -> f32 {
-    let (a, b, c, d, e) = (2.51, 0.03, 2.43, 0.59, 0.14);
-    ((x * (a * x + b)) / (x * (c * x + d) + e)).clamp(0.0, 1.0)
-}
-
-/// The sRGB transfer function (linear in [0, 1] to encoded in [0, 1]).
-pub fn srgb_encode(c: f32) -> f32 {
-    if c <= 0.003_130_8 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
 }
 
 /// A linear, scene-referred colour to an 8-bit display colour the way the renderer's display image is made without
@@ -115,8 +105,8 @@ mod tests {
         }
         assert_eq!(display_pixel([f32::NAN, 0.0, 0.0], 1.0), [255, 0, 255, 255]);
         // sRGB of 0.5 linear is 0.7354; ACES(x) = 0.5 at x = 0.35633.
-        assert!((srgb_encode(0.5) - 0.735_357).abs() < 1e-5);
-        assert!((aces(0.356_33) - 0.5).abs() < 1e-4);
+        assert!((srgb_encode(0.5f32) - 0.735_357).abs() < 1e-5);
+        assert!((aces(0.356_33f32) - 0.5).abs() < 1e-4);
     }
 
     #[test]

@@ -102,10 +102,7 @@ struct LinearTexture {
 
 impl LinearTexture {
     fn new(texture: &shafts_scene::gltf::Texture) -> Self {
-        let decode = |c: u8| {
-            let c = f64::from(c) / 255.0;
-            if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
-        };
+        let decode = |c: u8| shafts_model::display::srgb_decode(f64::from(c) / 255.0);
         let texels = texture
             .rgba8
             .chunks_exact(4)

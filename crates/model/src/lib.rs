@@ -38,6 +38,7 @@
 //! - [`closed_form`]: exact special cases, used as test oracles.
 //! - [`poisson`]: the bound on a uniform plane sum's error near the light, and the spacing for a target error.
 //! - [`surface`]: the surface term I_o, glTF's metallic-roughness BRDF, and the ambient constant.
+//! - [`display`]: the ACES fit and the sRGB transfer functions of the display image.
 //!
 //! # Conventions
 //!
@@ -56,6 +57,7 @@
 //! returns an error instead for a ray through an ideal point light.
 
 pub mod closed_form;
+pub mod display;
 pub mod light;
 pub mod map;
 pub mod medium;

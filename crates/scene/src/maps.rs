@@ -36,17 +36,14 @@ pub const DEFAULT_ALIAS_THRESHOLD: f32 = 0.5;
 /// The resolution the frequency measure works at: maps are box-filtered down to at most this many texels a side.
 const ANALYSIS_SIZE: u32 = 128;
 
-/// sRGB-encoded value in [0, 1] to linear.
+/// sRGB-encoded value in [0, 1] to linear ([`shafts_model::display::srgb_decode`]).
 pub fn srgb_to_linear(v: f32) -> f32 {
-    const A: f32 = 0.055;
-    if v <= 0.04045 { v / 12.92 } else { ((v + A) / (1.0 + A)).powf(2.4) }
+    shafts_model::display::srgb_decode(v)
 }
 
-/// Linear value to sRGB-encoded, clamped to [0, 1].
+/// Linear value to sRGB-encoded, clamped to [0, 1] ([`shafts_model::display::srgb_encode`]).
 pub fn linear_to_srgb(v: f32) -> f32 {
-    const A: f64 = 0.055;
-    let v = if v.is_nan() { 0.0 } else { f64::from(v.clamp(0.0, 1.0)) };
-    (if v <= 0.003_130_8 { v * 12.92 } else { (1.0 + A) * v.powf(1.0 / 2.4) - A }) as f32
+    shafts_model::display::srgb_encode(v)
 }
 
 /// Decodes an image file's bytes into a linear map. `path` names the file in errors; `max_size` is the largest

@@ -1,0 +1,423 @@
+//! Every function of `model.wgsl` and of `tonemap.wgsl`, run in a compute shader on the GPU, against its Rust twin
+//! (`shafts_model`, and `shafts_planes::eval` for the map footprint), over every phase function, both light kinds
+//! with and without a map (projective for the spot, latitude–longitude for the point), a range and a radius.
+//!
+//! Bound: each function's largest difference over 512 inputs is at most 2e-5 of its largest value over them (f32
+//! against f32, so only the order of operations differs), 1e-4 for the map lookups and the BRDF.
+
+mod common;
+
+use glam::{Quat, Vec2, Vec3};
+use shafts_composite::uniforms::{FrameBinding, FrameParams, FrameUniform, LightBinding, LightParams, SharedLayouts};
+use shafts_model::{IlluminationMap, Light, Medium, Phase, PointLight, SpotLight, SurfaceMaterial};
+
+/// Per input: a world direction (xyz) and cos α (w); a point (xyz) and a distance r (w); map coordinates (xy), a
+/// stretch length (z) and a level of detail (w).
+const MODEL_PROBE: &str = r#"
+struct Input { dir: vec4<f32>, point: vec4<f32>, extra: vec4<f32> }
+@group(2) @binding(0) var<storage, read> inputs: array<Input>;
+@group(2) @binding(1) var<storage, read_write> outputs: array<vec4<f32>>;
+
+@compute @workgroup_size(64)
+fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= arrayLength(&inputs) {
+        return;
+    }
+    let p = inputs[i];
+    let d = normalize(p.dir.xyz);
+    let local = to_light_local(d);
+    let o = i * 7u;
+    outputs[o] = vec4<f32>(phase(p.dir.w), range_window(p.point.w), angular_factor(local),
+        sample_weight_density(p.point.xyz));
+    outputs[o + 1u] = vec4<f32>(map_uv(local), footprint_texels(p.point.xyz, p.point.xyz + d * p.extra.z));
+    outputs[o + 2u] = vec4<f32>(intensity_towards(d), 0.0);
+    outputs[o + 3u] = vec4<f32>(intensity_towards_local_lod(local * 3.0, p.extra.w), 0.0);
+    outputs[o + 4u] = vec4<f32>(sample_map(p.extra.xy), 0.0);
+    outputs[o + 5u] = vec4<f32>(sample_map_lod(p.extra.xy, p.extra.w), 0.0);
+    let v = normalize(vec3<f32>(p.point.x, abs(p.point.y) + 0.1, p.point.z));
+    outputs[o + 6u] = vec4<f32>(surface_reflectance(vec3<f32>(0.9, 0.6, 0.3), p.extra.x, 0.2 + 0.8 * p.extra.y,
+        vec3<f32>(0.0, 1.0, 0.0), d, v), 0.0);
+}
+"#;
+
+const TONEMAP_PROBE: &str = r#"
+@group(0) @binding(8) var<storage, read> tone_inputs: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read_write> tone_outputs: array<vec4<f32>>;
+
+@compute @workgroup_size(64)
+fn probe_tonemap(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= arrayLength(&tone_inputs) {
+        return;
+    }
+    let x = tone_inputs[i].xyz;
+    tone_outputs[2u * i] = vec4<f32>(aces(x), 0.0);
+    tone_outputs[2u * i + 1u] = vec4<f32>(srgb_encode(clamp(x * 0.1, vec3<f32>(0.0), vec3<f32>(1.0))), 0.0);
+}
+"#;
+
+const INPUTS: usize = 512;
+
+/// A deterministic stream of numbers in [0, 1).
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f32 {
+        self.0 = self.0.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+    }
+    fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Input {
+    dir: Vec3,
+    cos_alpha: f32,
+    point: Vec3,
+    r: f32,
+    uv: Vec2,
+    stretch: f32,
+    lod: f32,
+}
+
+fn inputs(light: &Light) -> Vec<Input> {
+    let mut rng = Lcg(0x5eed_2026);
+    (0..INPUTS)
+        .map(|i| {
+            // Half the directions inside the spot's cone (so the falloff and the map are exercised), half anywhere.
+            let dir = if i % 2 == 0 {
+                let axis = light.orientation() * Vec3::NEG_Z;
+                (axis + Vec3::new(rng.range(-0.7, 0.7), rng.range(-0.7, 0.7), rng.range(-0.7, 0.7))).normalize()
+            } else {
+                Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)).normalize_or(Vec3::X)
+            };
+            Input {
+                dir,
+                cos_alpha: rng.range(-1.0, 1.0),
+                point: light.position() + Vec3::new(rng.range(-4.0, 4.0), rng.range(-6.0, 1.0), rng.range(-4.0, 4.0)),
+                r: rng.range(0.0, 14.0),
+                uv: Vec2::new(rng.range(-0.05, 1.05), rng.range(-0.05, 1.05)),
+                stretch: rng.range(0.0, 2.0),
+                lod: rng.range(0.0, 6.0),
+            }
+        })
+        .collect()
+}
+
+/// A map with detail at every scale, odd-sized so every pyramid level rounds.
+fn map(width: u32, height: u32) -> IlluminationMap {
+    IlluminationMap::from_fn(width, height, |uv| {
+        let checker = if ((uv.x * 13.0).floor() + (uv.y * 7.0).floor()) as i32 % 2 == 0 { 1.0 } else { 0.2 };
+        [checker * (0.3 + uv.x), 0.5 + 0.5 * (uv.y * 9.0).sin(), checker]
+    })
+}
+
+fn storage(device: &wgpu::Device, queue: &wgpu::Queue, data: &[u8], read_write: bool) -> wgpu::Buffer {
+    let usage = if read_write {
+        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC
+    } else {
+        wgpu::BufferUsages::STORAGE
+    };
+    shafts_gpu::buffer_with_data(device, queue, "probe", data, usage)
+}
+
+fn read_back(gpu: &shafts_gpu::GpuContext, source: &wgpu::Buffer) -> Vec<[f32; 4]> {
+    let (device, queue) = (&gpu.device, &gpu.queue);
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("probe readback"),
+        size: source.size(),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    encoder.copy_buffer_to_buffer(source, 0, &staging, 0, source.size());
+    queue.submit([encoder.finish()]);
+    let slice = staging.slice(..);
+    let (sender, receiver) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = sender.send(r);
+    });
+    device.poll(wgpu::PollType::wait_indefinitely()).expect("the probe finishes");
+    receiver.recv().expect("mapped").expect("mapped");
+    let mapped = slice.get_mapped_range().expect("mapped range");
+    let out = bytemuck::cast_slice::<u8, [f32; 4]>(&mapped).to_vec();
+    drop(mapped);
+    staging.unmap();
+    out
+}
+
+/// Runs `MODEL_PROBE` for one light and phase; returns 7 vec4 per input.
+fn run_model_probe(
+    gpu: &shafts_gpu::GpuContext,
+    light: &Light,
+    map: Option<&IlluminationMap>,
+    phase: Phase,
+    medium: Medium,
+    camera: Vec3,
+    inputs: &[Input],
+) -> Vec<[f32; 4]> {
+    let (device, queue) = (&gpu.device, &gpu.queue);
+    let layouts = SharedLayouts::new(device);
+    let frame = FrameBinding::new(device, &layouts);
+    let frame_camera = common::camera(camera, light.position(), 1.0);
+    let params = FrameParams { medium, phase, ..FrameParams::default() };
+    frame.write(queue, &FrameUniform::new(&frame_camera, &params, 64, 64));
+    let binding = LightBinding::new(device, queue, &layouts, map);
+    binding.write(queue, light, &LightParams::default());
+    let probe_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("probe"),
+        entries: &[0, 1].map(|b| wgpu::BindGroupLayoutEntry {
+            binding: b,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: b == 0 },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }),
+    });
+    let data: Vec<[f32; 12]> = inputs
+        .iter()
+        .map(|i| {
+            [
+                i.dir.x,
+                i.dir.y,
+                i.dir.z,
+                i.cos_alpha,
+                i.point.x,
+                i.point.y,
+                i.point.z,
+                i.r,
+                i.uv.x,
+                i.uv.y,
+                i.stretch,
+                i.lod,
+            ]
+        })
+        .collect();
+    let input_buffer = storage(device, queue, bytemuck::cast_slice(&data), false);
+    let output_buffer = storage(device, queue, &vec![0u8; inputs.len() * 7 * 16], true);
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("probe"),
+        layout: &probe_layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: input_buffer.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: output_buffer.as_entire_binding() },
+        ],
+    });
+    let source = shafts_gpu::compose_wgsl(&[shafts_composite::MODEL_WGSL, MODEL_PROBE]);
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("model probe"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("model probe"),
+        bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.light), Some(&probe_layout)],
+        immediate_size: 0,
+    });
+    let constants = [("USE_MAP", f64::from(u8::from(map.is_some())))];
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("model probe"),
+        layout: Some(&layout),
+        module: &module,
+        entry_point: Some("probe"),
+        compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+        cache: None,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &frame.bind_group, &[]);
+        pass.set_bind_group(1, &binding.bind_group, &[]);
+        pass.set_bind_group(2, &group, &[]);
+        pass.dispatch_workgroups(inputs.len().div_ceil(64) as u32, 1, 1);
+    }
+    queue.submit([encoder.finish()]);
+    read_back(gpu, &output_buffer)
+}
+
+/// The largest difference between `gpu` and `cpu`, over the largest |cpu|; a floor of `floor` on the latter.
+struct Check {
+    name: String,
+    worst: f32,
+    scale: f32,
+}
+
+impl Check {
+    fn new(name: impl Into<String>) -> Self {
+        Self { name: name.into(), worst: 0.0, scale: 0.0 }
+    }
+    fn add(&mut self, gpu: f32, cpu: f32) {
+        assert!(gpu.is_finite(), "{}: GPU gave {gpu} where the CPU gives {cpu}", self.name);
+        self.worst = self.worst.max((gpu - cpu).abs());
+        self.scale = self.scale.max(cpu.abs());
+    }
+    fn add3(&mut self, gpu: [f32; 4], cpu: Vec3) {
+        for c in 0..3 {
+            self.add(gpu[c], cpu[c]);
+        }
+    }
+    fn assert_within(&self, bound: f32) {
+        assert!(self.scale > 0.0, "{}: every value was 0, so nothing was compared", self.name);
+        let relative = self.worst / self.scale;
+        assert!(relative <= bound, "{}: differs by {:.3e} of its largest value {}", self.name, relative, self.scale);
+    }
+}
+
+#[test]
+fn every_model_function_matches_its_rust_twin() {
+    let gpu = common::gpu();
+    let mut spot = SpotLight::pointing(Vec3::new(0.2, 4.0, -0.3), Vec3::new(0.1, -1.0, 0.2), 35f32.to_radians());
+    spot.inner_angle = 20f32.to_radians();
+    spot.range = Some(12.0);
+    spot.radius = 0.05;
+    spot.color = Vec3::new(1.0, 0.8, 0.6);
+    let point = PointLight {
+        position: Vec3::new(-0.5, 3.0, 0.4),
+        orientation: Quat::from_rotation_x(0.4) * Quat::from_rotation_z(0.3),
+        intensity: 40.0,
+        color: Vec3::new(0.7, 0.9, 1.0),
+        range: None,
+        radius: 0.0,
+    };
+    let (spot_map, latlong) = (map(37, 23), map(64, 31));
+    let lights: [(&str, Light, Option<&IlluminationMap>); 4] = [
+        ("spot", Light::Spot(spot), None),
+        ("spot with a projective map", Light::Spot(spot), Some(&spot_map)),
+        ("point", Light::Point(point), None),
+        ("point with a lat-long map", Light::Point(point), Some(&latlong)),
+    ];
+    let phases = [
+        Phase::nishita_normalized(),
+        Phase::Isotropic,
+        Phase::HenyeyGreenstein { g: 0.6 },
+        Phase::HenyeyGreenstein { g: -0.4 },
+    ];
+    let medium = Medium { extinction: 0.3, scattering: 0.2 };
+    let camera = Vec3::new(0.3, 1.2, 6.0);
+    for (light_name, light, map) in &lights {
+        let inputs = inputs(light);
+        for phase in phases {
+            let out = run_model_probe(&gpu, light, *map, phase, medium, camera, &inputs);
+            let tag = |f: &str| format!("{f} ({light_name}, {phase:?})");
+            let mut checks: Vec<Check> = [
+                "phase",
+                "range_window",
+                "angular_factor",
+                "sample_weight_density",
+                "map_uv",
+                "footprint_texels",
+                "intensity_towards",
+                "intensity_towards_local_lod",
+                "sample_map",
+                "sample_map_lod",
+                "surface_reflectance",
+            ]
+            .map(|f| Check::new(tag(f)))
+            .into_iter()
+            .collect();
+            let local_of = |d: Vec3| light.orientation().inverse() * d;
+            for (k, input) in inputs.iter().enumerate() {
+                let o = &out[k * 7..k * 7 + 7];
+                let d = input.dir.normalize();
+                let local = local_of(d);
+                checks[0].add(o[0][0], phase.eval(input.cos_alpha));
+                checks[1].add(o[0][1], light.range_window(input.r));
+                let falloff = match light {
+                    Light::Spot(s) => shafts_model::light::spot_falloff(local.to_array(), s.inner_angle, s.outer_angle),
+                    Light::Point(_) => 1.0,
+                };
+                checks[2].add(o[0][2], falloff);
+                checks[3].add(o[0][3], shafts_model::sample_weight(camera, input.point, light, &medium, &phase, 1.0));
+                match light.map_uv(local) {
+                    Some(uv) => {
+                        checks[4].add(o[1][0], uv.x);
+                        checks[4].add(o[1][1], uv.y);
+                        assert_eq!(o[1][2], 1.0, "{}: defined", checks[4].name);
+                    }
+                    None => assert_eq!(o[1][2], 0.0, "{}: undefined behind the spot", checks[4].name),
+                }
+                checks[6].add3(o[2], light.intensity_towards(d, *map));
+                checks[7].add3(o[3], light.intensity_towards_lod(d, *map, input.lod));
+                let material = SurfaceMaterial {
+                    base_color: [0.9, 0.6, 0.3],
+                    metallic: input.uv.x,
+                    roughness: 0.2 + 0.8 * input.uv.y,
+                    emissive: [0.0; 3],
+                };
+                let v = Vec3::new(input.point.x, input.point.y.abs() + 0.1, input.point.z).normalize();
+                checks[10].add3(o[6], material.reflectance(Vec3::Y, d, v));
+                if let Some(m) = map {
+                    let b = input.point + d * input.stretch;
+                    checks[5].add(o[1][3], shafts_planes::eval::footprint_texels(light, m, input.point, b));
+                    checks[8].add3(o[4], m.sample(input.uv));
+                    checks[9].add3(o[5], m.sample_lod(input.uv, input.lod));
+                }
+            }
+            let map_checks: &[usize] = if map.is_some() { &[5, 8, 9] } else { &[] };
+            for (i, check) in checks.iter().enumerate() {
+                let skipped = [5, 8, 9].contains(&i) && !map_checks.contains(&i);
+                if skipped {
+                    continue;
+                }
+                let bound = if [4, 5, 7, 8, 9, 10].contains(&i) { 1e-4 } else { 2e-5 };
+                check.assert_within(bound);
+            }
+        }
+    }
+}
+
+#[test]
+fn the_tone_curve_matches_its_rust_twin() {
+    let gpu = common::gpu();
+    let (device, queue) = (&gpu.device, &gpu.queue);
+    let mut rng = Lcg(7);
+    let inputs: Vec<[f32; 4]> =
+        (0..INPUTS).map(|_| [rng.range(0.0, 12.0), rng.range(0.0, 1.0), rng.range(0.0, 0.05), 0.0]).collect();
+    let input_buffer = storage(device, queue, bytemuck::cast_slice(&inputs), false);
+    let output_buffer = storage(device, queue, &vec![0u8; INPUTS * 2 * 16], true);
+    let source = shafts_gpu::compose_wgsl(&[&shafts_composite::tonemap::source(), TONEMAP_PROBE]);
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("tonemap probe"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("tonemap probe"),
+        layout: None,
+        module: &module,
+        entry_point: Some("probe_tonemap"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("tonemap probe"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry { binding: 8, resource: input_buffer.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 9, resource: output_buffer.as_entire_binding() },
+        ],
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.dispatch_workgroups(INPUTS.div_ceil(64) as u32, 1, 1);
+    }
+    queue.submit([encoder.finish()]);
+    let out = read_back(&gpu, &output_buffer);
+    let (mut aces, mut srgb) = (Check::new("aces"), Check::new("srgb_encode"));
+    for (k, x) in inputs.iter().enumerate() {
+        for c in 0..3 {
+            aces.add(out[2 * k][c], shafts_model::display::aces(x[c]));
+            srgb.add(out[2 * k + 1][c], shafts_model::display::srgb_encode((x[c] * 0.1).clamp(0.0, 1.0)));
+        }
+    }
+    aces.assert_within(2e-6);
+    srgb.assert_within(2e-5);
+}
