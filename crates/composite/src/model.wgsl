@@ -27,8 +27,9 @@ struct Frame {
 struct Light {
     // xyz: position; w: kind (0 spot, 1 point).
     position: vec4<f32>,
-    // Rows of the world-to-light rotation (the inverse of the light's orientation). x.w: unused; y.w: the planes'
-    // minimum ray distance; z.w: ray-march steps.
+    // Rows of the world-to-light rotation (the inverse of the light's orientation). x.w: the most map texels a
+    // sub-piece of the planes' cone-edge integration spans; y.w: the planes' minimum ray distance; z.w: ray-march
+    // steps.
     to_local_x: vec4<f32>,
     to_local_y: vec4<f32>,
     to_local_z: vec4<f32>,
@@ -48,6 +49,12 @@ struct Light {
 override USE_MAP: bool = true;
 
 const PI: f32 = 3.14159265358979;
+
+// The most texels of the map one sub-piece of the planes' cone-edge integration spans
+// (shafts_planes::eval::edge_piece_texels).
+fn light_edge_piece_texels() -> f32 {
+    return light.to_local_x.w;
+}
 const MIN_DISTANCE_SQUARED: f32 = 1e-12;
 
 // F(α) from cos α, clamped (shafts_model::Phase::eval).

@@ -89,10 +89,10 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
         let a1 = atan((hi - g.x) / g.y);
         // Equal sub-pieces of at most 0.16 rad: a stretch that passes the light turns the phase function's angle
         // through up to π, more than two nodes can follow under a forward lobe.
-        // With a map, also at most EDGE_PIECE_TEXELS of it a sub-piece.
+        // With a map, also at most light_edge_piece_texels() of it a sub-piece.
         var span = (a1 - a0) / 0.16;
         if USE_MAP {
-            span = max(span, footprint_texels(origin + d * lo, origin + d * hi) / EDGE_PIECE_TEXELS);
+            span = max(span, footprint_texels(origin + d * lo, origin + d * hi) / light_edge_piece_texels());
         }
         let pieces = clamp(ceil(span), 1.0, 64.0);
         let half = 0.5 * (a1 - a0) / pieces;
@@ -160,9 +160,6 @@ fn stretch_intensity(world: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32) -> vec3<f
     }
     return light.emission.rgb * sum / weights;
 }
-
-// The most texels of a map one sub-piece of the cone-edge integration spans (shafts_planes::eval).
-const EDGE_PIECE_TEXELS: f32 = 2.0;
 
 // I(θ,Φ) towards p, a map looked up at `lod` of its pyramid.
 fn intensity_at_lod(p: vec3<f32>, lod: f32) -> vec3<f32> {

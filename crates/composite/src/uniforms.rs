@@ -123,6 +123,9 @@ pub struct LightParams {
     pub min_ray_distance: f32,
     /// Steps per pixel when the light is ray-marched.
     pub raymarch_steps: u32,
+    /// The most texels of the light's map one sub-piece of the planes' cone-edge integration spans
+    /// ([`shafts_planes::eval::edge_piece_texels`]).
+    pub edge_piece_texels: f32,
 }
 
 impl Default for LightParams {
@@ -133,6 +136,7 @@ impl Default for LightParams {
             bound: 0.0,
             min_ray_distance: 1e-4,
             raymarch_steps: 64,
+            edge_piece_texels: shafts_planes::eval::EDGE_PIECE_TEXELS,
         }
     }
 }
@@ -174,7 +178,7 @@ impl LightUniform {
         };
         Self {
             position: [p.x, p.y, p.z, kind],
-            to_local_x: row(0, 0.0),
+            to_local_x: row(0, params.edge_piece_texels),
             to_local_y: row(1, params.min_ray_distance),
             to_local_z: row(2, params.raymarch_steps.max(1) as f32),
             emission: [e.x, e.y, e.z, params.volumetric_multiplier],

@@ -42,12 +42,15 @@ fn gpu_planes_match_the_cpu_evaluator() {
         let d = (uv - Vec2::splat(0.5)).length();
         [1.0 - d, 0.8, 0.5 + 0.5 * d]
     });
+    // Smooth enough for longer cone-edge sub-pieces (shafts_planes::eval::edge_piece_texels): both paths run.
+    assert!(smooth.smooth_scale() > 1, "{}", smooth.smooth_scale());
     // Finer than the planes' spacing: looked up prefiltered over each fragment's stretch (stretch_intensity), at
     // several levels of its pyramid; 250 × 97 texels make some levels round down.
     let stripes = IlluminationMap::from_fn(250, 97, |uv| {
         let on = ((uv.x * 250.0) as u32 + (uv.y * 97.0) as u32).is_multiple_of(2);
         [if on { 1.0 } else { 0.1 }, 0.5, uv.x]
     });
+    assert_eq!(stripes.smooth_scale(), 1);
     let mut totals = Vec::new();
     let forward = Phase::HenyeyGreenstein { g: 0.6 };
     for (weights, map, per_fragment, phase) in [

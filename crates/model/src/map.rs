@@ -2,6 +2,10 @@
 
 use glam::{DVec2, DVec3, Vec2, Vec3};
 
+/// The relative RMS error within which a coarser level counts as reconstructing the map
+/// ([`IlluminationMap::smooth_scale`]).
+pub const SMOOTH_TOLERANCE: f32 = 0.005;
+
 /// A linear-RGB image that modulates a light's intensity by direction.
 ///
 /// Texel values are dimensionless factors (1 = the light's full intensity), stored row by row from the top-left
@@ -19,6 +23,8 @@ pub struct IlluminationMap {
     monochrome: bool,
     /// Levels 1.. of the mip pyramid.
     pyramid: std::sync::OnceLock<Vec<IlluminationMap>>,
+    /// [`IlluminationMap::smooth_scale`], measured on first use.
+    smooth_scale: std::sync::OnceLock<u32>,
 }
 
 impl PartialEq for IlluminationMap {
@@ -40,7 +46,14 @@ impl IlluminationMap {
             return Err(crate::ModelError::BadMap { reason: format!("texel value {bad} is not a finite value >= 0") });
         }
         let monochrome = texels.iter().all(|[r, g, b]| r == g && g == b);
-        Ok(Self { width, height, texels, monochrome, pyramid: std::sync::OnceLock::new() })
+        Ok(Self {
+            width,
+            height,
+            texels,
+            monochrome,
+            pyramid: std::sync::OnceLock::new(),
+            smooth_scale: std::sync::OnceLock::new(),
+        })
     }
 
     /// A 1×1 map of one value: the same as no map at all, scaled by `value`.
@@ -59,7 +72,14 @@ impl IlluminationMap {
             }
         }
         let monochrome = texels.iter().all(|[r, g, b]| r == g && g == b);
-        Self { width, height, texels, monochrome, pyramid: std::sync::OnceLock::new() }
+        Self {
+            width,
+            height,
+            texels,
+            monochrome,
+            pyramid: std::sync::OnceLock::new(),
+            smooth_scale: std::sync::OnceLock::new(),
+        }
     }
 
     /// Width in texels.
@@ -148,7 +168,51 @@ impl IlluminationMap {
             }
         }
         let monochrome = texels.iter().all(|[r, g, b]| r == g && g == b);
-        IlluminationMap { width, height, texels, monochrome, pyramid: std::sync::OnceLock::new() }
+        IlluminationMap {
+            width,
+            height,
+            texels,
+            monochrome,
+            pyramid: std::sync::OnceLock::new(),
+            smooth_scale: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// How many texels of the map it is smooth over: 2^ℓ for the coarsest pyramid level ℓ from which a bilinear
+    /// lookup reconstructs the map within [`SMOOTH_TOLERANCE`] (relative RMS over up to 256 × 256 texel centres).
+    /// 1 for a map with detail at the texel scale. Measured once.
+    pub fn smooth_scale(&self) -> u32 {
+        *self.smooth_scale.get_or_init(|| {
+            let (sx, sy) = (self.width.min(256), self.height.min(256));
+            let centres: Vec<Vec2> = (0..sy)
+                .flat_map(|j| {
+                    (0..sx).map(move |i| {
+                        // The centre of texel ⌊(i + ½) w / sx⌋: stratified over the whole map.
+                        let x = ((f64::from(i) + 0.5) * f64::from(self.width) / f64::from(sx)).floor();
+                        let y = ((f64::from(j) + 0.5) * f64::from(self.height) / f64::from(sy)).floor();
+                        Vec2::new(
+                            ((x + 0.5) / f64::from(self.width)) as f32,
+                            ((y + 0.5) / f64::from(self.height)) as f32,
+                        )
+                    })
+                })
+                .collect();
+            let energy: f64 = centres.iter().map(|uv| self.sample(*uv).as_dvec3().length_squared()).sum();
+            if energy <= 0.0 {
+                return 1 << (self.level_count() - 1);
+            }
+            let mut scale = 1;
+            for level in 1..self.level_count() {
+                let coarse = self.level(level);
+                let error: f64 =
+                    centres.iter().map(|uv| (coarse.sample(*uv) - self.sample(*uv)).as_dvec3().length_squared()).sum();
+                if (error / energy).sqrt() > f64::from(SMOOTH_TOLERANCE) {
+                    break;
+                }
+                scale = 1 << level;
+            }
+            scale
+        })
     }
 
     /// Trilinear sample at `uv`: [`IlluminationMap::sample`] of levels ⌊lod⌋ and ⌊lod⌋ + 1, mixed by the fraction,
@@ -188,6 +252,20 @@ impl IlluminationMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn smooth_maps_are_smooth_over_more_texels_than_detailed_ones() {
+        let radial = IlluminationMap::from_fn(256, 256, |uv| [(1.0 - 2.0 * (uv - 0.5).length()).max(0.0); 3]);
+        let checker = IlluminationMap::from_fn(64, 64, |uv| {
+            [if ((uv.x * 64.0) as u32 + (uv.y * 64.0) as u32).is_multiple_of(2) { 1.0 } else { 0.0 }; 3]
+        });
+        let constant = IlluminationMap::uniform(0.5);
+        assert!(radial.smooth_scale() >= 4, "{}", radial.smooth_scale());
+        assert_eq!(checker.smooth_scale(), 1);
+        assert_eq!(constant.smooth_scale(), 1, "a 1×1 map has no coarser level");
+        let flat = IlluminationMap::from_fn(32, 16, |_| [0.25; 3]);
+        assert_eq!(flat.smooth_scale(), 32, "a constant map is smooth over its whole pyramid, to 1×1");
+    }
 
     #[test]
     fn the_pyramid_halves_to_one_texel_and_keeps_the_mean() {

@@ -338,10 +338,10 @@ pub fn fragment_sample(
         let (a0, a1) = (((lo - b) / hp).atan(), ((hi - b) / hp).atan());
         // Equal sub-pieces of at most EDGE_PIECE_ANGLE: a stretch that passes the light turns the phase function's
         // angle through up to π, more than two nodes can follow under a forward lobe.
-        // With a map, also at most EDGE_PIECE_TEXELS of it a sub-piece.
+        // With a map, also at most `edge_piece_texels` of it a sub-piece.
         let span = lit.map.map_or((a1 - a0) / EDGE_PIECE_ANGLE, |map| {
             ((a1 - a0) / EDGE_PIECE_ANGLE)
-                .max(footprint_texels(light, map, origin + d * lo, origin + d * hi) / EDGE_PIECE_TEXELS)
+                .max(footprint_texels(light, map, origin + d * lo, origin + d * hi) / edge_piece_texels(map))
         });
         let pieces = span.ceil().clamp(1.0, EDGE_MAX_PIECES);
         let half = 0.5 * (a1 - a0) / pieces;
@@ -366,8 +366,16 @@ pub fn fragment_sample(
 /// The widest sub-piece, in the angle seen from the light, of the cone-edge integration in [`fragment_sample`].
 const EDGE_PIECE_ANGLE: f32 = 0.16;
 
-/// The most texels of a map one sub-piece of the cone-edge integration spans.
-const EDGE_PIECE_TEXELS: f32 = 2.0;
+/// The most texels of a map one sub-piece of the cone-edge integration spans, where the map has detail at the
+/// texel scale.
+pub const EDGE_PIECE_TEXELS: f32 = 2.0;
+
+/// The most texels of `map` one sub-piece of the cone-edge integration spans: [`EDGE_PIECE_TEXELS`] times the
+/// scale the map is smooth over ([`IlluminationMap::smooth_scale`]), so that smooth maps cost fewer pieces. The
+/// renderer hands the same value to `scatter.wgsl`.
+pub fn edge_piece_texels(map: &IlluminationMap) -> f32 {
+    EDGE_PIECE_TEXELS * map.smooth_scale() as f32
+}
 
 /// The most sub-pieces of one piece of the cone-edge integration (a stretch spans less than π).
 const EDGE_MAX_PIECES: f32 = 64.0;

@@ -596,6 +596,10 @@ impl Renderer {
                 bound: if bound.is_finite() { bound as f32 } else { 0.0 },
                 min_ray_distance: plane_settings.slab.min_ray_distance,
                 raymarch_steps: quality.raymarch_steps,
+                edge_piece_texels: light
+                    .map
+                    .as_ref()
+                    .map_or(shafts_planes::eval::EDGE_PIECE_TEXELS, shafts_planes::eval::edge_piece_texels),
             };
             stats.map_fetches += u32::from(light.binding.has_map());
             let emits = light.light.emission().max_element() > 0.0 && light.loaded.volumetric_multiplier > 0.0;

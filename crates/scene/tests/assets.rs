@@ -111,10 +111,12 @@ fn the_figure_4_maps_go_from_smooth_to_aliasing() {
         let (map, warnings) = maps::read_map(&path, 4096).unwrap();
         assert!(warnings.is_empty());
         assert_eq!((map.width(), map.height()), (256, 256));
-        maps::high_frequency_fraction(&map)
+        (maps::high_frequency_fraction(&map), map.smooth_scale())
     };
     let (smooth, medium, high) = (measure("smooth.png"), measure("medium.png"), measure("high-frequency.png"));
-    assert!(smooth < medium && medium < threshold && high > threshold, "{smooth} {medium} {high}");
+    assert!(smooth.0 < medium.0 && medium.0 < threshold && high.0 > threshold, "{smooth:?} {medium:?} {high:?}");
+    // The planes' cone-edge integration may take longer pieces of the smooth map only.
+    assert_eq!((smooth.1, medium.1, high.1), (4, 1, 1));
     let (c, warnings) = embedded::load("figure6c").unwrap();
     assert!(matches!(warnings[0].kind, WarningKind::MapMayAlias { .. }));
     assert_eq!(warnings[0].location.field.as_deref(), Some("lights[0].map"));

@@ -126,7 +126,12 @@ pub fn planes_image(
     light_binding.write(
         &gpu.queue,
         light,
-        &LightParams { min_ray_distance: stage.min_ray_distance, ..LightParams::default() },
+        &LightParams {
+            min_ray_distance: stage.min_ray_distance,
+            edge_piece_texels: map
+                .map_or(shafts_planes::eval::EDGE_PIECE_TEXELS, shafts_planes::eval::edge_piece_texels),
+            ..LightParams::default()
+        },
     );
     let draws = [PlaneDraw { light: &light_binding, shadow: &shadow_map, planes: &buffers, stage }];
     let mut encoder = device.create_command_encoder(&Default::default());
