@@ -1,28 +1,4 @@
-//! Shared GPU plumbing for shafts: device selection with clear errors, GPU errors as values, texture readback,
-//! pass timers, and WGSL validation.
-//!
-//! ```no_run
-//! let gpu = shafts_gpu::GpuContext::headless()?;
-//! println!("rendering on {}", gpu.adapter_summary());
-//! let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-//!     label: Some("example"),
-//!     size: wgpu::Extent3d { width: 4, height: 4, depth_or_array_layers: 1 },
-//!     mip_level_count: 1,
-//!     sample_count: 1,
-//!     dimension: wgpu::TextureDimension::D2,
-//!     format: wgpu::TextureFormat::Rgba32Float,
-//!     usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-//!     view_formats: &[],
-//! });
-//! let pixels = shafts_gpu::read_rgba32f(&gpu.device, &gpu.queue, &texture)?;
-//! assert_eq!(pixels.len(), 16);
-//! # Ok::<(), shafts_gpu::GpuError>(())
-//! ```
-//!
-//! (The example is `no_run` because a doctest cannot rely on an adapter; `tests/` exercise the same code on one.)
-//!
-//! The renderer never creates a device of its own when it is handed one: the editor passes eframe's, so the editor
-//! and the renderer share one device. [`GpuContext::headless`] is for tools and tests.
+#![doc = include_str!("../README.md")]
 
 mod mesh;
 mod readback;

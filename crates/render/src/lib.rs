@@ -1,37 +1,4 @@
-//! The shafts renderer: a [`shafts_scene::LoadedScene`] and a camera into textures, for the editor, or into
-//! images, headless. It shares whatever device it is handed, so the editor and the renderer use one device.
-//!
-//! ```no_run
-//! use shafts_render::{FrameOptions, Renderer};
-//!
-//! let gpu = shafts_gpu::GpuContext::headless()?;
-//! let (scene, _warnings) = shafts_scene::embedded::default_scene()?;
-//! let mut renderer = Renderer::new(gpu, wgpu::TextureFormat::Rgba8UnormSrgb);
-//! renderer.set_scene(&scene)?;
-//! let options = FrameOptions::from_settings(&scene.render);
-//! let camera = shafts_render::camera_for(&scene.camera, 128, 128);
-//! let report = renderer.render(&camera, 128, 128, &options)?;
-//! println!("{} planes drawn, {:.2} ms", report.stats.planes_drawn, report.cpu_ms);
-//! let pixels = renderer.read_display()?; // sRGB RGBA8, row by row
-//! assert_eq!(pixels.len(), 128 * 128);
-//! # Ok::<(), Box<dyn std::error::Error>>(())
-//! ```
-//!
-//! # A frame
-//!
-//! Shadow maps (only for lights with casters in their volume, reused while nothing moves), lit surfaces, the
-//! in-scattering by the chosen [`ScatterMethod`], optional bloom, tone mapping. See `docs/ARCHITECTURE.md`.
-//!
-//! # Skipping what a scene does not need
-//!
-//! Every skip is counted in [`FrameStats`]: shadow passes for lights with no casters in their volume or whose map
-//! is still valid; the map fetch for lights with a uniform map (a shader variant); the whole scattering pass when
-//! the medium does not scatter or no light's volume is in view; planes outside the light's volume.
-//!
-//! # Outputs
-//!
-//! [`Renderer::read_display`] gives the tone-mapped sRGB image; [`Renderer::read_linear`] the scene-referred
-//! linear radiance I_c (before exposure and tone mapping); [`Renderer::read_scatter`] the in-scattered I_s alone.
+#![doc = include_str!("../README.md")]
 
 pub mod auto;
 mod options;
