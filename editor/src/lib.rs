@@ -1,23 +1,4 @@
-//! The shafts editor: author volumetric light setups on glTF scenes, paint illumination maps, save RON scenes.
-//!
-//! The application state ([`EditorApp`]) is independent of eframe's window: [`EditorApp::ui`] draws a frame into
-//! any [`egui::Ui`], so the tests drive the real UI in `egui_kittest`'s harness, and `main.rs` runs it in an eframe
-//! window on the wgpu renderer whose device it shares with `shafts-render`.
-//!
-//! | module | what |
-//! |---|---|
-//! | [`app`] | the application: menus, shortcuts, files, the unsaved-changes guard, automation |
-//! | [`document`] | the scene, its maps, undo/redo (one step per drag) |
-//! | [`viewport`] | navigation, handles, the live render as a registered texture; re-renders only on change |
-//! | [`camera`] | orbit / pan / zoom / fly camera and the projection the handles use |
-//! | [`gizmo`] | light handles and cone wireframes drawn with egui's painter |
-//! | [`maps`] | illumination maps as pixels, the brush, the aliasing measure |
-//! | [`panels`] | the side panels and status line |
-//! | [`plots`] | the phase function's polar plot and the plane sum's error estimate |
-//! | [`renderer`] | `shafts-render` behind the viewport's [`viewport::SceneRenderer`] |
-//!
-//! Conventions are the workspace's (`docs/ARCHITECTURE.md`): right-handed, +Y up, metres; angles in degrees in the
-//! UI, as in scene files; intensity in candela; linear colour.
+#![doc = include_str!("../README.md")]
 
 pub mod app;
 pub mod assets;
