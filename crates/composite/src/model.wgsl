@@ -50,10 +50,66 @@ override USE_MAP: bool = true;
 
 const PI: f32 = 3.14159265358979;
 
+// The `Light` uniform's scalars by name (`uniforms::LightUniform` packs them into the vectors' spare lanes).
+
+fn light_is_point() -> bool {
+    return light.position.w != 0.0;
+}
+
 // The most texels of the map one sub-piece of the planes' cone-edge integration spans
 // (shafts_planes::eval::edge_piece_texels).
 fn light_edge_piece_texels() -> f32 {
     return light.to_local_x.w;
+}
+
+// The planes' minimum ray distance for the slab geometry factor.
+fn light_min_ray_distance() -> f32 {
+    return light.to_local_y.w;
+}
+
+fn light_raymarch_steps() -> f32 {
+    return light.to_local_z.w;
+}
+
+fn light_volumetric_multiplier() -> f32 {
+    return light.emission.w;
+}
+
+// 1 − cos of the inner and the outer cone half-angles, and tan of the outer.
+fn light_one_minus_cos_inner() -> f32 {
+    return light.cone.x;
+}
+
+fn light_one_minus_cos_outer() -> f32 {
+    return light.cone.y;
+}
+
+fn light_tan_outer() -> f32 {
+    return light.cone.z;
+}
+
+// glTF's range; 0 for none.
+fn light_range() -> f32 {
+    return light.extra.x;
+}
+
+// ε², the light's radius squared.
+fn light_radius_squared() -> f32 {
+    return light.extra.y;
+}
+
+fn light_casts_volumetric_shadows() -> bool {
+    return light.extra.z != 0.0;
+}
+
+// The distance beyond which the light contributes nothing; 0 for unbounded.
+fn light_bound() -> f32 {
+    return light.extra.w;
+}
+
+// The linear exposure factor applied before writing HDR targets.
+fn frame_exposure() -> f32 {
+    return frame.camera.w;
 }
 const MIN_DISTANCE_SQUARED: f32 = 1e-12;
 
@@ -82,7 +138,7 @@ fn to_light_local(d: vec3<f32>) -> vec3<f32> {
 
 // glTF's spot falloff on 1 − cos θ (shafts_model::light::spot_falloff); 1 for point lights.
 fn angular_factor(local: vec3<f32>) -> f32 {
-    if light.position.w != 0.0 {
+    if light_is_point() {
         return 1.0;
     }
     let lateral = local.x * local.x + local.y * local.y;
@@ -92,8 +148,8 @@ fn angular_factor(local: vec3<f32>) -> f32 {
         return 0.0;
     }
     let omc = lateral / (len * (len + forward));
-    let omc_inner = light.cone.x;
-    let omc_outer = light.cone.y;
+    let omc_inner = light_one_minus_cos_inner();
+    let omc_outer = light_one_minus_cos_outer();
     if omc >= omc_outer {
         return 0.0;
     }
@@ -107,12 +163,12 @@ fn angular_factor(local: vec3<f32>) -> f32 {
 // Map coordinates (shafts_model::Light::map_uv): projective for spots, latitude–longitude for points.
 // Returns uv in xy and 1 in z when defined, 0 in z behind a spot.
 fn map_uv(local: vec3<f32>) -> vec3<f32> {
-    if light.position.w == 0.0 {
+    if !light_is_point() {
         let forward = -local.z;
         if !(forward > 0.0) {
             return vec3<f32>(0.0);
         }
-        let scale = 0.5 / (forward * light.cone.z);
+        let scale = 0.5 / (forward * light_tan_outer());
         return vec3<f32>(0.5 + local.x * scale, 0.5 - local.y * scale, 1.0);
     }
     let theta = atan2(sqrt(local.x * local.x + local.y * local.y), -local.z);
@@ -216,7 +272,7 @@ fn footprint_texels(a: vec3<f32>, b: vec3<f32>) -> f32 {
         return 0.0;
     }
     var du = uv1.xy - uv0.xy;
-    if light.position.w != 0.0 {
+    if light_is_point() {
         du.x -= round(du.x);
     }
     return length(du * vec2<f32>(textureDimensions(light_map, 0)));
@@ -224,10 +280,10 @@ fn footprint_texels(a: vec3<f32>, b: vec3<f32>) -> f32 {
 
 // glTF's range window clamp(1 − (r/range)⁴, 0, 1)².
 fn range_window(r: f32) -> f32 {
-    if light.extra.x <= 0.0 {
+    if light_range() <= 0.0 {
         return 1.0;
     }
-    let x = r / light.extra.x;
+    let x = r / light_range();
     let x2 = x * x;
     let w = clamp(1.0 - x2 * x2, 0.0, 1.0);
     return w * w;
@@ -246,7 +302,7 @@ fn sample_weight_density(point: vec3<f32>) -> f32 {
         cos_alpha = dot(to_point, to_camera) / (r * t);
     }
     return frame.medium.y * phase(cos_alpha) * exp(-frame.medium.x * (t + r)) * range_window(r)
-        / max(r2 + light.extra.y, MIN_DISTANCE_SQUARED);
+        / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED);
 }
 
 // The unit direction from the light to `point`, or the light's axis at the light itself.
@@ -271,10 +327,10 @@ fn in_forward_cone(p: vec3<f32>, axis: vec3<f32>, sin2: f32) -> bool {
 // end moved out by pad_fraction of its length; an empty interval has x > y. shafts_planes::clip_to_cone in Rust. The quadratic (d·a)² − cos²c |d|² = 0 of the double cone is
 // written as sin²c |d|² − |d × a|² = 0, again so that narrow cones keep their precision.
 fn clip_to_cone(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, pad_fraction: f32) -> vec2<f32> {
-    return clip_to_cone_of(light.cone.y, origin, dir, t0, t1, pad_fraction);
+    return clip_to_cone_of(light_one_minus_cos_outer(), origin, dir, t0, t1, pad_fraction);
 }
 
-// clip_to_cone for the light's cone of half-angle c, given 1 − cos c (light.cone.y: outer; .x: inner).
+// clip_to_cone for the light's cone of half-angle c, given 1 − cos c (light_one_minus_cos_outer() or light_one_minus_cos_inner()).
 fn clip_to_cone_of(one_minus_cos: f32, origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, pad_fraction: f32)
     -> vec2<f32> {
     let axis = -light.to_local_z.xyz;

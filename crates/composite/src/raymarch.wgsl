@@ -25,7 +25,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     var t1 = linear_view_depth(depth, vec3<f32>(frame.depth_from_ndc.xy, frame.viewport.w)) * stretch;
     var t0 = 0.0;
     // Clip to the light's bounding sphere.
-    let bound = light.extra.w;
+    let bound = light_bound();
     if bound > 0.0 {
         let oc = camera - light.position.xyz;
         let b = dot(oc, dir);
@@ -38,7 +38,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         t0 = max(t0, -b - s);
         t1 = min(t1, -b + s);
     }
-    if light.position.w == 0.0 && t1 > t0 {
+    if !light_is_point() && t1 > t0 {
         let clipped = clip_to_cone(camera, dir, t0, t1, 0.01);
         t0 = clipped.x;
         t1 = clipped.y;
@@ -46,7 +46,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     if t1 <= t0 {
         return vec4<f32>(0.0);
     }
-    let steps = max(light.to_local_z.w, 1.0);
+    let steps = max(light_raymarch_steps(), 1.0);
     let dt = (t1 - t0) / steps;
     var offset = 0.5;
     if frame.march.y != 0.0 {
@@ -63,7 +63,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     let h2 = dot(across, across);
     let local_origin = to_light_local(w);
     let local_step = to_light_local(dir);
-    let shadows = light.extra.z != 0.0 && shadow.light.w != 0.0;
+    let shadows = light_casts_volumetric_shadows() && shadow.light.w != 0.0;
     let spot_map = shadow.light.w == 1.0;
     let clip_origin = shadow.view_proj[0] * vec4<f32>(camera, 1.0);
     let clip_step = shadow.view_proj[0] * vec4<f32>(dir, 0.0);
@@ -87,12 +87,12 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
             cos_alpha = -along / r;
         }
         let density = frame.medium.y * phase(cos_alpha) * exp(-sigma_t * (t + r)) * range_window(r)
-            / max(r2 + light.extra.y, MIN_DISTANCE_SQUARED);
+            / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED);
         var local = local_origin + t * local_step;
         if !(r > 0.0) {
             local = vec3<f32>(0.0, 0.0, -1.0);
         }
         sum += density * intensity_towards_local(local) * h;
     }
-    return vec4<f32>(sum * dt * light.emission.w * frame.camera.w, 1.0);
+    return vec4<f32>(sum * dt * light_volumetric_multiplier() * frame_exposure(), 1.0);
 }

@@ -23,7 +23,7 @@ struct PlaneOut {
 }
 
 // What a fragment multiplies its interpolated weight by (shafts_planes::fragment_sample): G for its stretch of
-// view ray, the 1/r² and slab length that vary fastest near the light (and for slab weights the phase too; the slab form's min ray distance is in light.to_local_y.w), and I(θ,Φ). Slab
+// view ray, the 1/r² and slab length that vary fastest near the light (and for slab weights the phase too; the slab form's min ray distance is in light_min_ray_distance()), and I(θ,Φ). Slab
 // weights under a spot whose stretch is not wholly inside the inner cone clip it to the outer cone and integrate
 // I·ξ over the part inside, in place of the interpolated weight: 2-point Gauss–Legendre in the angle seen from
 // the light on sub-pieces of at most 0.16 rad, on either side of the inner cone's crossings, H at the part's
@@ -52,17 +52,17 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
     let t1 = slab.y * stretch;
     if GEOMETRY == 1u {
         let to_light = world - light.position.xyz;
-        out.g = (slab.y - slab.x) * stretch / max(dot(to_light, to_light) + light.extra.y, MIN_DISTANCE_SQUARED);
+        out.g = (slab.y - slab.x) * stretch / max(dot(to_light, to_light) + light_radius_squared(), MIN_DISTANCE_SQUARED);
         out.intensity = stretch_intensity(world, d, t0, t1);
         return out;
     }
     // Wholly inside the inner cone, where I(θ,Φ) has no falloff, the plane's point stands for the stretch.
-    let one_minus_cos = light.cone.x;
+    let one_minus_cos = light_one_minus_cos_inner();
     let sin2 = one_minus_cos * (2.0 - one_minus_cos);
     let axis = -light.to_local_z.xyz;
     let in_inner = one_minus_cos > 0.0 && in_forward_cone(origin + d * t0, axis, sin2)
         && in_forward_cone(origin + d * t1, axis, sin2);
-    if light.position.w != 0.0 || in_inner {
+    if light_is_point() || in_inner {
         out.g = slab_geometry(d, t0, t1);
         out.intensity = stretch_intensity(world, d, t0, t1);
         return out;
@@ -74,7 +74,7 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
     let g = ray_light_geometry(d);
     // The falloff between the inner and outer cones has kinks at both: integrate on either side of each.
     var cuts = vec4<f32>(clipped.x, clipped.y, clipped.y, clipped.y);
-    let inner = clip_to_cone_of(light.cone.x, origin, d, clipped.x, clipped.y, 0.0);
+    let inner = clip_to_cone_of(light_one_minus_cos_inner(), origin, d, clipped.x, clipped.y, 0.0);
     if inner.y > inner.x {
         cuts = vec4<f32>(clipped.x, inner.x, inner.y, clipped.y);
     }
@@ -170,7 +170,7 @@ fn intensity_at_lod(p: vec3<f32>, lod: f32) -> vec3<f32> {
 fn ray_light_geometry(d: vec3<f32>) -> vec2<f32> {
     let w = light.position.xyz - frame.camera.xyz;
     let c = cross(w, d);
-    return vec2<f32>(dot(d, w), max(sqrt(dot(c, c) + light.extra.y), light.to_local_y.w));
+    return vec2<f32>(dot(d, w), max(sqrt(dot(c, c) + light_radius_squared()), light_min_ray_distance()));
 }
 
 // G of slab weights over [t0, t1] along the view ray with unit direction d.
@@ -280,8 +280,8 @@ fn fs_plane(in: PlaneOut) -> @location(0) vec4<f32> {
         }
     }
     var h = 1.0;
-    if light.extra.z != 0.0 {
+    if light_casts_volumetric_shadows() {
         h = shadow_visibility_tap(point);
     }
-    return vec4<f32>(intensity * (xi * h * light.emission.w * frame.camera.w), 1.0);
+    return vec4<f32>(intensity * (xi * h * light_volumetric_multiplier() * frame_exposure()), 1.0);
 }

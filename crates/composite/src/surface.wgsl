@@ -82,9 +82,9 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         let offset = n * (3.0 * r * shadow.params.x);
         let visibility = shadow_visibility(in.world + offset);
         let irradiance = intensity_towards(-l) * range_window(r) * exp(-frame.medium.x * r)
-            / max(r2 + light.extra.y, MIN_DISTANCE_SQUARED) * visibility;
+            / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED) * visibility;
         radiance += surface_reflectance(albedo, in.surface.x, in.surface.y, n, l, v) * irradiance;
     }
     let t = distance(frame.camera.xyz, in.world);
-    return vec4<f32>(radiance * exp(-frame.medium.x * t) * frame.camera.w, 1.0);
+    return vec4<f32>(radiance * exp(-frame.medium.x * t) * frame_exposure(), 1.0);
 }

@@ -15,15 +15,17 @@ pub fn aces<F: Float>(x: F) -> F {
     ((x * (a * x + b)) / (x * (cc * x + d) + e)).max(F::zero()).min(F::one())
 }
 
-/// The sRGB transfer function: a linear value, clamped to [0, 1] (NaN to 0), to its encoding in [0, 1].
+/// The sRGB transfer function: a linear value, clamped to [0, 1] (NaN to 0), to its encoding in [0, 1]. Computed in
+/// f64, so that 1 encodes to exactly 1 in f32 too.
 pub fn srgb_encode<F: Float>(linear: F) -> F {
-    let v = if linear.is_nan() { F::zero() } else { linear.max(F::zero()).min(F::one()) };
-    if v <= c(0.003_130_8) { v * c(12.92) } else { c::<F>(1.055) * v.powf(c(1.0 / 2.4)) - c(0.055) }
+    let v = linear.to_f64().filter(|v| !v.is_nan()).map_or(0.0, |v| v.clamp(0.0, 1.0));
+    c(if v <= 0.003_130_8 { v * 12.92 } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 })
 }
 
-/// The inverse of [`srgb_encode`]: an encoded value in [0, 1] to linear.
+/// The inverse of [`srgb_encode`]: an encoded value in [0, 1] to linear (computed in f64).
 pub fn srgb_decode<F: Float>(encoded: F) -> F {
-    if encoded <= c(0.04045) { encoded / c(12.92) } else { ((encoded + c(0.055)) / c(1.055)).powf(c(2.4)) }
+    let v = encoded.to_f64().unwrap_or(0.0);
+    c(if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) })
 }
 
 #[cfg(test)]
