@@ -45,15 +45,14 @@ impl IlluminationMap {
         if let Some(bad) = texels.iter().flatten().find(|v| !(v.is_finite() && **v >= 0.0)) {
             return Err(crate::ModelError::BadMap { reason: format!("texel value {bad} is not a finite value >= 0") });
         }
+        Ok(Self::from_checked_texels(width, height, texels))
+    }
+
+    /// A map of texels already known to be finite, ≥ 0 and `width` × `height` in number.
+    fn from_checked_texels(width: u32, height: u32, texels: Vec<[f32; 3]>) -> Self {
         let monochrome = texels.iter().all(|[r, g, b]| r == g && g == b);
-        Ok(Self {
-            width,
-            height,
-            texels,
-            monochrome,
-            pyramid: std::sync::OnceLock::new(),
-            smooth_scale: std::sync::OnceLock::new(),
-        })
+        let (pyramid, smooth_scale) = (std::sync::OnceLock::new(), std::sync::OnceLock::new());
+        Self { width, height, texels, monochrome, pyramid, smooth_scale }
     }
 
     /// A 1×1 map of one value: the same as no map at all, scaled by `value`.
@@ -71,15 +70,7 @@ impl IlluminationMap {
                 texels.push(f(uv).map(|v| if v.is_finite() { v.max(0.0) } else { 0.0 }));
             }
         }
-        let monochrome = texels.iter().all(|[r, g, b]| r == g && g == b);
-        Self {
-            width,
-            height,
-            texels,
-            monochrome,
-            pyramid: std::sync::OnceLock::new(),
-            smooth_scale: std::sync::OnceLock::new(),
-        }
+        Self::from_checked_texels(width, height, texels)
     }
 
     /// Width in texels.
@@ -167,15 +158,7 @@ impl IlluminationMap {
                 texels.push(sum.map(|v| (v / n) as f32));
             }
         }
-        let monochrome = texels.iter().all(|[r, g, b]| r == g && g == b);
-        IlluminationMap {
-            width,
-            height,
-            texels,
-            monochrome,
-            pyramid: std::sync::OnceLock::new(),
-            smooth_scale: std::sync::OnceLock::new(),
-        }
+        IlluminationMap::from_checked_texels(width, height, texels)
     }
 
     /// How many texels of the map it is smooth over: 2^ℓ for the coarsest pyramid level ℓ from which a bilinear
