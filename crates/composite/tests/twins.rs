@@ -125,28 +125,8 @@ fn storage(device: &wgpu::Device, queue: &wgpu::Queue, data: &[u8], read_write: 
 }
 
 fn read_back(gpu: &shafts_gpu::GpuContext, source: &wgpu::Buffer) -> Vec<[f32; 4]> {
-    let (device, queue) = (&gpu.device, &gpu.queue);
-    let staging = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("probe readback"),
-        size: source.size(),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = device.create_command_encoder(&Default::default());
-    encoder.copy_buffer_to_buffer(source, 0, &staging, 0, source.size());
-    queue.submit([encoder.finish()]);
-    let slice = staging.slice(..);
-    let (sender, receiver) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = sender.send(r);
-    });
-    device.poll(wgpu::PollType::wait_indefinitely()).expect("the probe finishes");
-    receiver.recv().expect("mapped").expect("mapped");
-    let mapped = slice.get_mapped_range().expect("mapped range");
-    let out = bytemuck::cast_slice::<u8, [f32; 4]>(&mapped).to_vec();
-    drop(mapped);
-    staging.unmap();
-    out
+    let bytes = shafts_gpu::read_buffer(&gpu.device, &gpu.queue, source).expect("the probe's output reads back");
+    bytemuck::cast_slice::<u8, [f32; 4]>(&bytes).to_vec()
 }
 
 /// Runs `MODEL_PROBE` for one light and phase; returns 7 vec4 per input.

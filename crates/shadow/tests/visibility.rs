@@ -92,12 +92,6 @@ fn probe(gpu: &GpuContext, pass: &ShadowPass, map: &ShadowMap, points: &[Vec3]) 
         usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
         mapped_at_creation: false,
     });
-    let read = device.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
     let group0 = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: None,
         layout: &layout0,
@@ -114,11 +108,9 @@ fn probe(gpu: &GpuContext, pass: &ShadowPass, map: &ShadowMap, points: &[Vec3]) 
         cpass.set_bind_group(2, map.bind_group(), &[]);
         cpass.dispatch_workgroups((points.len() as u32).div_ceil(64), 1, 1);
     }
-    encoder.copy_buffer_to_buffer(&output, 0, &read, 0, size);
     gpu.queue.submit([encoder.finish()]);
-    read.slice(..).map_async(wgpu::MapMode::Read, |_| {});
-    device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
-    bytemuck::cast_slice::<u8, f32>(&read.slice(..).get_mapped_range().unwrap()).to_vec()
+    let bytes = shafts_gpu::read_buffer(device, &gpu.queue, &output).expect("the visibility probe reads back");
+    bytemuck::cast_slice::<u8, f32>(&bytes).to_vec()
 }
 
 fn test_points() -> Vec<Vec3> {
