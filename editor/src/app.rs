@@ -806,7 +806,7 @@ impl EditorApp {
         let forward = crate::plots::light_direction(light);
         let fov = match light.kind {
             LightKind::Spot { outer_angle_degrees, .. } => (outer_angle_degrees * 2.0 * 1.1).clamp(5.0, 150.0),
-            LightKind::Point => 90.0,
+            LightKind::Point | LightKind::Directional { .. } => 90.0,
         };
         let distance = crate::plots::cone_length(light);
         let eye = light.position;

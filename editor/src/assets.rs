@@ -73,6 +73,7 @@ impl SceneAssets {
                     match &mut light {
                         shafts_model::Light::Spot(s) => s.intensity = peak,
                         shafts_model::Light::Point(p) => p.intensity = peak,
+                        shafts_model::Light::Directional(_) => {}
                     }
                 }
                 LoadedLight {

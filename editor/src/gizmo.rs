@@ -238,6 +238,22 @@ impl Gizmo {
 }
 
 /// A polyline in world space, clipped to the near plane.
+/// Draws each fog volume's box as a wireframe.
+pub fn draw_fog_volumes(painter: &egui::Painter, projector: &Projector, volumes: &[shafts_scene::FogVolumeSettings]) {
+    let stroke = Stroke::new(1.0, Color32::from_rgb(120, 170, 220).gamma_multiply(0.7));
+    for volume in volumes {
+        let corners = volume.model_volume().corners();
+        // Corner i has bit 0 for +x, bit 1 for +y, bit 2 for +z: an edge joins corners one bit apart.
+        for i in 0..8usize {
+            for bit in [1usize, 2, 4] {
+                if i & bit == 0 {
+                    world_line(painter, projector, &[corners[i], corners[i | bit]], stroke);
+                }
+            }
+        }
+    }
+}
+
 fn world_line(painter: &egui::Painter, projector: &Projector, points: &[Vec3], stroke: Stroke) {
     for pair in points.windows(2) {
         if let Some(seg) = projector.project_segment(pair[0], pair[1]) {
@@ -284,6 +300,17 @@ fn draw_light(painter: &egui::Painter, projector: &Projector, light: &LightSetti
             for (u, v) in [(Vec3::X, Vec3::Y), (Vec3::Y, Vec3::Z), (Vec3::Z, Vec3::X)] {
                 world_line(painter, projector, &circle(light.position, u, v, r, 48), faint);
             }
+        }
+        LightKind::Directional { .. } => {
+            // Parallel rays around the handle: the sun has no position, only a direction.
+            let spread = projector.metres_per_point(light.position) * 24.0;
+            world_line(painter, projector, &circle(light.position, x, y, spread, 32), faint);
+            for k in 0..4 {
+                let a = std::f32::consts::TAU * k as f32 / 4.0;
+                let start = light.position + (x * a.cos() + y * a.sin()) * spread;
+                world_line(painter, projector, &[start, start + z * length], stroke);
+            }
+            world_line(painter, projector, &[light.position, light.position + z * length], stroke);
         }
     }
     if let Some(p) = projector.project(light.position) {

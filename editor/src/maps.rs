@@ -85,7 +85,9 @@ pub fn resolve(light: &LightSettings, scene_path: &Path, source: &dyn AssetSourc
                     LightKind::Spot { outer_angle_degrees, .. } => {
                         profile.to_spot_map(outer_angle_degrees.to_radians(), (*resolution).clamp(1, MAX_MAP_SIZE))
                     }
-                    LightKind::Point => profile.to_latlong_map((*resolution).clamp(1, MAX_MAP_SIZE)),
+                    LightKind::Point | LightKind::Directional { .. } => {
+                        profile.to_latlong_map((*resolution).clamp(1, MAX_MAP_SIZE))
+                    }
                 };
                 state.ies_peak_candela = Some(ies.peak_candela);
                 (ies.map, Vec::new())

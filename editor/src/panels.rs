@@ -64,6 +64,7 @@ pub fn scene_panel(app: &mut EditorApp, ui: &mut Ui) {
         let icon = match light.kind {
             LightKind::Spot { .. } => "spot",
             LightKind::Point => "point",
+            LightKind::Directional { .. } => "sun",
         };
         let name = if light.name.is_empty() { format!("Light {}", i + 1) } else { light.name.clone() };
         let warn = if app.doc.maps.get(i).is_some_and(|m| m.will_alias()) { "  (aliases)" } else { "" };
@@ -120,13 +121,31 @@ fn light_inspector(app: &mut EditorApp, ui: &mut Ui, index: usize) {
     row(ui, "Name", |ui| ui.text_edit_singleline(&mut light.name));
     row(ui, "Type", |ui| {
         let spot = matches!(light.kind, LightKind::Spot { .. });
+        let point = matches!(light.kind, LightKind::Point);
+        let sun = matches!(light.kind, LightKind::Directional { .. });
         if ui.selectable_label(spot, "Spot").clicked() && !spot {
             light.kind = LightKind::default();
         }
-        if ui.selectable_label(!spot, "Point").clicked() && spot {
+        if ui.selectable_label(point, "Point").clicked() && !point {
             light.kind = LightKind::Point;
         }
+        if ui
+            .selectable_label(sun, "Sun")
+            .on_hover_text("A directional light: parallel rays, lux; it lights the medium inside fog volumes")
+            .clicked()
+            && !sun
+        {
+            light.kind = LightKind::Directional { illuminance_lux: 10.0 };
+            light.map = MapRef::None;
+        }
     });
+    if let LightKind::Directional { illuminance_lux } = &mut light.kind {
+        value_row(
+            ui,
+            "Illuminance",
+            DragValue::new(illuminance_lux).speed(0.1).range(0.0..=200_000.0).suffix(" lx").max_decimals(2),
+        );
+    }
     vec3_row(ui, "Position", &mut light.position, 0.01);
     let look_at = matches!(light.aim, Aim::LookAt(_));
     row(ui, "Aim", |ui| {
@@ -273,12 +292,44 @@ fn medium(app: &mut EditorApp, ui: &mut Ui) {
             ui.label(RichText::new("F(α) = 1/(4π)").weak().small());
         }
     }
+    fog_volumes(medium, ui);
     let phase: shafts_model::Phase = medium.phase.into();
     ui.horizontal(|ui| {
         crate::plots::phase_polar_plot(ui, phase, 120.0, app.prefs.phase_log_scale)
             .on_hover_text("F(α), normalised to its peak; the light travels to the right");
         ui.checkbox(&mut app.prefs.phase_log_scale, "log");
     });
+}
+
+/// The medium's fog volumes: a list with add and remove, each box's centre, size, yaw and density.
+fn fog_volumes(medium: &mut shafts_scene::MediumSettings, ui: &mut Ui) {
+    ui.separator();
+    ui.horizontal(|ui| {
+        ui.label("Fog volumes");
+        let full = medium.volumes.len() >= shafts_model::MAX_FOG_VOLUMES;
+        if ui.add_enabled(!full, egui::Button::new("Add")).on_hover_text("A 10 m box at the origin").clicked() {
+            medium.volumes.push(shafts_scene::FogVolumeSettings::default());
+        }
+    });
+    if medium.volumes.is_empty() {
+        ui.label(RichText::new("None: the medium fills space (a sun needs a volume)").weak().small());
+    }
+    let mut remove = None;
+    for (i, volume) in medium.volumes.iter_mut().enumerate() {
+        egui::CollapsingHeader::new(format!("Volume {}", i + 1)).id_salt(("fog volume", i)).show(ui, |ui| {
+            vec3_row(ui, "Centre", &mut volume.center, 0.01);
+            vec3_row(ui, "Size", &mut volume.size, 0.01);
+            volume.size = volume.size.max(Vec3::splat(1e-3));
+            value_row(ui, "Yaw", DragValue::new(&mut volume.yaw_degrees).speed(0.5).suffix("°").max_decimals(1));
+            value_row(ui, "Density", DragValue::new(&mut volume.density).speed(0.01).range(0.0..=100.0));
+            if ui.button("Remove").clicked() {
+                remove = Some(i);
+            }
+        });
+    }
+    if let Some(i) = remove {
+        medium.volumes.remove(i);
+    }
 }
 
 fn quality(app: &mut EditorApp, ui: &mut Ui) {
@@ -576,7 +627,7 @@ fn map_panel(app: &mut EditorApp, ui: &mut Ui) {
     let aspect = match (&state.pixels, app.doc.scene.lights[index].kind) {
         (Some(p), _) => p.height() as f32 / p.width().max(1) as f32,
         (None, LightKind::Point) => 0.5,
-        (None, LightKind::Spot { .. }) => 1.0,
+        (None, LightKind::Spot { .. } | LightKind::Directional { .. }) => 1.0,
     };
     let size = egui::vec2(side, (side * aspect).clamp(16.0, 560.0));
     let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());

@@ -83,7 +83,7 @@ pub fn light_depth_range(lights: &[LightSettings], camera: &ViewCamera) -> Optio
 pub fn light_bounds(light: &LightSettings) -> (Vec3, f32) {
     let length = cone_length(light);
     match light.kind {
-        LightKind::Point => (light.position, length),
+        LightKind::Point | LightKind::Directional { .. } => (light.position, length),
         LightKind::Spot { outer_angle_degrees, .. } => {
             let dir = light_direction(light);
             let half = outer_angle_degrees.to_radians().clamp(0.0, 1.55);

@@ -272,6 +272,7 @@ impl Viewport {
 
         let projector = Projector::new(&self.camera, rect);
         let selected = doc.selected;
+        crate::gizmo::draw_fog_volumes(&ui.painter_at(projector.rect), &projector, &doc.scene.medium.volumes);
         let gizmo = self.gizmo.ui(ui, &response, &projector, &mut doc.scene.lights, selected);
         if let Some(i) = gizmo.clicked_light {
             doc.selected = Some(i);

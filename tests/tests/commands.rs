@@ -378,8 +378,8 @@ fn ray_cast_visibility_matches_the_exact_sphere() {
     // The benchmark scene's sphere (radius 0.5 at (0, 2.5, 0)) as triangles, against the exact ball.
     let scene = ok(shafts_cli::scenes::load(&scene_file("benchmark")));
     let reference = Reference::new(&scene, ReferenceOptions { progress: false, ..ReferenceOptions::default() });
-    let light = scene.lights[0].light.position().as_dvec3();
-    let rays = ShadowRays { tracer: reference.tracer(), light };
+    let light = scene.lights[0].light.position().unwrap().as_dvec3();
+    let rays = ShadowRays { tracer: reference.tracer(), light: &scene.lights[0].light };
     let exact = SphereOccluder { light, center: DVec3::new(0.0, 2.5, 0.0), radius: 0.5 };
     let (mut agree, mut total) = (0, 0);
     for i in 0..40 {

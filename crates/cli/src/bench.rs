@@ -469,7 +469,7 @@ pub fn near_light_mask(scene: &LoadedScene, camera: &shafts_planes::Camera, widt
     let centres: Vec<(f64, f64)> = scene
         .lights
         .iter()
-        .filter_map(|l| camera.project(l.light.position()))
+        .filter_map(|l| l.light.position().and_then(|p| camera.project(p)))
         .map(|p| ((f64::from(p.x) + 1.0) * 0.5 * f64::from(width), (1.0 - f64::from(p.y)) * 0.5 * f64::from(height)))
         .collect();
     (0..width * height)
@@ -1547,7 +1547,7 @@ mod tests {
     fn the_near_light_mask_surrounds_the_light() {
         let (scene, _) = shafts_scene::embedded::load("light-in-view").unwrap();
         let camera = camera_for(&scene.camera, 128, 96);
-        let p = camera.project(scene.lights[0].light.position()).unwrap();
+        let p = camera.project(scene.lights[0].light.position().unwrap()).unwrap();
         let (lx, ly) = ((f64::from(p.x) + 1.0) * 64.0, (1.0 - f64::from(p.y)) * 48.0);
         assert!((0.0..128.0).contains(&lx) && (0.0..96.0).contains(&ly), "the light is in view");
         let mask = near_light_mask(&scene, &camera, 128, 96);

@@ -294,18 +294,33 @@ impl SceneTracer {
     }
 }
 
-/// Exact visibility H of a light: a shadow ray from the point to the light against every triangle.
+/// Exact visibility H of a light: a shadow ray from the point to the light (for a directional light, towards it
+/// for [`DIRECTIONAL_SHADOW_RAY`] metres) against every triangle.
 #[derive(Clone, Copy, Debug)]
 pub struct ShadowRays<'a> {
     /// The scene's triangles.
     pub tracer: &'a SceneTracer,
-    /// The light's position.
-    pub light: DVec3,
+    /// The light.
+    pub light: &'a shafts_model::Light,
+}
+
+/// How far a directional light's shadow rays reach, metres: beyond any scene shafts renders.
+pub const DIRECTIONAL_SHADOW_RAY: f64 = 1e5;
+
+impl ShadowRays<'_> {
+    /// Whether `point` sees the light past every triangle but `exclude`.
+    fn sees_light(&self, point: DVec3, exclude: Option<usize>) -> bool {
+        let to = match self.light.position() {
+            Some(position) => position.as_dvec3(),
+            None => point - self.light.axis().as_dvec3() * DIRECTIONAL_SHADOW_RAY,
+        };
+        !self.tracer.occluded(point, to, exclude)
+    }
 }
 
 impl Visibility for ShadowRays<'_> {
     fn is_lit(&self, point: DVec3) -> bool {
-        !self.tracer.occluded(point, self.light, None)
+        self.sees_light(point, None)
     }
 }
 
@@ -436,7 +451,7 @@ impl<'a> Reference<'a> {
                 phase: self.scene.phase,
             };
             let estimate = if light.casts_volumetric_shadows {
-                let visibility = ShadowRays { tracer: &self.tracer, light: light.light.position().as_dvec3() };
+                let visibility = ShadowRays { tracer: &self.tracer, light: &light.light };
                 in_scattering(&ray, &lit, &visibility, &self.settings)
             } else {
                 in_scattering(&ray, &lit, &Unoccluded, &self.settings)
@@ -486,23 +501,33 @@ impl<'a> Reference<'a> {
             emission *= texel;
         }
         let to_viewer = -dir;
-        let sigma = f64::from(self.scene.medium.extinction);
+        let medium = &self.scene.medium;
         let mut radiance = DVec3::ZERO;
         for (i, light) in self.scene.lights.iter().enumerate() {
             if i == 0 {
                 radiance += albedo * f64::from(shafts_model::surface::AMBIENT) + emission;
             }
-            let position = light.light.position().as_dvec3();
-            let to_light = position - point;
-            let r2 = to_light.length_squared();
-            let r = r2.sqrt();
-            let l = to_light / r.max(1e-20);
-            if normal.dot(l) > 0.0 && !self.tracer.occluded(point, position, Some(hit.triangle)) {
-                let radius = f64::from(light.light.radius());
-                let irradiance = light.light.intensity_towards_f64(-l, light.map.as_ref())
-                    * light.light.range_window(r)
-                    * (-sigma * r).exp()
-                    / (r2 + radius * radius).max(MIN_DISTANCE_SQUARED);
+            let rays = ShadowRays { tracer: &self.tracer, light: &light.light };
+            let (l, irradiance) = match light.light.position() {
+                Some(position) => {
+                    let position = position.as_dvec3();
+                    let to_light = position - point;
+                    let r2 = to_light.length_squared();
+                    let r = r2.sqrt();
+                    let radius = f64::from(light.light.radius());
+                    let transmittance = medium.transmittance_between(position, point);
+                    let irradiance = light.light.intensity_towards_f64(-to_light / r.max(1e-20), light.map.as_ref())
+                        * light.light.range_window(r)
+                        * transmittance
+                        / (r2 + radius * radius).max(MIN_DISTANCE_SQUARED);
+                    (to_light / r.max(1e-20), irradiance)
+                }
+                None => {
+                    let travel = light.light.axis().as_dvec3();
+                    (-travel, light.light.emission().as_dvec3() * medium.transmittance_from_infinity(point, travel))
+                }
+            };
+            if normal.dot(l) > 0.0 && rays.sees_light(point, Some(hit.triangle)) {
                 let (metallic, roughness) = (f64::from(surface.metallic), f64::from(surface.roughness));
                 let reflectance = shafts_model::surface::reflectance(
                     albedo.to_array(),
@@ -515,7 +540,7 @@ impl<'a> Reference<'a> {
                 radiance += DVec3::from(reflectance) * irradiance;
             }
         }
-        radiance * (-sigma * hit.t).exp()
+        radiance * medium.transmittance_between(origin, point)
     }
 
     /// Silhouette pixels: those whose view ray's first surface changes (a hit becomes a miss, or the distance

@@ -333,13 +333,23 @@ pub fn scatter_bound(scene: &LoadedScene, camera: &Camera, width: u32, height: u
             let (origin, direction, _, far) = Reference::view_ray(camera, ndc);
             let ray = Ray { origin, direction, length: far };
             let mut bound = 0.0;
+            // Inside fog volumes σ_s is at most the medium's times the sum of all densities.
+            let volumes = scene.medium.volumes.as_slice();
+            let densest =
+                if volumes.is_empty() { 1.0 } else { volumes.iter().map(|v| f64::from(v.density)).sum::<f64>() };
             for (light, &peak) in scene.lights.iter().zip(&peaks) {
                 if peak == 0.0 {
                     continue;
                 }
-                let g = LightGeometry::new(&ray, light.light.position().as_dvec3());
-                let h = g.distance.hypot(f64::from(light.light.radius()));
-                bound += peak * unattenuated_inverse_square(g.along, h, far);
+                bound += match light.light.position() {
+                    Some(position) => {
+                        let g = LightGeometry::new(&ray, position.as_dvec3());
+                        let h = g.distance.hypot(f64::from(light.light.radius()));
+                        peak * densest * unattenuated_inverse_square(g.along, h, far)
+                    }
+                    // No 1/r²: at most the peak over the ray's optical length in the volumes.
+                    None => peak * scene.medium.volumes.optical_length(origin, direction, 0.0, far),
+                };
             }
             out.push(bound);
         }
@@ -359,7 +369,7 @@ fn look(position: Vec3, target: Vec3, near: f32, far: f32) -> shafts_scene::Came
 fn spot_mut(scene: &mut LoadedScene) -> Option<&mut shafts_model::SpotLight> {
     match &mut scene.lights.first_mut()?.light {
         Light::Spot(s) => Some(s),
-        Light::Point(_) => None,
+        _ => None,
     }
 }
 
@@ -472,6 +482,31 @@ pub fn cases(level: StressLevel) -> Result<Vec<StressCase>> {
         (c.width, c.height) = (w, h);
         c.convergence = w * h <= size * size;
         out.push(c);
+    }
+
+    // The sun in place of the spot, inside a 10 m × 5 m × 10 m fog volume around the scene: grazing the horizon,
+    // straight down, from behind the camera, exactly along the view direction, and straight into the camera.
+    let forward = view.orientation * Vec3::NEG_Z;
+    let suns: &[(&str, Vec3)] = &[
+        ("grazing", Vec3::new(1.0, -0.01, 0.0)),
+        ("straight-down", Vec3::NEG_Y),
+        ("behind-camera", Vec3::new(0.2, -0.4, -1.0)),
+        ("along-view", forward),
+        ("into-camera", -forward),
+    ];
+    let volume = shafts_model::FogVolume::from_corners(Vec3::new(-5.0, 0.0, -5.0), Vec3::new(5.0, 5.0, 5.0));
+    for &(name, travel) in suns {
+        let mut s = base.clone();
+        s.medium = s.medium.within(shafts_model::FogVolumes::new(&[volume])?);
+        if let Some(l) = s.lights.first_mut() {
+            l.light = Light::Directional(shafts_model::DirectionalLight {
+                orientation: shafts_model::light::orientation_towards(travel),
+                illuminance: 20.0,
+                color: Vec3::ONE,
+            });
+            l.map = None;
+        }
+        out.push(case(format!("sun-{name}"), s, view));
     }
 
     let mut zero = base.clone();

@@ -22,10 +22,22 @@ struct Frame {
     march: vec4<f32>,
     // xyz: the camera's unit forward direction (its local −Z in world space); w: unused.
     forward: vec4<f32>,
+    // x: how many fog volumes bound the medium (0: it fills space); yzw: unused.
+    fog: vec4<f32>,
+    volumes: array<FogVolume, 8>,
+}
+
+// A box of medium (shafts_model::FogVolume): xyz of `center` its centre, w its density; `to_unit` the rows of the
+// world-to-box rotation divided by the half-extents, so that the box is [−1, 1]³.
+struct FogVolume {
+    center: vec4<f32>,
+    to_unit_x: vec4<f32>,
+    to_unit_y: vec4<f32>,
+    to_unit_z: vec4<f32>,
 }
 
 struct Light {
-    // xyz: position; w: kind (0 spot, 1 point).
+    // xyz: position (unused for a directional light); w: kind (0 spot, 1 point, 2 directional).
     position: vec4<f32>,
     // Rows of the world-to-light rotation (the inverse of the light's orientation). x.w: the most map texels a
     // sub-piece of the planes' cone-edge integration spans; y.w: the planes' minimum ray distance; z.w: ray-march
@@ -53,7 +65,21 @@ const PI: f32 = 3.14159265358979;
 // The `Light` uniform's scalars by name (`uniforms::LightUniform` packs them into the vectors' spare lanes).
 
 fn light_is_point() -> bool {
-    return light.position.w != 0.0;
+    return light.position.w == 1.0;
+}
+
+fn light_is_directional() -> bool {
+    return light.position.w == 2.0;
+}
+
+// Whether the light has a cone (a spot light).
+fn light_has_cone() -> bool {
+    return light.position.w == 0.0;
+}
+
+// The world direction a light's local −Z points: a spot's axis, a directional light's direction of travel.
+fn light_axis() -> vec3<f32> {
+    return -light.to_local_z.xyz;
 }
 
 // The most texels of the map one sub-piece of the planes' cone-edge integration spans
@@ -138,7 +164,7 @@ fn to_light_local(d: vec3<f32>) -> vec3<f32> {
 
 // glTF's spot falloff on 1 − cos θ (shafts_model::light::spot_falloff); 1 for point lights.
 fn angular_factor(local: vec3<f32>) -> f32 {
-    if light_is_point() {
+    if !light_has_cone() {
         return 1.0;
     }
     let lateral = local.x * local.x + local.y * local.y;
@@ -163,7 +189,7 @@ fn angular_factor(local: vec3<f32>) -> f32 {
 // Map coordinates (shafts_model::Light::map_uv): projective for spots, latitude–longitude for points.
 // Returns uv in xy and 1 in z when defined, 0 in z behind a spot.
 fn map_uv(local: vec3<f32>) -> vec3<f32> {
-    if !light_is_point() {
+    if light_has_cone() {
         let forward = -local.z;
         if !(forward > 0.0) {
             return vec3<f32>(0.0);
@@ -276,6 +302,118 @@ fn footprint_texels(a: vec3<f32>, b: vec3<f32>) -> f32 {
         du.x -= round(du.x);
     }
     return length(du * vec2<f32>(textureDimensions(light_map, 0)));
+}
+
+// The fog volumes (shafts_model::volume). Without volumes the medium fills space.
+
+fn fog_is_bounded() -> bool {
+    return frame.fog.x > 0.0;
+}
+
+// [t_in, t_out] where origin + t dir is inside volume i (the slab method in the unit box); x > y when it misses
+// (shafts_model::FogVolume::line_interval).
+fn fog_interval(i: u32, origin: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
+    let v = frame.volumes[i];
+    let rel = origin - v.center.xyz;
+    let o = vec3<f32>(dot(v.to_unit_x.xyz, rel), dot(v.to_unit_y.xyz, rel), dot(v.to_unit_z.xyz, rel));
+    let d = vec3<f32>(dot(v.to_unit_x.xyz, dir), dot(v.to_unit_y.xyz, dir), dot(v.to_unit_z.xyz, dir));
+    var t_in = -3.4e38;
+    var t_out = 3.4e38;
+    for (var k = 0; k < 3; k++) {
+        if d[k] == 0.0 {
+            if abs(o[k]) > 1.0 {
+                return vec2<f32>(1.0, -1.0);
+            }
+        } else {
+            let a = (-1.0 - o[k]) / d[k];
+            let b = (1.0 - o[k]) / d[k];
+            t_in = max(t_in, min(a, b));
+            t_out = min(t_out, max(a, b));
+        }
+    }
+    return vec2<f32>(t_in, t_out);
+}
+
+// The density factor at p: 1 without volumes, else the summed density of the volumes holding it
+// (shafts_model::FogVolumes::density_at).
+fn fog_density(p: vec3<f32>) -> f32 {
+    if !fog_is_bounded() {
+        return 1.0;
+    }
+    var sum = 0.0;
+    for (var i = 0u; i < u32(frame.fog.x); i++) {
+        let v = frame.volumes[i];
+        let rel = p - v.center.xyz;
+        let q = vec3<f32>(dot(v.to_unit_x.xyz, rel), dot(v.to_unit_y.xyz, rel), dot(v.to_unit_z.xyz, rel));
+        if all(abs(q) <= vec3<f32>(1.0)) {
+            sum += v.center.w;
+        }
+    }
+    return sum;
+}
+
+// ∫ density dt over origin + t dir (dir unit), t in [t0, t1]; t1 − t0 without volumes
+// (shafts_model::FogVolumes::optical_length).
+fn fog_optical_length(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) -> f32 {
+    if !(t1 > t0) {
+        return 0.0;
+    }
+    if !fog_is_bounded() {
+        return t1 - t0;
+    }
+    var sum = 0.0;
+    for (var i = 0u; i < u32(frame.fog.x); i++) {
+        let s = fog_interval(i, origin, dir);
+        let a = max(s.x, t0);
+        let b = min(s.y, t1);
+        if b > a {
+            sum += frame.volumes[i].center.w * (b - a);
+        }
+    }
+    return sum;
+}
+
+// The first entry into and the last exit from the volumes of [t0, t1] along the ray; [t0, t1] without volumes;
+// x > y when it misses them (shafts_model::FogVolumes::span).
+fn fog_span(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) -> vec2<f32> {
+    if !fog_is_bounded() {
+        return vec2<f32>(t0, t1);
+    }
+    var span = vec2<f32>(t1, t0);
+    for (var i = 0u; i < u32(frame.fog.x); i++) {
+        if !(frame.volumes[i].center.w > 0.0) {
+            continue;
+        }
+        let s = fog_interval(i, origin, dir);
+        let a = max(s.x, t0);
+        let b = min(s.y, t1);
+        if b > a {
+            span = vec2<f32>(min(span.x, a), max(span.y, b));
+        }
+    }
+    return span;
+}
+
+// e^{−σ_t τ} of the segment from a to b (shafts_model::Medium::transmittance_between).
+fn fog_transmittance_between(a: vec3<f32>, b: vec3<f32>) -> f32 {
+    let offset = b - a;
+    let len = length(offset);
+    if !(len > 0.0) {
+        return 1.0;
+    }
+    return exp(-frame.medium.x * fog_optical_length(a, offset / len, 0.0, len));
+}
+
+// How much of a directional light travelling along `travel` (unit) reaches p: e^{−σ_t τ} out to infinity; 0 in a
+// medium that fills space unless σ_t = 0 (shafts_model::Medium::transmittance_from_infinity).
+fn fog_transmittance_from_infinity(p: vec3<f32>, travel: vec3<f32>) -> f32 {
+    if frame.medium.x == 0.0 {
+        return 1.0;
+    }
+    if !fog_is_bounded() {
+        return 0.0;
+    }
+    return exp(-frame.medium.x * fog_optical_length(p, -travel, 0.0, 3.4e38));
 }
 
 // glTF's range window clamp(1 − (r/range)⁴, 0, 1)².

@@ -1,7 +1,9 @@
 // The baseline: a per-pixel ray march of the in-scattering integral, as most engines do it. N evenly spaced steps
 // over the part of the view ray in front of the scene that is inside the light's bounding sphere and, for a spot,
-// its cone — the same volume the planes are limited to, so that the comparison is fair — optionally jittered per
-// pixel and frame (interleaved gradient noise). Its CPU twin is shafts_render::auto::ray_march.
+// its cone — the same volume the planes are limited to, so that the comparison is fair — and inside the fog
+// volumes when there are any, optionally jittered per pixel and frame (interleaved gradient noise). A directional
+// light is marched over the fog volumes (it lights nothing elsewhere). Its CPU twin is
+// shafts_render::auto::ray_march.
 
 @group(3) @binding(0) var scene_depth: texture_depth_2d;
 
@@ -24,9 +26,16 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     // View depth of the scene (the far plane where nothing was drawn), then distance along the ray.
     var t1 = linear_view_depth(depth, vec3<f32>(frame.depth_from_ndc.xy, frame.viewport.w)) * stretch;
     var t0 = 0.0;
+    // Clip to the fog volumes.
+    let span = fog_span(camera, dir, t0, t1);
+    t0 = span.x;
+    t1 = span.y;
+    if light_is_directional() {
+        return vec4<f32>(march_directional(pixel, camera, dir, t0, t1), 1.0);
+    }
     // Clip to the light's bounding sphere.
     let bound = light_bound();
-    if bound > 0.0 {
+    if bound > 0.0 && t1 > t0 {
         let oc = camera - light.position.xyz;
         let b = dot(oc, dir);
         let c = dot(oc, oc) - bound * bound;
@@ -38,7 +47,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         t0 = max(t0, -b - s);
         t1 = min(t1, -b + s);
     }
-    if !light_is_point() && t1 > t0 {
+    if light_has_cone() && t1 > t0 {
         let clipped = clip_to_cone(camera, dir, t0, t1, 0.01);
         t0 = clipped.x;
         t1 = clipped.y;
@@ -68,6 +77,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     let clip_origin = shadow.view_proj[0] * vec4<f32>(camera, 1.0);
     let clip_step = shadow.view_proj[0] * vec4<f32>(dir, 0.0);
     let sigma_t = frame.medium.x;
+    let bounded = fog_is_bounded();
     var sum = vec3<f32>(0.0);
     for (var i = 0.0; i < steps; i += 1.0) {
         let t = t0 + (i + offset) * dt;
@@ -86,7 +96,13 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         if r > 0.0 && t > 0.0 {
             cos_alpha = -along / r;
         }
-        let density = frame.medium.y * phase(cos_alpha) * exp(-sigma_t * (t + r)) * range_window(r)
+        var attenuation = exp(-sigma_t * (t + r));
+        if bounded {
+            let p = camera + dir * t;
+            attenuation = fog_density(p) * exp(-sigma_t * fog_optical_length(camera, dir, 0.0, t))
+                * fog_transmittance_between(light.position.xyz, p);
+        }
+        let density = frame.medium.y * phase(cos_alpha) * attenuation * range_window(r)
             / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED);
         var local = local_origin + t * local_step;
         if !(r > 0.0) {
@@ -95,4 +111,37 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         sum += density * intensity_towards_local(local) * h;
     }
     return vec4<f32>(sum * dt * light_volumetric_multiplier() * frame_exposure(), 1.0);
+}
+
+// A directional light's march over [t0, t1] (already clipped to the fog volumes): σ_s F(α) E Σ density H
+// e^{−σ_t τ_view} e^{−σ_t τ_sun} Δt, with α fixed by the ray and the light's direction. The map is orthographic
+// and the same one-layer lookup as a spot's.
+fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) -> vec3<f32> {
+    if !(t1 > t0) {
+        return vec3<f32>(0.0);
+    }
+    let steps = max(light_raymarch_steps(), 1.0);
+    let dt = (t1 - t0) / steps;
+    var offset = 0.5;
+    if frame.march.y != 0.0 {
+        offset = interleaved_gradient_noise(pixel, frame.march.z);
+    }
+    let travel = light_axis();
+    let shadows = light_casts_volumetric_shadows() && shadow.light.w != 0.0;
+    let clip_origin = shadow.view_proj[0] * vec4<f32>(camera, 1.0);
+    let clip_step = shadow.view_proj[0] * vec4<f32>(dir, 0.0);
+    let sigma_t = frame.medium.x;
+    var sum = 0.0;
+    for (var i = 0.0; i < steps; i += 1.0) {
+        let t = t0 + (i + offset) * dt;
+        var h = 1.0;
+        if shadows {
+            h = shadow_visibility_tap_clip(clip_origin + t * clip_step);
+        }
+        let p = camera + dir * t;
+        sum += h * fog_density(p) * exp(-sigma_t * fog_optical_length(camera, dir, 0.0, t))
+            * fog_transmittance_from_infinity(p, travel);
+    }
+    let scale = frame.medium.y * phase(dot(travel, -dir)) * dt * light_volumetric_multiplier() * frame_exposure();
+    return light.emission.rgb * (sum * scale);
 }

@@ -62,7 +62,7 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
     let axis = -light.to_local_z.xyz;
     let in_inner = one_minus_cos > 0.0 && in_forward_cone(origin + d * t0, axis, sin2)
         && in_forward_cone(origin + d * t1, axis, sin2);
-    if light_is_point() || in_inner {
+    if !light_has_cone() || in_inner {
         out.g = slab_geometry(d, t0, t1);
         out.intensity = stretch_intensity(world, d, t0, t1);
         return out;

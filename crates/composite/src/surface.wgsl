@@ -64,7 +64,10 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     if !front {
         n = -n;
     }
-    let to_light = light.position.xyz - in.world;
+    var to_light = light.position.xyz - in.world;
+    if light_is_directional() {
+        to_light = -light_axis();
+    }
     let r2 = dot(to_light, to_light);
     let r = sqrt(r2);
     let l = to_light / max(r, 1e-20);
@@ -77,14 +80,27 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         }
         radiance = albedo * AMBIENT + emission;
     }
-    if dot(n, l) > 0.0 {
+    if dot(n, l) > 0.0 && light_is_directional() {
+        // A directional light's orthographic map: offset by about three of its texels (params.z: its width).
+        let offset = n * (3.0 * shadow.params.z * shadow.params.x);
+        let visibility = shadow_visibility(in.world + offset);
+        let irradiance = light.emission.rgb * fog_transmittance_from_infinity(in.world, light_axis()) * visibility;
+        radiance += surface_reflectance(albedo, in.surface.x, in.surface.y, n, l, v) * irradiance;
+    } else if dot(n, l) > 0.0 {
         // Offset along the normal by about a shadow texel at this distance, against acne.
         let offset = n * (3.0 * r * shadow.params.x);
         let visibility = shadow_visibility(in.world + offset);
-        let irradiance = intensity_towards(-l) * range_window(r) * exp(-frame.medium.x * r)
+        var transmittance = exp(-frame.medium.x * r);
+        if fog_is_bounded() {
+            transmittance = fog_transmittance_between(light.position.xyz, in.world);
+        }
+        let irradiance = intensity_towards(-l) * range_window(r) * transmittance
             / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED) * visibility;
         radiance += surface_reflectance(albedo, in.surface.x, in.surface.y, n, l, v) * irradiance;
     }
-    let t = distance(frame.camera.xyz, in.world);
-    return vec4<f32>(radiance * exp(-frame.medium.x * t) * frame_exposure(), 1.0);
+    var view_transmittance = exp(-frame.medium.x * distance(frame.camera.xyz, in.world));
+    if fog_is_bounded() {
+        view_transmittance = fog_transmittance_between(frame.camera.xyz, in.world);
+    }
+    return vec4<f32>(radiance * view_transmittance * frame_exposure(), 1.0);
 }

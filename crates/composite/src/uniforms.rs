@@ -50,7 +50,7 @@ impl Default for FrameParams {
     }
 }
 
-/// `Frame` in `model.wgsl`: 208 bytes.
+/// `Frame` in `model.wgsl`: 736 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FrameUniform {
@@ -64,6 +64,32 @@ pub struct FrameUniform {
     viewport: [f32; 4],
     march: [f32; 4],
     forward: [f32; 4],
+    fog: [f32; 4],
+    volumes: [FogVolumeUniform; shafts_model::MAX_FOG_VOLUMES],
+}
+
+/// `FogVolume` in `model.wgsl`: a box as the passes test it, 64 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FogVolumeUniform {
+    /// xyz: centre; w: density.
+    center: [f32; 4],
+    /// Rows of the world-to-box rotation divided by the half-extents, so that the box is [−1, 1]³.
+    to_unit: [[f32; 4]; 3],
+}
+
+impl FogVolumeUniform {
+    fn new(volume: &shafts_model::FogVolume) -> Self {
+        let rotation = glam::Mat3::from_quat(volume.orientation.normalize().inverse());
+        let c = volume.center;
+        Self {
+            center: [c.x, c.y, c.z, volume.density],
+            to_unit: std::array::from_fn(|i| {
+                let r = rotation.row(i) / volume.half_extents[i];
+                [r.x, r.y, r.z, 0.0]
+            }),
+        }
+    }
 }
 
 impl FrameUniform {
@@ -105,6 +131,10 @@ impl FrameUniform {
                 params.scatter_divisor.max(1) as f32,
             ],
             forward: [forward.x, forward.y, forward.z, 0.0],
+            fog: [params.medium.volumes.as_slice().len() as f32, 0.0, 0.0, 0.0],
+            volumes: std::array::from_fn(|i| {
+                params.medium.volumes.as_slice().get(i).map(FogVolumeUniform::new).unwrap_or_default()
+            }),
         }
     }
 }
@@ -157,7 +187,7 @@ pub struct LightUniform {
 impl LightUniform {
     /// The block for `light`, with a map bound or not.
     pub fn new(light: &Light, params: &LightParams, has_map: bool) -> Self {
-        let p = light.position();
+        let p = light.position().unwrap_or(Vec3::ZERO);
         let to_local = glam::Mat3::from_quat(light.orientation().inverse());
         let row = |i: usize, w: f32| {
             let r = to_local.row(i);
@@ -170,11 +200,12 @@ impl LightUniform {
                 2.0 * (0.5 * s.outer_angle).sin().powi(2),
                 s.outer_angle.tan(),
             ),
-            Light::Point(_) => (0.0, 2.0, 0.0),
+            Light::Point(_) | Light::Directional(_) => (0.0, 2.0, 0.0),
         };
         let kind = match light {
             Light::Spot(_) => 0.0,
             Light::Point(_) => 1.0,
+            Light::Directional(_) => 2.0,
         };
         Self {
             position: [p.x, p.y, p.z, kind],

@@ -27,7 +27,7 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     let p = inputs[i];
     let d = normalize(p.dir.xyz);
     let local = to_light_local(d);
-    let o = i * 7u;
+    let o = i * 9u;
     outputs[o] = vec4<f32>(phase(p.dir.w), range_window(p.point.w), angular_factor(local),
         sample_weight_density(p.point.xyz));
     outputs[o + 1u] = vec4<f32>(map_uv(local), footprint_texels(p.point.xyz, p.point.xyz + d * p.extra.z));
@@ -38,6 +38,10 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     let v = normalize(vec3<f32>(p.point.x, abs(p.point.y) + 0.1, p.point.z));
     outputs[o + 6u] = vec4<f32>(surface_reflectance(vec3<f32>(0.9, 0.6, 0.3), p.extra.x, 0.2 + 0.8 * p.extra.y,
         vec3<f32>(0.0, 1.0, 0.0), d, v), 0.0);
+    outputs[o + 7u] = vec4<f32>(fog_density(p.point.xyz), fog_optical_length(p.point.xyz, d, 0.0, p.point.w),
+        fog_transmittance_from_infinity(p.point.xyz, d), fog_transmittance_between(p.point.xyz, p.point.xyz + d * p.point.w));
+    let span = fog_span(p.point.xyz, d, 0.0, p.point.w);
+    outputs[o + 8u] = vec4<f32>(span, f32(span.y >= span.x), 0.0);
 }
 "#;
 
@@ -97,7 +101,8 @@ fn inputs(light: &Light) -> Vec<Input> {
             Input {
                 dir,
                 cos_alpha: rng.range(-1.0, 1.0),
-                point: light.position() + Vec3::new(rng.range(-4.0, 4.0), rng.range(-6.0, 1.0), rng.range(-4.0, 4.0)),
+                point: light.position().unwrap_or(Vec3::new(0.0, 3.0, 0.0))
+                    + Vec3::new(rng.range(-4.0, 4.0), rng.range(-6.0, 1.0), rng.range(-4.0, 4.0)),
                 r: rng.range(0.0, 14.0),
                 uv: Vec2::new(rng.range(-0.05, 1.05), rng.range(-0.05, 1.05)),
                 stretch: rng.range(0.0, 2.0),
@@ -129,7 +134,7 @@ fn read_back(gpu: &shafts_gpu::GpuContext, source: &wgpu::Buffer) -> Vec<[f32; 4
     bytemuck::cast_slice::<u8, [f32; 4]>(&bytes).to_vec()
 }
 
-/// Runs `MODEL_PROBE` for one light and phase; returns 7 vec4 per input.
+/// Runs `MODEL_PROBE` for one light and phase; returns 9 vec4 per input.
 fn run_model_probe(
     gpu: &shafts_gpu::GpuContext,
     light: &Light,
@@ -142,7 +147,7 @@ fn run_model_probe(
     let (device, queue) = (&gpu.device, &gpu.queue);
     let layouts = SharedLayouts::new(device);
     let frame = FrameBinding::new(device, &layouts);
-    let frame_camera = common::camera(camera, light.position(), 1.0);
+    let frame_camera = common::camera(camera, light.position().unwrap_or(Vec3::ZERO), 1.0);
     let params = FrameParams { medium, phase, ..FrameParams::default() };
     frame.write(queue, &FrameUniform::new(&frame_camera, &params, 64, 64));
     let binding = LightBinding::new(device, queue, &layouts, map);
@@ -180,7 +185,7 @@ fn run_model_probe(
         })
         .collect();
     let input_buffer = storage(device, queue, bytemuck::cast_slice(&data), false);
-    let output_buffer = storage(device, queue, &vec![0u8; inputs.len() * 7 * 16], true);
+    let output_buffer = storage(device, queue, &vec![0u8; inputs.len() * 9 * 16], true);
     let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("probe"),
         layout: &probe_layout,
@@ -278,7 +283,7 @@ fn every_model_function_matches_its_rust_twin() {
         Phase::HenyeyGreenstein { g: 0.6 },
         Phase::HenyeyGreenstein { g: -0.4 },
     ];
-    let medium = Medium { extinction: 0.3, scattering: 0.2 };
+    let medium = Medium { extinction: 0.3, scattering: 0.2, ..Medium::default() };
     let camera = Vec3::new(0.3, 1.2, 6.0);
     for (light_name, light, map) in &lights {
         let inputs = inputs(light);
@@ -303,14 +308,14 @@ fn every_model_function_matches_its_rust_twin() {
             .collect();
             let local_of = |d: Vec3| light.orientation().inverse() * d;
             for (k, input) in inputs.iter().enumerate() {
-                let o = &out[k * 7..k * 7 + 7];
+                let o = &out[k * 9..k * 9 + 9];
                 let d = input.dir.normalize();
                 let local = local_of(d);
                 checks[0].add(o[0][0], phase.eval(input.cos_alpha));
                 checks[1].add(o[0][1], light.range_window(input.r));
                 let falloff = match light {
                     Light::Spot(s) => shafts_model::light::spot_falloff(local.to_array(), s.inner_angle, s.outer_angle),
-                    Light::Point(_) => 1.0,
+                    Light::Point(_) | Light::Directional(_) => 1.0,
                 };
                 checks[2].add(o[0][2], falloff);
                 checks[3].add(o[0][3], shafts_model::sample_weight(camera, input.point, light, &medium, &phase, 1.0));
@@ -350,6 +355,68 @@ fn every_model_function_matches_its_rust_twin() {
             }
         }
     }
+}
+
+/// The fog-volume functions (`fog_density`, `fog_optical_length`, `fog_transmittance_from_infinity`,
+/// `fog_transmittance_between`, `fog_span`) against `shafts_model::volume` and `Medium`, with three boxes (one
+/// rotated, two overlapping), and a directional light's I and falloff.
+#[test]
+fn the_fog_volume_functions_match_their_rust_twins() {
+    use shafts_model::{DirectionalLight, FogVolume, FogVolumes};
+    let gpu = common::gpu();
+    let volumes = FogVolumes::new(&[
+        FogVolume::from_corners(Vec3::new(-3.0, -3.0, -3.0), Vec3::new(2.0, 1.0, 3.0)),
+        FogVolume { density: 0.5, ..FogVolume::from_corners(Vec3::new(0.0, -1.0, -1.0), Vec3::new(4.0, 3.5, 2.0)) },
+        FogVolume {
+            center: Vec3::new(-1.0, 3.0, 0.5),
+            orientation: Quat::from_rotation_y(0.6) * Quat::from_rotation_x(0.3),
+            half_extents: Vec3::new(1.5, 0.7, 2.0),
+            density: 2.0,
+        },
+    ])
+    .unwrap();
+    let medium = Medium { extinction: 0.3, scattering: 0.2, volumes };
+    let sun = Light::Directional(DirectionalLight {
+        orientation: shafts_model::light::orientation_towards(Vec3::new(0.3, -1.0, 0.2)),
+        illuminance: 5.0,
+        color: Vec3::new(1.0, 0.9, 0.7),
+    });
+    let inputs = inputs(&sun);
+    let out = run_model_probe(&gpu, &sun, None, Phase::Isotropic, medium, Vec3::new(0.3, 1.2, 6.0), &inputs);
+    let names = ["fog_density", "fog_optical_length", "fog_transmittance_from_infinity", "fog_transmittance_between"];
+    let mut checks: Vec<Check> = names.map(Check::new).into_iter().collect();
+    let mut span = Check::new("fog_span");
+    let mut intensity = Check::new("intensity_towards (directional)");
+    let (mut hits, mut misses) = (0, 0);
+    for (k, input) in inputs.iter().enumerate() {
+        let o = &out[k * 9..k * 9 + 9];
+        let d = input.dir.normalize();
+        let (p, dd, r) = (input.point.as_dvec3(), d.as_dvec3(), f64::from(input.r));
+        checks[0].add(o[7][0], volumes.density_at(p) as f32);
+        checks[1].add(o[7][1], volumes.optical_length(p, dd, 0.0, r) as f32);
+        checks[2].add(o[7][2], medium.transmittance_from_infinity(p, dd) as f32);
+        checks[3].add(o[7][3], medium.transmittance_between(p, p + dd * r) as f32);
+        match volumes.span(p, dd, 0.0, r) {
+            Some([a, b]) => {
+                assert_eq!(o[8][2], 1.0, "fog_span: the GPU misses a span the CPU finds at input {k}");
+                span.add(o[8][0], a as f32);
+                span.add(o[8][1], b as f32);
+                hits += 1;
+            }
+            None => {
+                // A span the CPU finds empty may be a sliver in f32.
+                assert!(o[8][2] == 0.0 || o[8][1] - o[8][0] < 1e-4, "fog_span: a span the CPU does not find");
+                misses += 1;
+            }
+        }
+        intensity.add3(o[2], sun.intensity_towards(d, None));
+    }
+    assert!(hits > 50 && misses > 50, "the inputs cover both cases: {hits} hits, {misses} misses");
+    for check in &checks {
+        check.assert_within(2e-5);
+    }
+    span.assert_within(2e-5);
+    intensity.assert_within(2e-5);
 }
 
 #[test]

@@ -23,7 +23,7 @@ fn main() -> Result<(), shafts_model::ModelError> {
         let sum: f64 = (0..steps)
             .map(|k| {
                 let p = ray.at((k as f64 + 0.5) * dt);
-                let towards = (p - light.position().as_dvec3()).normalize_or_zero();
+                let (towards, _) = light.towards_f64(p);
                 let intensity = light.intensity_towards_f64(towards, None).x;
                 let lit_here = f64::from(u8::from(occluder.is_lit(p)));
                 intensity * lit_here * sample_weight_f64(camera, p, &light, &lit.medium, &lit.phase, dt)

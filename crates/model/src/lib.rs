@@ -12,8 +12,9 @@ pub mod reference;
 pub mod surface;
 pub mod terms;
 pub mod visibility;
+pub mod volume;
 
-pub use light::{Light, PointLight, SpotLight};
+pub use light::{DirectionalLight, Light, PointLight, SpotLight};
 pub use map::IlluminationMap;
 pub use medium::Medium;
 pub use phase::Phase;
@@ -21,6 +22,7 @@ pub use ray::{LightGeometry, Ray};
 pub use surface::SurfaceMaterial;
 pub use terms::{incident_radiance, incident_radiance_f64, sample_weight, sample_weight_f64};
 pub use visibility::{SphereOccluder, Unoccluded, Visibility};
+pub use volume::{FogVolume, FogVolumes, MAX_FOG_VOLUMES};
 
 /// Errors from the model's checks and from the reference integrator.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -10,8 +10,10 @@
 //!   square circumscribes the outer cone: `u = ½ + ½ tanθ cosΦ / tanθ_outer`, `v = ½ − ½ tanθ sinΦ / tanθ_outer`,
 //!   so `v` grows downwards like image rows.
 //! - A point light uses a latitude–longitude map: `u = (Φ + π) / 2π`, `v = θ / π`.
+//! - A directional light (the sun) has no position and no map: parallel rays along its local −Z.
 //!
-//! Intensity is in candela; colour is a linear-RGB factor; angles are radians; distances metres.
+//! Intensity is in candela for spot and point lights and illuminance in lux for a directional light, as glTF has
+//! them; colour is a linear-RGB factor; angles are radians; distances metres.
 
 use crate::ModelError;
 use crate::map::IlluminationMap;
@@ -111,6 +113,34 @@ impl Default for PointLight {
     }
 }
 
+/// A light infinitely far away, such as the sun: parallel rays along its local −Z (glTF's `directional`).
+///
+/// It lights the medium only inside fog volumes: in a medium that fills space its light would cross an infinite
+/// path before arriving.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DirectionalLight {
+    /// Rotation from the light's local frame (shining down −Z) into world space.
+    pub orientation: Quat,
+    /// Illuminance on a surface facing the light, lux.
+    pub illuminance: f32,
+    /// Linear-RGB colour factor.
+    pub color: Vec3,
+}
+
+impl Default for DirectionalLight {
+    /// Straight down, 10 lux of white light.
+    fn default() -> Self {
+        Self { orientation: orientation_towards(Vec3::NEG_Y), illuminance: 10.0, color: Vec3::ONE }
+    }
+}
+
+impl DirectionalLight {
+    /// The world-space direction the light travels.
+    pub fn direction(&self) -> Vec3 {
+        self.orientation * Vec3::NEG_Z
+    }
+}
+
 /// Any light shafts can render.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Light {
@@ -118,6 +148,14 @@ pub enum Light {
     Spot(SpotLight),
     /// An omnidirectional light.
     Point(PointLight),
+    /// Parallel light from infinitely far away.
+    Directional(DirectionalLight),
+}
+
+impl From<DirectionalLight> for Light {
+    fn from(light: DirectionalLight) -> Self {
+        Self::Directional(light)
+    }
 }
 
 impl From<SpotLight> for Light {
@@ -133,11 +171,12 @@ impl From<PointLight> for Light {
 }
 
 impl Light {
-    /// Position in world space.
-    pub fn position(&self) -> Vec3 {
+    /// Position in world space; `None` for a directional light, which has none.
+    pub fn position(&self) -> Option<Vec3> {
         match self {
-            Light::Spot(s) => s.position,
-            Light::Point(p) => p.position,
+            Light::Spot(s) => Some(s.position),
+            Light::Point(p) => Some(p.position),
+            Light::Directional(_) => None,
         }
     }
 
@@ -146,14 +185,22 @@ impl Light {
         match self {
             Light::Spot(s) => s.orientation,
             Light::Point(p) => p.orientation,
+            Light::Directional(d) => d.orientation,
         }
     }
 
-    /// Intensity times colour: candela per channel.
+    /// The direction of the light's local −Z in world space: a spot's axis, a point light's map pole, the
+    /// direction a directional light travels.
+    pub fn axis(&self) -> Vec3 {
+        self.orientation() * Vec3::NEG_Z
+    }
+
+    /// Intensity times colour per channel: candela for spot and point lights, lux for a directional light.
     pub fn emission(&self) -> Vec3 {
         match self {
             Light::Spot(s) => s.intensity * s.color,
             Light::Point(p) => p.intensity * p.color,
+            Light::Directional(d) => d.illuminance * d.color,
         }
     }
 
@@ -162,6 +209,7 @@ impl Light {
         match self {
             Light::Spot(s) => s.range,
             Light::Point(p) => p.range,
+            Light::Directional(_) => None,
         }
     }
 
@@ -170,6 +218,7 @@ impl Light {
         match self {
             Light::Spot(s) => s.radius,
             Light::Point(p) => p.radius,
+            Light::Directional(_) => 0.0,
         }
     }
 
@@ -177,8 +226,13 @@ impl Light {
     pub fn as_spot(&self) -> Option<&SpotLight> {
         match self {
             Light::Spot(s) => Some(s),
-            Light::Point(_) => None,
+            _ => None,
         }
+    }
+
+    /// Whether this is a directional light.
+    pub fn is_directional(&self) -> bool {
+        matches!(self, Light::Directional(_))
     }
 
     /// Checks the documented ranges.
@@ -186,14 +240,34 @@ impl Light {
         match self {
             Light::Spot(s) => s.validate(),
             Light::Point(p) => check_common(p.position, p.orientation, p.intensity, p.color, p.range, p.radius),
+            Light::Directional(d) => check_common(Vec3::ZERO, d.orientation, d.illuminance, d.color, None, 0.0)
+                .map_err(|e| match e {
+                    ModelError::OutOfRange { field: "intensity", value, .. } => {
+                        out_of_range("illuminance", value as f32, "a finite value >= 0 lux")
+                    }
+                    other => other,
+                }),
         }
     }
 
-    /// Angular attenuation for a local-frame direction: the cone's smooth falloff for a spot, 1 for a point light.
+    /// Unit direction from the light towards `point` (for a directional light, its direction of travel) and the
+    /// distance (infinite for a directional light). At the light itself: its axis and 0.
+    pub fn towards_f64(&self, point: DVec3) -> (DVec3, f64) {
+        match self.position() {
+            Some(position) => {
+                let offset = point - position.as_dvec3();
+                let r = offset.length();
+                if r > 0.0 { (offset / r, r) } else { (self.orientation_f64() * DVec3::NEG_Z, 0.0) }
+            }
+            None => (self.orientation_f64() * DVec3::NEG_Z, f64::INFINITY),
+        }
+    }
+
+    /// Angular attenuation for a local-frame direction: the cone's smooth falloff for a spot, 1 otherwise.
     pub fn angular_factor(&self, local: Vec3) -> f32 {
         match self {
             Light::Spot(s) => spot_falloff(local.to_array(), s.inner_angle, s.outer_angle),
-            Light::Point(_) => 1.0,
+            Light::Point(_) | Light::Directional(_) => 1.0,
         }
     }
 
@@ -201,16 +275,17 @@ impl Light {
     pub fn angular_factor_f64(&self, local: DVec3) -> f64 {
         match self {
             Light::Spot(s) => spot_falloff(local.to_array(), f64::from(s.inner_angle), f64::from(s.outer_angle)),
-            Light::Point(_) => 1.0,
+            Light::Point(_) | Light::Directional(_) => 1.0,
         }
     }
 
     /// Illumination-map coordinates of a local-frame direction, or `None` where the map does not reach (behind a
-    /// spot light).
+    /// spot light; everywhere for a directional light, which takes no map).
     pub fn map_uv(&self, local: Vec3) -> Option<Vec2> {
         let uv = match self {
             Light::Spot(s) => spot_uv(local.to_array(), s.outer_angle.tan()),
             Light::Point(_) => latlong_uv(local.to_array()),
+            Light::Directional(_) => None,
         };
         uv.map(|[u, v]| Vec2::new(u, v))
     }
@@ -220,6 +295,7 @@ impl Light {
         let uv = match self {
             Light::Spot(s) => spot_uv(local.to_array(), f64::from(s.outer_angle).tan()),
             Light::Point(_) => latlong_uv(local.to_array()),
+            Light::Directional(_) => None,
         };
         uv.map(|[u, v]| DVec2::new(u, v))
     }

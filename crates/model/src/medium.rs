@@ -1,8 +1,10 @@
-//! The participating medium: a uniform fog or haze.
+//! The participating medium: a uniform fog or haze, everywhere or inside fog volumes.
 
+use crate::volume::FogVolumes;
+use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-/// A homogeneous participating medium.
+/// A homogeneous participating medium, filling all of space or only its [`FogVolumes`].
 ///
 /// `extinction` is σ of the paper (σ_t, per metre): the fraction of light removed per unit length, by absorption and
 /// out-scattering together. `scattering` is σ_s, the part of σ that is scattered and so can reach the camera. The
@@ -16,6 +18,10 @@ pub struct Medium {
     pub extinction: f32,
     /// σ_s, scattering coefficient in 1/m. Default 0.1.
     pub scattering: f32,
+    /// Where the medium is; [`FogVolumes::EVERYWHERE`] (the default) for all of space. Inside volumes both
+    /// coefficients are scaled by the summed density of the volumes at the point.
+    #[serde(default)]
+    pub volumes: FogVolumes,
 }
 
 impl Default for Medium {
@@ -27,12 +33,35 @@ impl Default for Medium {
 impl Medium {
     /// The paper's medium: extinction and scattering both equal to `sigma` (albedo one).
     pub const fn uniform(sigma: f32) -> Self {
-        Self { extinction: sigma, scattering: sigma }
+        Self { extinction: sigma, scattering: sigma, volumes: FogVolumes::EVERYWHERE }
     }
 
     /// A medium with extinction `sigma` of which a fraction `albedo` (0..=1) scatters.
     pub fn with_albedo(sigma: f32, albedo: f32) -> Self {
-        Self { extinction: sigma, scattering: sigma * albedo }
+        Self { extinction: sigma, scattering: sigma * albedo, volumes: FogVolumes::EVERYWHERE }
+    }
+
+    /// This medium limited to `volumes`.
+    pub fn within(self, volumes: FogVolumes) -> Self {
+        Self { volumes, ..self }
+    }
+
+    /// e^{−σ_t · optical length} along the segment from `a` to `b`, with the volumes' densities.
+    pub fn transmittance_between(&self, a: DVec3, b: DVec3) -> f64 {
+        let tau = f64::from(self.extinction) * self.volumes.optical_length_between(a, b);
+        if tau > 0.0 { (-tau).exp() } else { 1.0 }
+    }
+
+    /// e^{−σ_t · optical length} from `point` towards −`light_direction` out to infinity: how much of a
+    /// directional light reaches the point. 0 in a medium that fills space (unless σ_t = 0).
+    pub fn transmittance_from_infinity(&self, point: DVec3, light_direction: DVec3) -> f64 {
+        let tau = f64::from(self.extinction) * self.volumes.optical_length(point, -light_direction, 0.0, f64::INFINITY);
+        if self.extinction == 0.0 { 1.0 } else { (-tau).exp() }
+    }
+
+    /// σ_s at `point`.
+    pub fn scattering_at(&self, point: DVec3) -> f64 {
+        f64::from(self.scattering) * self.volumes.density_at(point)
     }
 
     /// The single-scattering albedo σ_s/σ_t, or 1 in a vacuum.
@@ -66,7 +95,7 @@ impl Medium {
                 });
             }
         }
-        Ok(())
+        self.volumes.as_slice().iter().try_for_each(crate::FogVolume::validate)
     }
 }
 

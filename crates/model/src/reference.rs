@@ -156,9 +156,18 @@ impl Setup<'_> {
             Some(map) => light.map_uv_f64(local).map_or(0.0, |uv| map.sample_f64(uv)[channel]),
             None => 1.0,
         };
-        let sigma = f64::from(self.lit.medium.extinction);
-        let value =
-            self.lit.phase.eval(cos_alpha) * falloff * modulation * light.range_window(r) * (-sigma * (t + r)).exp();
+        let medium = &self.lit.medium;
+        let sigma = f64::from(medium.extinction);
+        let attenuation = if medium.volumes.is_bounded() {
+            // σ_s scales with the density here (the integral's σ_s factor is the medium's own).
+            let point = self.ray.at(t);
+            let tau = medium.volumes.optical_length(self.ray.origin, self.ray.direction, 0.0, t)
+                + medium.volumes.optical_length_between(self.light_pos, point);
+            (-sigma * tau).exp() * medium.volumes.density_at(point)
+        } else {
+            (-sigma * (t + r)).exp()
+        };
+        let value = self.lit.phase.eval(cos_alpha) * falloff * modulation * light.range_window(r) * attenuation;
         match self.variable {
             Variable::Angular => value,
             Variable::Distance => value / (r * r + self.radius2),
@@ -191,8 +200,10 @@ pub fn in_scattering<V: Visibility + ?Sized>(
     if ray.length == 0.0 || sigma_s == 0.0 || emission == DVec3::ZERO {
         return Ok(Estimate::ZERO);
     }
-
-    let light_pos = lit.light.position().as_dvec3();
+    let Some(light_pos) = lit.light.position() else {
+        return directional(&ray, lit, visibility, settings);
+    };
+    let light_pos = light_pos.as_dvec3();
     let geometry = LightGeometry::new(&ray, light_pos);
     let radius = f64::from(lit.light.radius());
     let h_reg = geometry.distance.hypot(radius);
@@ -226,8 +237,18 @@ pub fn in_scattering<V: Visibility + ?Sized>(
     if variable == Variable::Distance && b > 0.0 && b < length {
         breaks.push(b);
     }
+    let volumes = &lit.medium.volumes;
+    if volumes.is_bounded() {
+        if volumes.span(ray.origin, direction, 0.0, length).is_none() {
+            return Ok(Estimate::ZERO);
+        }
+        volumes.push_boundaries(ray.origin, direction, 0.0, length, &mut breaks);
+    }
     let mut pieces = pieces_in_u(&setup, &mut breaks);
-    pieces.retain(|&(ua, ub)| setup.geometrically_lit(0.5 * (ua + ub)));
+    pieces.retain(|&(ua, ub)| {
+        let mid = 0.5 * (ua + ub);
+        setup.geometrically_lit(mid) && (!volumes.is_bounded() || volumes.density_at(ray.at(setup.t_of(mid))) > 0.0)
+    });
     if pieces.is_empty() {
         return Ok(Estimate::ZERO);
     }
@@ -331,6 +352,108 @@ pub fn in_scattering<V: Visibility + ?Sized>(
         }
     }
     Ok(estimate)
+}
+
+/// I_s of a directional light: ∫ σ_s(t) F(α) H E e^{−τ_view(t) − τ_sun(t)} dt with α fixed by the ray and the
+/// light's direction, split where the ray enters or leaves a volume and where H changes, integrated in t.
+fn directional<V: Visibility + ?Sized>(
+    ray: &Ray,
+    lit: &LitMedium<'_>,
+    visibility: &V,
+    settings: &ReferenceSettings,
+) -> Result<Estimate, ModelError> {
+    let medium = &lit.medium;
+    let volumes = &medium.volumes;
+    let light_direction = lit.light.orientation_f64() * DVec3::NEG_Z;
+    let Some([t0, t1]) = volumes.span(ray.origin, ray.direction, 0.0, ray.length) else {
+        return Ok(Estimate::ZERO);
+    };
+    if !volumes.is_bounded() && medium.extinction > 0.0 {
+        // The light crossed an infinite medium: nothing arrives.
+        return Ok(Estimate::ZERO);
+    }
+    let mut breaks = vec![t0, t1];
+    volumes.push_boundaries(ray.origin, ray.direction, t0, t1, &mut breaks);
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup();
+    let mut pieces: Vec<(f64, f64)> = breaks
+        .windows(2)
+        .filter(|w| w[1] > w[0] && volumes.density_at(ray.at(0.5 * (w[0] + w[1]))) > 0.0)
+        .map(|w| (w[0], w[1]))
+        .collect();
+    // Visibility changes: exact where the visibility knows them, else sampled and bisected.
+    let total: f64 = pieces.iter().map(|(a, b)| b - a).sum();
+    let mut lit_pieces = Vec::new();
+    for &(a, b) in &pieces {
+        let mut cuts = vec![a, b];
+        let mut exact = Vec::new();
+        if visibility.transitions(ray, a, b, &mut exact) {
+            cuts.extend(exact.into_iter().filter(|t| *t > a && *t < b));
+        } else {
+            let n = ((settings.visibility_samples as f64 * (b - a) / total.max(1e-300)).ceil() as usize).max(2);
+            let is_lit = |t: f64| visibility.is_lit(ray.at(t));
+            let (mut prev_t, mut prev_lit) = (a, is_lit(a));
+            for i in 1..=n {
+                let t = a + (b - a) * i as f64 / n as f64;
+                let lit_here = is_lit(t);
+                if lit_here != prev_lit {
+                    let (mut lo, mut hi) = (prev_t, t);
+                    for _ in 0..64 {
+                        let mid = 0.5 * (lo + hi);
+                        if mid <= lo || mid >= hi {
+                            break;
+                        }
+                        if is_lit(mid) == prev_lit { lo = mid } else { hi = mid }
+                    }
+                    cuts.push(0.5 * (lo + hi));
+                }
+                (prev_t, prev_lit) = (t, lit_here);
+            }
+        }
+        cuts.sort_by(f64::total_cmp);
+        lit_pieces.extend(
+            cuts.windows(2)
+                .filter(|w| w[1] > w[0] && visibility.is_lit(ray.at(0.5 * (w[0] + w[1]))))
+                .map(|w| (w[0], w[1])),
+        );
+    }
+    pieces = lit_pieces;
+    if pieces.is_empty() {
+        return Ok(Estimate::ZERO);
+    }
+    let sigma_t = f64::from(medium.extinction);
+    let cos_alpha = light_direction.dot(-ray.direction);
+    let phase = lit.phase.eval(cos_alpha);
+    let integrand = |t: f64| {
+        let point = ray.at(t);
+        let tau_view = sigma_t * volumes.optical_length(ray.origin, ray.direction, 0.0, t);
+        volumes.density_at(point) * (-tau_view).exp() * medium.transmittance_from_infinity(point, light_direction)
+    };
+    let mut value = 0.0;
+    let mut error = 0.0;
+    let mut evaluations = 0;
+    let mut converged = true;
+    for &(a, b) in &pieces {
+        let r = bilby::AdaptiveIntegrator::default()
+            .with_pair(bilby::GKPair::G10K21)
+            .with_rel_tol(settings.rel_tol)
+            .with_abs_tol(settings.abs_tol)
+            .with_max_evals(settings.max_evals.max(21))
+            .integrate(a, b, integrand)
+            .map_err(|e| ModelError::Quadrature(e.to_string()))?;
+        value += r.value;
+        error += r.error_estimate;
+        evaluations += r.num_evals;
+        converged &= r.converged || r.roundoff_limited;
+    }
+    let scale = f64::from(medium.scattering) * phase;
+    let emission = lit.light.emission().as_dvec3();
+    Ok(Estimate {
+        value: emission * scale * value,
+        error: emission.max_element() * scale * error,
+        evaluations,
+        converged,
+    })
 }
 
 /// Sorts `breaks` (in t), drops near-duplicates, and returns the pieces between them in the integration variable,

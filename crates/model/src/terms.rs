@@ -13,57 +13,88 @@ pub const MIN_DISTANCE_SQUARED: f32 = 1e-12;
 
 /// I_p (eq. 4): the light arriving at `point`, I(θ,Φ) e^{-σr} w(r) / (r² + ε²), per channel.
 ///
-/// w is the range window and ε the light's radius. Visibility H is not included.
+/// w is the range window and ε the light's radius. Visibility H is not included. Inside fog volumes σr is the
+/// optical depth of the segment from the light ([`Medium::transmittance_between`]); a directional light brings
+/// its illuminance attenuated along its ray from outside the volumes ([`Medium::transmittance_from_infinity`]).
 pub fn incident_radiance(light: &Light, map: Option<&IlluminationMap>, medium: &Medium, point: Vec3) -> Vec3 {
-    let offset = point - light.position();
+    let Some(position) = light.position() else {
+        let survive = medium.transmittance_from_infinity(point.as_dvec3(), light.axis().as_dvec3()) as f32;
+        return light.emission() * survive;
+    };
+    let offset = point - position;
     let r2 = offset.length_squared();
     let r = r2.sqrt();
-    let towards = if r > 0.0 { offset / r } else { light.orientation() * Vec3::NEG_Z };
+    let towards = if r > 0.0 { offset / r } else { light.axis() };
     let radius = light.radius();
-    let attenuation = (-medium.extinction * r).exp() * light.range_window(r);
-    light.intensity_towards(towards, map) * attenuation / (r2 + radius * radius).max(MIN_DISTANCE_SQUARED)
+    let transmittance = if medium.volumes.is_bounded() {
+        medium.transmittance_between(position.as_dvec3(), point.as_dvec3()) as f32
+    } else {
+        (-medium.extinction * r).exp()
+    };
+    light.intensity_towards(towards, map) * transmittance * light.range_window(r)
+        / (r2 + radius * radius).max(MIN_DISTANCE_SQUARED)
 }
 
 /// [`incident_radiance`] in f64.
 pub fn incident_radiance_f64(light: &Light, map: Option<&IlluminationMap>, medium: &Medium, point: DVec3) -> DVec3 {
-    let offset = point - light.position().as_dvec3();
+    let Some(position) = light.position() else {
+        let survive = medium.transmittance_from_infinity(point, light.axis().as_dvec3());
+        return light.emission().as_dvec3() * survive;
+    };
+    let position = position.as_dvec3();
+    let offset = point - position;
     let r2 = offset.length_squared();
     let r = r2.sqrt();
     let towards = if r > 0.0 { offset / r } else { light.orientation_f64() * DVec3::NEG_Z };
     let radius = f64::from(light.radius());
-    let attenuation = (-f64::from(medium.extinction) * r).exp() * light.range_window(r);
-    light.intensity_towards_f64(towards, map) * attenuation / (r2 + radius * radius).max(1e-300)
+    let transmittance = if medium.volumes.is_bounded() {
+        medium.transmittance_between(position, point)
+    } else {
+        (-f64::from(medium.extinction) * r).exp()
+    };
+    light.intensity_towards_f64(towards, map) * transmittance * light.range_window(r)
+        / (r2 + radius * radius).max(1e-300)
 }
 
 /// ξ (eq. 7): σ_s F(α) e^{-σ(t + r)} w(r) / (r² + ε²) · Δt at `point`, seen from `camera`.
 ///
 /// Multiplied by I(θ,Φ) (without distance terms, [`Light::intensity_towards`]) and by the visibility H, it is one
 /// plane's contribution to a pixel (eq. 6). The exponent stays combined, so it cannot overflow however large σ·t.
+/// Inside fog volumes σ_s is the local one and σ(t + r) the optical depth of both paths; a directional light has
+/// no 1/r² and its path runs to the edge of the volumes.
 pub fn sample_weight(camera: Vec3, point: Vec3, light: &Light, medium: &Medium, phase: &Phase, dt: f32) -> f32 {
-    let to_point = point - light.position();
-    let to_camera = camera - point;
-    let (r2, t2) = (to_point.length_squared(), to_camera.length_squared());
-    let (r, t) = (r2.sqrt(), t2.sqrt());
-    let cos_alpha = if r > 0.0 && t > 0.0 { to_point.dot(to_camera) / (r * t) } else { 1.0 };
-    let radius = light.radius();
-    medium.scattering * phase.eval(cos_alpha) * (-medium.extinction * (t + r)).exp() * light.range_window(r)
-        / (r2 + radius * radius).max(MIN_DISTANCE_SQUARED)
-        * dt
+    sample_weight_f64(camera.as_dvec3(), point.as_dvec3(), light, medium, phase, f64::from(dt)) as f32
 }
 
 /// [`sample_weight`] in f64.
 pub fn sample_weight_f64(camera: DVec3, point: DVec3, light: &Light, medium: &Medium, phase: &Phase, dt: f64) -> f64 {
-    let to_point = point - light.position().as_dvec3();
     let to_camera = camera - point;
-    let (r2, t2) = (to_point.length_squared(), to_camera.length_squared());
-    let (r, t) = (r2.sqrt(), t2.sqrt());
-    let cos_alpha = if r > 0.0 && t > 0.0 { to_point.dot(to_camera) / (r * t) } else { 1.0 };
+    let t = to_camera.length();
+    let (towards, r) = light.towards_f64(point);
+    let cos_alpha = if r > 0.0 && t > 0.0 { towards.dot(to_camera) / t } else { 1.0 };
+    let sigma_t = f64::from(medium.extinction);
+    let bounded = medium.volumes.is_bounded();
+    let Some(position) = light.position() else {
+        if !bounded {
+            return 0.0;
+        }
+        let tau = sigma_t * medium.volumes.optical_length_between(camera, point);
+        return medium.scattering_at(point)
+            * phase.eval(cos_alpha)
+            * (-tau).exp()
+            * medium.transmittance_from_infinity(point, towards)
+            * dt;
+    };
     let radius = f64::from(light.radius());
-    f64::from(medium.scattering)
-        * phase.eval(cos_alpha)
-        * (-f64::from(medium.extinction) * (t + r)).exp()
-        * light.range_window(r)
-        / (r2 + radius * radius).max(1e-300)
+    let (sigma_s, attenuation) = if bounded {
+        let tau = medium.volumes.optical_length_between(camera, point)
+            + medium.volumes.optical_length_between(position.as_dvec3(), point);
+        (medium.scattering_at(point), (-sigma_t * tau).exp())
+    } else {
+        (f64::from(medium.scattering), (-sigma_t * (t + r)).exp())
+    };
+    sigma_s * phase.eval(cos_alpha) * attenuation * light.range_window(r)
+        / (r * r + radius * radius).max(f64::from(MIN_DISTANCE_SQUARED))
         * dt
 }
 

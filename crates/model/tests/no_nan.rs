@@ -5,8 +5,8 @@ use proptest::prelude::*;
 use shafts_model::poisson::{plane_sum_ratio_bounds, plane_sum_relative_error, spacing_for_error};
 use shafts_model::reference::{LitMedium, ReferenceSettings, in_scattering, in_scattering_unshadowed};
 use shafts_model::{
-    IlluminationMap, Light, Medium, ModelError, Phase, PointLight, Ray, SphereOccluder, SpotLight, incident_radiance,
-    sample_weight,
+    DirectionalLight, FogVolume, FogVolumes, IlluminationMap, Light, Medium, ModelError, Phase, PointLight, Ray,
+    SphereOccluder, SpotLight, incident_radiance, sample_weight,
 };
 
 fn coord() -> impl Strategy<Value = f32> {
@@ -25,8 +25,23 @@ fn phase() -> impl Strategy<Value = Phase> {
     ]
 }
 
+/// Up to three boxes anywhere, thin to huge, some rotated, densities from 0.
+fn volumes() -> impl Strategy<Value = FogVolumes> {
+    let extent = prop_oneof![1e-3f32..1.0, 1.0f32..1e3];
+    let volume = (vec3(), (extent.clone(), extent.clone(), extent), 0.0f32..6.3, 0.0f32..4.0).prop_map(
+        |(center, (x, y, z), angle, density)| FogVolume {
+            center,
+            orientation: Quat::from_rotation_y(angle),
+            half_extents: Vec3::new(x, y, z),
+            density,
+        },
+    );
+    prop::collection::vec(volume, 0..=3).prop_map(|v| FogVolumes::new(&v).expect("valid volumes"))
+}
+
 fn medium() -> impl Strategy<Value = Medium> {
-    prop_oneof![Just(0.0f32), 0.0f32..1.0, 0.0f32..50.0].prop_map(Medium::uniform)
+    (prop_oneof![Just(0.0f32), 0.0f32..1.0, 0.0f32..50.0], volumes())
+        .prop_map(|(sigma, volumes)| Medium::uniform(sigma).within(volumes))
 }
 
 /// Cone half-angles from a hair over 0 to a hair under 90°.
@@ -56,6 +71,11 @@ fn light() -> impl Strategy<Value = Light> {
             intensity,
             ..PointLight::default()
         })),
+        (vec3(), 0.0f32..1e5).prop_map(|(dir, illuminance)| Light::Directional(DirectionalLight {
+            orientation: shafts_model::light::orientation_towards(dir),
+            illuminance,
+            color: Vec3::ONE,
+        })),
     ]
 }
 
@@ -66,14 +86,15 @@ proptest! {
     fn terms_are_finite(light in light(), medium in medium(), phase in phase(), camera in vec3(),
                         point in vec3(), dt in 0.0f32..10.0, on_light in any::<bool>()) {
         prop_assert!(light.validate().is_ok());
-        let point = if on_light { light.position() } else { point };
+        let point = if on_light { light.position().unwrap_or(point) } else { point };
         let xi = sample_weight(camera, point, &light, &medium, &phase, dt);
         prop_assert!(xi.is_finite() && xi >= 0.0, "ξ = {xi}");
         let e = incident_radiance(&light, None, &medium, point);
         prop_assert!(e.is_finite() && e.min_element() >= 0.0, "I_p = {e}");
-        let f = light.angular_factor(point - light.position());
+        let local = point - light.position().unwrap_or(Vec3::ZERO);
+        let f = light.angular_factor(local);
         prop_assert!((0.0..=1.0).contains(&f));
-        prop_assert!(light.map_uv(point - light.position()).is_none_or(|uv| uv.is_finite()));
+        prop_assert!(light.map_uv(local).is_none_or(|uv| uv.is_finite()));
     }
 
     #[test]
@@ -107,15 +128,16 @@ proptest! {
                                        target in vec3(), length in prop_oneof![Just(0.0f64), 0.0f64..1e3],
                                        aim_at_light in any::<bool>(), shadowed in any::<bool>()) {
         let origin = origin.as_dvec3();
-        let target = if aim_at_light { light.position().as_dvec3() } else { target.as_dvec3() };
+        let light_at = light.position().unwrap_or(Vec3::ZERO).as_dvec3();
+        let target = if aim_at_light { light_at } else { target.as_dvec3() };
         let direction = (target - origin).try_normalize().unwrap_or(DVec3::X);
         let ray = Ray { origin, direction, length };
         let lit = LitMedium { light: &light, map: None, medium, phase };
         let settings = ReferenceSettings { max_evals: 4_000, ..ReferenceSettings::default() };
         let result = if shadowed {
             let occ = SphereOccluder {
-                light: light.position().as_dvec3(),
-                center: light.position().as_dvec3() + DVec3::new(0.3, -1.0, 0.2),
+                light: light_at,
+                center: light_at + DVec3::new(0.3, -1.0, 0.2),
                 radius: 0.4,
             };
             in_scattering(&ray, &lit, &occ, &settings)

@@ -102,7 +102,7 @@ fn unattenuated_isotropic_matches_the_atan2_form() {
         let lit = LitMedium {
             light: &light,
             map: None,
-            medium: Medium { extinction: 0.0, scattering: 1.0 },
+            medium: Medium { extinction: 0.0, scattering: 1.0, ..Medium::default() },
             phase: Phase::Isotropic,
         };
         let got = in_scattering_unshadowed(&case.ray, &lit, &TIGHT).unwrap();
@@ -122,7 +122,7 @@ fn unattenuated_nishita_matches_the_reduction_formula() {
         let lit = LitMedium {
             light: &light,
             map: None,
-            medium: Medium { extinction: 0.0, scattering: 0.2 },
+            medium: Medium { extinction: 0.0, scattering: 0.2, ..Medium::default() },
             phase: Phase::Nishita { k },
         };
         let got = in_scattering_unshadowed(&case.ray, &lit, &TIGHT).unwrap();
@@ -182,7 +182,7 @@ fn hard_spot_cone_is_split_exactly() {
     let lit = LitMedium {
         light: &light,
         map: None,
-        medium: Medium { extinction: 0.0, scattering: 1.0 },
+        medium: Medium { extinction: 0.0, scattering: 1.0, ..Medium::default() },
         phase: Phase::Isotropic,
     };
     let l = DVec3::new(0.0, 4.0, 0.0);
@@ -229,7 +229,7 @@ fn sphere_shadow_is_split_at_its_edges() {
     let lit = LitMedium {
         light: &light,
         map: None,
-        medium: Medium { extinction: 0.0, scattering: 1.0 },
+        medium: Medium { extinction: 0.0, scattering: 1.0, ..Medium::default() },
         phase: Phase::Isotropic,
     };
     let occ = SphereOccluder { light: l, center: DVec3::new(0.0, 2.5, 0.0), radius: 0.5 };
@@ -263,4 +263,68 @@ fn a_ray_through_an_ideal_light_is_an_error_and_a_radius_regularises_it() {
     assert!(v.value.x.is_finite() && v.value.x > 0.0);
     // With radius ε and σ → 0 the value tends to σ_s/(4π) · π/ε for a long ray through the light.
     assert!(v.value.x < 0.1 / (4.0 * PI) * PI / 0.01 * 1.01);
+}
+
+/// A horizontal view ray through a box of medium under the sun straight above: τ to the sun is constant along
+/// it, so I_s = σ_s F(90°) E e^{−σ(top − y)} (1 − e^{−σ L}) / σ over the length L inside the box.
+#[test]
+fn the_sun_through_a_box_matches_the_closed_form() {
+    use shafts_model::{DirectionalLight, FogVolume, FogVolumes};
+    let (sigma, sigma_s, lux, y, top) = (0.3f32, 0.2f32, 7.0f32, 0.8, 2.0);
+    let sun = Light::Directional(DirectionalLight {
+        orientation: shafts_model::light::orientation_towards(Vec3::NEG_Y),
+        illuminance: lux,
+        color: Vec3::ONE,
+    });
+    let volumes =
+        FogVolumes::new(&[FogVolume::from_corners(Vec3::new(-3.0, 0.0, -1.0), Vec3::new(2.0, 2.0, 1.0))]).unwrap();
+    let medium = Medium { extinction: sigma, scattering: sigma_s, volumes };
+    let phase = Phase::HenyeyGreenstein { g: 0.4 };
+    let lit = LitMedium { light: &sun, map: None, medium, phase };
+    // From outside the box (x = −6), inside it (x = 0), and ending inside it (length 7 from x = −6).
+    for (origin_x, length) in [(-6.0, 20.0), (0.0, 20.0), (-6.0, 7.0)] {
+        let ray = Ray { origin: DVec3::new(origin_x, y, 0.2), direction: DVec3::X, length };
+        let got = in_scattering_unshadowed(&ray, &lit, &TIGHT).unwrap();
+        let inside = (origin_x + length).min(2.0) - origin_x.max(-3.0);
+        let s = f64::from(sigma);
+        let want = f64::from(sigma_s)
+            * phase.eval(0.0f64)
+            * f64::from(lux)
+            * (-s * (top - y)).exp()
+            * (1.0 - (-s * inside).exp())
+            / s;
+        // The f32 orientation tilts the sun by ~1e-8 rad off vertical.
+        let e = rel_err(got.value.x, want);
+        assert!(e < 1e-6, "from x = {origin_x}, length {length}: {} vs {want} ({e:e})", got.value.x);
+    }
+    // In a medium that fills space the sun's light never arrives.
+    let everywhere = LitMedium { medium: Medium { volumes: FogVolumes::EVERYWHERE, ..medium }, ..lit };
+    let ray = Ray { origin: DVec3::new(0.0, y, 0.0), direction: DVec3::X, length: 5.0 };
+    assert_eq!(in_scattering_unshadowed(&ray, &everywhere, &TIGHT).unwrap().value, DVec3::ZERO);
+}
+
+/// A point light seen through two overlapping boxes with no extinction: the atan2 form over each box's part of the
+/// ray, times its density.
+#[test]
+fn a_point_light_in_fog_volumes_integrates_only_inside_them() {
+    use shafts_model::{FogVolume, FogVolumes};
+    let light = point_light(Vec3::new(0.5, 1.0, 0.0), 1.0);
+    let a =
+        FogVolume { density: 2.0, ..FogVolume::from_corners(Vec3::new(-2.0, -1.0, -1.0), Vec3::new(1.0, 1.0, 1.0)) };
+    let b = FogVolume { density: 0.5, ..FogVolume::from_corners(Vec3::new(0.0, -1.0, -1.0), Vec3::new(4.0, 1.0, 1.0)) };
+    let volumes = FogVolumes::new(&[a, b]).unwrap();
+    let medium = Medium { extinction: 0.0, scattering: 1.0, volumes };
+    let lit = LitMedium { light: &light, map: None, medium, phase: Phase::Isotropic };
+    let ray = Ray { origin: DVec3::new(-5.0, 0.0, 0.0), direction: DVec3::X, length: 12.0 };
+    let got = in_scattering_unshadowed(&ray, &lit, &TIGHT).unwrap();
+    let g = LightGeometry::new(&ray, light.position().unwrap().as_dvec3());
+    let part = |t0: f64, t1: f64| {
+        let shifted = Ray { origin: ray.at(t0), length: t1 - t0, ..ray };
+        let gs = LightGeometry::new(&shifted, light.position().unwrap().as_dvec3());
+        unattenuated_inverse_square(gs.along, gs.distance, shifted.length) / (4.0 * PI)
+    };
+    // Box a: x ∈ [−2, 1] (t ∈ [3, 6]); box b: x ∈ [0, 4] (t ∈ [5, 9]).
+    let want = 2.0 * part(3.0, 6.0) + 0.5 * part(5.0, 9.0);
+    let e = rel_err(got.value.x, want);
+    assert!(e < 1e-9, "{} vs {want} ({e:e}); h = {}", got.value.x, g.distance);
 }

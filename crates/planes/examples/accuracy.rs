@@ -48,7 +48,7 @@ fn near_light() {
     let light = Light::Point(PointLight { position: Vec3::new(0.013, 0.007, -3.0), ..PointLight::default() });
     let lit = LitMedium { light: &light, map: None, medium: Medium::uniform(0.5), phase: Phase::nishita_normalized() };
     let distances = [0.001f32, 0.005, 0.01, 0.02, 0.05];
-    let centre = camera.project(light.position()).unwrap();
+    let centre = camera.project(light.position().unwrap()).unwrap();
     let scale = camera.half_extents().y * 3.0;
     let pixels = |h: f32| -> Vec<Vec2> {
         (0..8)

@@ -80,8 +80,11 @@ pub fn cutoff_radius(lit: &LitMedium<'_>, cutoff: f32) -> f64 {
 }
 
 /// The light's influence radius R in metres: the smaller of its `range` and the [`cutoff_radius`] of `cutoff`;
-/// infinite with neither.
+/// infinite with neither, and for a directional light.
 pub fn influence_radius(lit: &LitMedium<'_>, cutoff: Option<f32>) -> f64 {
+    if lit.light.is_directional() {
+        return f64::INFINITY;
+    }
     let range = lit.light.range().map_or(f64::INFINITY, f64::from);
     let cut = cutoff.map_or(f64::INFINITY, |c| cutoff_radius(lit, c));
     range.min(cut)
@@ -274,7 +277,7 @@ impl Volume {
     /// The volume of `lit`'s light bounded by `radius` (metres, possibly infinite), widened for culling, for a
     /// camera at `eye`.
     pub fn new(lit: &LitMedium<'_>, radius: f64, eye: DVec3) -> Self {
-        let apex = lit.light.position().as_dvec3();
+        let apex = crate::apex(lit.light).as_dvec3();
         let cone = match lit.light {
             Light::Spot(spot) => {
                 let angle =
@@ -282,7 +285,7 @@ impl Volume {
                 let axis = (lit.light.orientation_f64() * DVec3::NEG_Z).normalize();
                 Some(Cone { axis, angle, tan2: angle.tan().powi(2) })
             }
-            Light::Point(_) => None,
+            Light::Point(_) | Light::Directional(_) => None,
         };
         let scale = 1.0 + apex.length() + eye.length();
         let radius = if radius.is_finite() { radius * (1.0 + RADIUS_MARGIN_REL) + 1e-5 * scale } else { radius };

@@ -94,7 +94,7 @@ pub fn geometry_factor(camera: &Camera, light: &Light, stage: &FragmentStage, po
     let eps2 = light.radius() * light.radius();
     match stage.weights {
         WeightMode::Point => {
-            let r2 = (position - light.position()).length_squared();
+            let r2 = (position - crate::apex(light)).length_squared();
             (slab[1] - slab[0]) * stretch / (r2 + eps2).max(MIN_DISTANCE_SQUARED)
         }
         WeightMode::Slab => slab_geometry(camera, light, stage, v / t, [slab[0] * stretch, slab[1] * stretch]),
@@ -111,7 +111,7 @@ fn slab_geometry(camera: &Camera, light: &Light, stage: &FragmentStage, d: Vec3,
         None => width / hp,
         Some(phase) => {
             let xi0 = std::f32::consts::FRAC_PI_4 + 0.5 * u0.atan();
-            let h = (light.position() - camera.position).cross(d).length();
+            let h = (crate::apex(light) - camera.position).cross(d).length();
             2.0 * slab_phase_integral(&phase, xi0, 0.5 * width, (h / hp).min(1.0)) / hp
         }
     }
@@ -214,12 +214,12 @@ fn clip_to_spot_cone(
     pad: f32,
 ) -> Option<[f32; 2]> {
     let (axis, sin2) = axis_and_sin2(light, angle);
-    let inside = |p: Vec3| in_cone(light.position(), axis, sin2, p);
+    let inside = |p: Vec3| in_cone(crate::apex(light), axis, sin2, p);
     // Both ends inside: so is the whole stretch (the forward cone is convex).
     if inside(origin + dir * t0) && inside(origin + dir * t1) {
         return Some([t0, t1]);
     }
-    let w = origin - light.position();
+    let w = origin - crate::apex(light);
     let (wx, dx) = (w.cross(axis), dir.cross(axis));
     let a = sin2 * dir.length_squared() - dx.length_squared();
     let b = 2.0 * (sin2 * w.dot(dir) - wx.dot(dx));
@@ -316,7 +316,7 @@ pub fn fragment_sample(
     let origin = camera.position;
     // Wholly inside the inner cone, where I(θ,Φ) has no falloff: the plane's point stands for the stretch.
     let (axis, inner_sin2) = axis_and_sin2(light, spot.inner_angle);
-    let in_inner = |p: Vec3| in_cone(light.position(), axis, inner_sin2, p);
+    let in_inner = |p: Vec3| in_cone(crate::apex(light), axis, inner_sin2, p);
     if spot.inner_angle > 0.0 && in_inner(origin + d * t0) && in_inner(origin + d * t1) {
         return at_plane(slab_geometry(camera, light, stage, d, [t0, t1]));
     }
@@ -428,7 +428,7 @@ pub fn stretch_intensity(
     let mut k = 0.0f32;
     while k < taps {
         let a = a0 + (k + 0.5) * (a1 - a0) / taps;
-        let local = to_local * (origin + d * (b + hp * a.tan()) - light.position());
+        let local = to_local * (origin + d * (b + hp * a.tan()) - crate::apex(light));
         let factor = light.angular_factor(local);
         // Weighted by the phase at the lookup's scattering angle, cos α = −sin a.
         let w = lit.phase.eval(-a.sin());
@@ -448,7 +448,7 @@ pub fn stretch_intensity(
 /// sees them (across the seam of a latitude–longitude map the short way); 0 where either is off the map.
 pub fn footprint_texels(light: &Light, map: &IlluminationMap, a: Vec3, b: Vec3) -> f32 {
     let to_local = light.orientation().inverse();
-    let uv_at = |p: Vec3| light.map_uv(to_local * (p - light.position()));
+    let uv_at = |p: Vec3| light.map_uv(to_local * (p - crate::apex(light)));
     let (Some(uv0), Some(uv1)) = (uv_at(a), uv_at(b)) else {
         return 0.0;
     };
@@ -462,7 +462,7 @@ pub fn footprint_texels(light: &Light, map: &IlluminationMap, a: Vec3, b: Vec3) 
 /// I(θ,Φ) towards `p`, a map looked up at `lod` of its pyramid (the light's axis at the light itself).
 fn intensity_at_lod(lit: &LitMedium<'_>, p: Vec3, lod: f32) -> Vec3 {
     let light = lit.light;
-    let to_point = p - light.position();
+    let to_point = p - crate::apex(light);
     let r = to_point.length();
     let towards = if r > 0.0 { to_point / r } else { light.orientation() * Vec3::NEG_Z };
     light.intensity_towards_lod(towards, lit.map, lod)
@@ -471,7 +471,7 @@ fn intensity_at_lod(lit: &LitMedium<'_>, p: Vec3, lod: f32) -> Vec3 {
 /// I(θ,Φ) towards `p` (the light's axis at the light itself).
 fn intensity_at(lit: &LitMedium<'_>, p: Vec3) -> Vec3 {
     let light = lit.light;
-    let to_point = p - light.position();
+    let to_point = p - crate::apex(light);
     let r = to_point.length();
     let towards = if r > 0.0 { to_point / r } else { light.orientation() * Vec3::NEG_Z };
     light.intensity_towards(towards, lit.map)
@@ -480,7 +480,7 @@ fn intensity_at(lit: &LitMedium<'_>, p: Vec3) -> Vec3 {
 /// b and h' of the view ray with unit direction `d` ([`geometry_factor`]).
 fn ray_light_geometry(camera: &Camera, light: &Light, stage: &FragmentStage, d: Vec3) -> (f32, f32) {
     let eps2 = light.radius() * light.radius();
-    let w = light.position() - camera.position;
+    let w = crate::apex(light) - camera.position;
     let hp = (w.cross(d).length_squared() + eps2).sqrt().max(stage.min_ray_distance);
     (d.dot(w), hp)
 }

@@ -270,6 +270,7 @@ impl PlaneMesh {
         lit.light.validate()?;
         lit.medium.validate()?;
         lit.phase.validate()?;
+        crate::supports(lit)?;
         let camera = &Camera { orientation: camera.orientation.normalize(), ..*camera };
         self.camera = Some(*camera);
         self.stage = Some(FragmentStage {
@@ -281,7 +282,7 @@ impl PlaneMesh {
         });
 
         let view = View::new(camera);
-        let light_pos = lit.light.position().as_dvec3();
+        let light_pos = crate::apex(lit.light).as_dvec3();
         self.grid(&view, light_pos, settings);
         let (nx, ny) = (self.xs.len() - 1, self.ys.len() - 1);
         let radius = influence_radius(lit, settings.intensity_cutoff)
@@ -667,7 +668,7 @@ struct PointKernel {
 impl PointKernel {
     fn new(view: &View, lit: &LitMedium<'_>) -> Self {
         Self {
-            to_camera: (view.eye - lit.light.position().as_dvec3()).as_vec3(),
+            to_camera: (view.eye - crate::apex(lit.light).as_dvec3()).as_vec3(),
             extinction: lit.medium.extinction,
             scattering: lit.medium.scattering,
             radius2: lit.light.radius() * lit.light.radius(),

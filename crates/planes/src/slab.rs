@@ -113,7 +113,7 @@ impl SlabRule {
         let piece = f64::from(settings.max_piece);
         Self {
             light: *lit.light,
-            light_position: lit.light.position().as_dvec3(),
+            light_position: crate::apex(lit.light).as_dvec3(),
             extinction: f64::from(lit.medium.extinction),
             scattering: f64::from(lit.medium.scattering),
             radius2: f64::from(lit.light.radius()).powi(2),

@@ -521,7 +521,7 @@ fn pilot_samples(scene: &LoadedScene, camera: &Camera, width: u32, height: u32) 
     let light_pixels: Vec<(i64, i64)> = scene
         .lights
         .iter()
-        .filter_map(|l| camera.project(l.light.position()))
+        .filter_map(|l| l.light.position().and_then(|p| camera.project(p)))
         .map(|ndc| {
             (((ndc.x + 1.0) * 0.5 * width as f32).floor() as i64, ((1.0 - ndc.y) * 0.5 * height as f32).floor() as i64)
         })
@@ -636,8 +636,7 @@ impl LightPilot {
         let casts = shadows && !hits.instances.is_empty();
         let profile = |position: &Position| -> Option<ShadowProfile> {
             let interval = clipped(lit, origin, position, bound)?;
-            casts
-                .then(|| ShadowProfile::new(hits, lit.light.position(), origin, position.dir, interval, SHADOW_SAMPLES))
+            casts.then(|| ShadowProfile::new(hits, lit.light, origin, position.dir, interval, SHADOW_SAMPLES))
         };
         let evaluate_position = |position: &Position| -> Vec<DVec3> {
             let shadow = profile(position);
@@ -742,12 +741,17 @@ struct ShadowProfile {
 }
 
 impl ShadowProfile {
-    fn new(hits: &SceneHits, light: Vec3, origin: Vec3, dir: Vec3, [t0, t1]: [f32; 2], samples: u32) -> Self {
+    fn new(hits: &SceneHits, light: &Light, origin: Vec3, dir: Vec3, [t0, t1]: [f32; 2], samples: u32) -> Self {
         let lit_at = |t: f32| {
             let point = origin + dir * t;
-            let to_light = light - point;
-            let distance = to_light.length();
-            distance <= 0.0 || !hits.occluded(point, to_light / distance, distance * (1.0 - 1e-4))
+            match light.position() {
+                Some(position) => {
+                    let to_light = position - point;
+                    let distance = to_light.length();
+                    distance <= 0.0 || !hits.occluded(point, to_light / distance, distance * (1.0 - 1e-4))
+                }
+                None => !hits.occluded(point, -light.axis(), f32::MAX),
+            }
         };
         let dt = (t1 - t0) / samples as f32;
         let ts: Vec<f32> = (0..samples).map(|k| t0 + (k as f32 + 0.5) * dt).collect();
@@ -785,13 +789,17 @@ impl Visibility for ShadowProfile {
     }
 }
 
-/// The part of `position`'s ray the ray march covers: in front of the surface, inside the light's bounding sphere
-/// and, for a spot, its cone (`raymarch.wgsl`).
+/// The part of `position`'s ray the ray march covers: in front of the surface, inside the fog volumes (when there
+/// are any), and inside the light's bounding sphere and, for a spot, its cone (`raymarch.wgsl`).
 fn clipped(lit: &LitMedium<'_>, camera: Vec3, position: &Position, bound: f64) -> Option<[f32; 2]> {
     let dir = position.dir;
-    let (mut t0, mut t1) = (0.0f32, position.length);
+    let [t0, t1] = lit.medium.volumes.span(camera.as_dvec3(), dir.as_dvec3(), 0.0, f64::from(position.length))?;
+    let (mut t0, mut t1) = (t0 as f32, t1 as f32);
+    let Some(light_position) = lit.light.position() else {
+        return (t1 > t0).then_some([t0, t1]);
+    };
     if bound.is_finite() && bound > 0.0 {
-        let oc = camera - lit.light.position();
+        let oc = camera - light_position;
         let b = oc.dot(dir);
         let c = oc.length_squared() - (bound as f32).powi(2);
         let disc = b * b - c;
@@ -836,8 +844,8 @@ pub fn ray_march(
         if !h.is_lit(point.as_dvec3()) {
             continue;
         }
-        let offset = point - light.position();
-        let towards = offset.try_normalize().unwrap_or(light.orientation() * Vec3::NEG_Z);
+        let (towards, _) = light.towards_f64(point.as_dvec3());
+        let towards = towards.as_vec3();
         let weight = sample_weight(camera, point, light, &lit.medium, &lit.phase, dt);
         sum += light.intensity_towards(towards, lit.map) * weight;
     }

@@ -90,6 +90,9 @@ pub struct FrameStats {
     pub quads_culled: u32,
     /// Plane vertices uploaded.
     pub plane_vertices: u32,
+    /// Lights asked for the planes that the planes do not draw (a directional light, or any light in a medium
+    /// bounded by fog volumes: [`shafts_planes::supports`]), ray-marched instead.
+    pub planes_unsupported: u32,
 }
 
 /// Timings and statistics of one frame.
@@ -372,6 +375,7 @@ impl Renderer {
                 match &mut light {
                     Light::Spot(s) => s.color *= Vec3::new(r, g, b),
                     Light::Point(p) => p.color *= Vec3::new(r, g, b),
+                    Light::Directional(d) => d.color *= Vec3::new(r, g, b),
                 }
                 None
             }
@@ -575,7 +579,15 @@ impl Renderer {
                 stats.scatter_skipped += 1;
                 continue;
             }
-            match quality.method {
+            let planes_draw_it = shafts_planes::supports(&lit).is_ok();
+            let method = match quality.method {
+                ScatterMethod::Planes | ScatterMethod::PlanesFragment if !planes_draw_it => {
+                    stats.planes_unsupported += 1;
+                    ScatterMethod::Raymarch
+                }
+                other => other,
+            };
+            match method {
                 ScatterMethod::Planes | ScatterMethod::PlanesFragment => {
                     let mesh = shafts_planes::generate(camera, &lit, &light_settings)?;
                     let s = mesh.stats();
@@ -816,10 +828,10 @@ fn light_in_view(light: &Light, bound: f64, camera: &Camera) -> bool {
     let m = view_proj.transpose();
     let (r0, r1, r2, r3) = (m.x_axis, m.y_axis, m.z_axis, m.w_axis);
     let planes = [r3 + r0, r3 - r0, r3 + r1, r3 - r1, r2, r3 - r2];
-    if !bound.is_finite() {
+    let Some(center) = light.position().filter(|_| bound.is_finite()) else {
         return true;
-    }
-    let (center, radius) = (light.position(), bound as f32);
+    };
+    let radius = bound as f32;
     planes.iter().all(|p| {
         let n = p.truncate();
         let len = n.length();

@@ -116,3 +116,69 @@ fn the_ray_march_matches_its_cpu_twin_with_a_map() {
         assert!(total > 0.0 && relative <= 1e-3, "{steps} steps: {relative}");
     }
 }
+
+#[test]
+fn sun_spot_and_point_in_a_fog_volume_match_the_ray_march_cpu_twin() {
+    // The sun-through-windows scene without its room, so that nothing casts shadows: each light alone, ray-marched
+    // inside the fog volume, against shafts_render::auto::ray_march. Asked for the planes, every light is
+    // ray-marched instead (the planes do not draw a bounded medium or a directional light).
+    let mut scene = load("sun-through-windows");
+    scene.instances.clear();
+    scene.meshes.clear();
+    assert!(scene.medium.volumes.is_bounded() && scene.lights[0].light.is_directional());
+    let gpu = gpu();
+    let mut r = renderer(&gpu, &scene);
+    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let steps = 24;
+    for (i, loaded) in scene.lights.iter().enumerate() {
+        let lights = (0..scene.lights.len())
+            .map(|k| LightQuality {
+                method: ScatterMethod::Planes,
+                plane_count: 16,
+                raymarch_steps: if k == i { steps } else { 1 },
+            })
+            .collect();
+        let o = shafts_render::FrameOptions { lights, ..options(&scene) };
+        let mut only = scene.clone();
+        only.lights = vec![loaded.clone()];
+        let mut r_one = renderer(&gpu, &only);
+        let one = shafts_render::FrameOptions { lights: vec![o.lights[i]], ..o.clone() };
+        let report = r_one.render(&camera, SIZE, SIZE, &one).unwrap();
+        assert_eq!(report.stats.planes_unsupported, 1, "{}: ray-marched instead of the planes", loaded.name);
+        let got = r_one.read_scatter().unwrap();
+        let lit = shafts_model::reference::LitMedium {
+            light: &loaded.light,
+            map: loaded.map.as_ref(),
+            medium: scene.medium,
+            phase: scene.phase,
+        };
+        let bound = shafts_planes::influence_radius(&lit, o.planes.intensity_cutoff);
+        let (mut diff, mut total) = (0.0f64, 0.0f64);
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let ndc =
+                    shafts_planes::Camera::pixel_ndc(glam::Vec2::new(x as f32, y as f32), glam::UVec2::splat(SIZE));
+                let ray = camera.ndc_direction(ndc);
+                let want = shafts_render::auto::ray_march(
+                    &lit,
+                    camera.position,
+                    ray.normalize(),
+                    camera.far * ray.length(),
+                    bound,
+                    steps,
+                    &shafts_model::Unoccluded,
+                ) * loaded.volumetric_multiplier;
+                let g = got[(y * SIZE + x) as usize];
+                for c in 0..3 {
+                    diff += (f64::from(g[c]) - f64::from(want[c])).abs();
+                    total += f64::from(want[c]).abs();
+                }
+            }
+        }
+        let relative = diff / total;
+        eprintln!("{}: GPU vs CPU mean relative difference {relative:.2e}", loaded.name);
+        assert!(total > 0.0 && relative <= 1e-3, "{}: {relative}", loaded.name);
+        // The full scene's frame with all three lights renders too.
+        r.render(&camera, SIZE, SIZE, &o).unwrap();
+    }
+}

@@ -300,8 +300,9 @@ pub enum WarningKind {
         /// What the importer did instead.
         consequence: String,
     },
-    /// A glTF `KHR_lights_punctual` directional light: shafts renders spot and point lights only.
-    DirectionalLightSkipped {
+    /// A directional light in a medium without fog volumes: it lights nothing, since its light would cross an
+    /// infinite medium (add a volume to `medium.volumes`).
+    DirectionalLightWithoutVolume {
         /// The light's name, or its index.
         name: String,
     },
@@ -328,9 +329,11 @@ impl fmt::Display for WarningKind {
             WarningKind::UnsupportedGltfFeature { feature, consequence } => {
                 write!(f, "unsupported glTF feature {feature}: {consequence}")
             }
-            WarningKind::DirectionalLightSkipped { name } => {
-                write!(f, "directional light {name} skipped: shafts renders spot and point lights only")
-            }
+            WarningKind::DirectionalLightWithoutVolume { name } => write!(
+                f,
+                "directional light {name} lights nothing: the medium has no fog volume, and in a medium that fills \
+                 space the light would cross an infinite path (add one to medium.volumes)"
+            ),
             WarningKind::MapMayAlias { high_frequency, threshold } => write!(
                 f,
                 "illumination map has a high-frequency fraction of {high_frequency:.2} (above {threshold:.2}): \

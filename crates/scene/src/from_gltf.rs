@@ -2,7 +2,7 @@
 //! `shafts-editor model.glb` open.
 
 use crate::gltf::ImportedGltf;
-use crate::schema::{Aim, GeometryRef, LightKind, LightSettings, MediumSettings, Scene};
+use crate::schema::{Aim, FogVolumeSettings, GeometryRef, LightKind, LightSettings, MediumSettings, Scene};
 use crate::{Location, Warning, WarningKind};
 use glam::Vec3;
 use std::path::Path;
@@ -29,6 +29,8 @@ impl Scene {
     ///   [`WarningKind::LightAdded`] says so.
     /// - The medium is the default one (σ = σ_s = 0.1 m⁻¹), thinned to σ = 1 / diameter for scenes wider than
     ///   10 m, so that light crosses the whole scene with an optical depth of at most 1.
+    /// - With a directional light, which needs one, a fog volume holds the scene's bounding box grown by a tenth of
+    ///   its bounding radius on every side.
     pub fn from_gltf(file: &Path, reference: &str, imported: &ImportedGltf) -> (Scene, Vec<Warning>) {
         let mut scene = Scene {
             lights: imported.lights.iter().map(|l| l.settings.clone()).collect(),
@@ -79,6 +81,15 @@ impl Scene {
         if bounds.is_some() && diameter > 10.0 {
             let sigma = 1.0 / diameter;
             scene.medium = MediumSettings { extinction: sigma, scattering: sigma, ..MediumSettings::default() };
+        }
+        if scene.lights.iter().any(|l| matches!(l.kind, LightKind::Directional { .. })) {
+            let margin = Vec3::splat(0.1 * radius);
+            scene.medium.volumes.push(FogVolumeSettings {
+                name: "Scene (added)".into(),
+                center: centre,
+                size: (hi - lo) + 2.0 * margin,
+                ..FogVolumeSettings::default()
+            });
         }
         (scene, warnings)
     }

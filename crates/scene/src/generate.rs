@@ -646,6 +646,45 @@ pub fn stage() -> GltfBuilder {
     b
 }
 
+/// The room of the sun-through-windows scene: inside x, z ∈ [−4, 4], y ∈ [0, 3], with a floor, a ceiling, walls
+/// 0.2 m thick on the west (x = −4), north (z = −4) and east (x = 4) sides, the south side open, two window
+/// openings 1 m wide and 1.2 m high (sills at 1 m) in the west wall at z ∈ [−2.5, −1.5] and [0.5, 1.5], and a
+/// table in the room.
+pub fn room() -> GltfBuilder {
+    let mut b = GltfBuilder::new();
+    let floor_mat = b.material("floor", [0.7, 0.65, 0.6, 1.0], Some(&checker_png(8, 8)));
+    let wall_mat = b.material("plaster", [0.8, 0.78, 0.74, 1.0], None);
+    let wood_mat = b.material("wood", [0.5, 0.35, 0.2, 1.0], None);
+    let place = |b: &mut GltfBuilder, name: &str, data: MeshData, material: usize| {
+        let mesh = b.mesh(name, &data, material);
+        b.node(NodeSpec { name: name.to_string(), mesh: Some(mesh), ..NodeSpec::default() })
+    };
+    // A box from its corners.
+    let block = |lo: Vec3, hi: Vec3| MeshData::cuboid(0.5 * (lo + hi), 0.5 * (hi - lo));
+    place(&mut b, "floor", MeshData::plane(8.4, 8.4, 4.0), floor_mat);
+    place(&mut b, "ceiling", block(Vec3::new(-4.2, 3.0, -4.2), Vec3::new(4.2, 3.2, 4.0)), wall_mat);
+    place(&mut b, "north wall", block(Vec3::new(-4.2, 0.0, -4.2), Vec3::new(4.2, 3.0, -4.0)), wall_mat);
+    place(&mut b, "east wall", block(Vec3::new(4.0, 0.0, -4.0), Vec3::new(4.2, 3.0, 4.0)), wall_mat);
+    // The west wall around its two openings.
+    let (x0, x1) = (-4.2, -4.0);
+    place(&mut b, "west wall below", block(Vec3::new(x0, 0.0, -4.0), Vec3::new(x1, 1.0, 4.0)), wall_mat);
+    place(&mut b, "west wall above", block(Vec3::new(x0, 2.2, -4.0), Vec3::new(x1, 3.0, 4.0)), wall_mat);
+    for (i, (z0, z1)) in [(-4.0, -2.5), (-1.5, 0.5), (1.5, 4.0)].into_iter().enumerate() {
+        let pier = block(Vec3::new(x0, 1.0, z0), Vec3::new(x1, 2.2, z1));
+        place(&mut b, &format!("west wall pier {}", i + 1), pier, wall_mat);
+    }
+    place(&mut b, "table top", block(Vec3::new(0.0, 0.75, -1.0), Vec3::new(1.6, 0.82, 0.2)), wood_mat);
+    for (i, (x, z)) in [(0.1, -0.9), (1.5, -0.9), (0.1, 0.1), (1.5, 0.1)].into_iter().enumerate() {
+        place(
+            &mut b,
+            &format!("table leg {}", i + 1),
+            MeshData::cylinder(Vec3::new(x, 0.0, z), 0.04, 0.75, 12),
+            wood_mat,
+        );
+    }
+    b
+}
+
 /// A plain 10 m × 10 m floor at y = 0.
 pub fn floor() -> GltfBuilder {
     let mut b = GltfBuilder::new();
@@ -697,6 +736,7 @@ pub fn generated_assets() -> Vec<(String, Vec<u8>)> {
         ("gltf/stage.gltf".to_string(), stage().to_gltf().into_bytes()),
         ("gltf/floor.gltf".to_string(), floor().to_gltf().into_bytes()),
         ("gltf/sphere.gltf".to_string(), sphere().to_gltf().into_bytes()),
+        ("gltf/room.gltf".to_string(), room().to_gltf().into_bytes()),
         ("ies/downlight.ies".to_string(), downlight_ies().into_bytes()),
     ];
     for (name, preset) in figure4_maps() {

@@ -20,7 +20,7 @@
 //! # What is not (each gives a [`Warning`], never an error)
 //!
 //! Animations (the rest pose is used); skins (drawn unskinned); morph targets (the base shape); points and lines
-//! (skipped); orthographic cameras (skipped); directional lights (skipped: shafts renders spot and point lights);
+//! (skipped); orthographic cameras (skipped);
 //! scenes other than the default; vertex colours; metallic-roughness, normal and occlusion textures (the factors
 //! and the vertex normals are used); alpha modes other than opaque (drawn opaque); texture samplers other than
 //! linear filtering with repeat; every extension but `KHR_lights_punctual` and `KHR_materials_emissive_strength` (a
@@ -725,13 +725,7 @@ impl Importer<'_> {
         let name = light.name().unwrap_or(node).to_string();
         let (_, rotation, position) = world.to_scale_rotation_translation();
         let kind = match light.kind() {
-            Kind::Directional => {
-                self.warnings.push(Warning {
-                    location: Location::file(self.path).field(field),
-                    kind: WarningKind::DirectionalLightSkipped { name },
-                });
-                return;
-            }
+            Kind::Directional => LightKind::Directional { illuminance_lux: light.intensity() },
             Kind::Point => LightKind::Point,
             Kind::Spot { inner_cone_angle, outer_cone_angle } => {
                 const WIDEST: f32 = 89.9;

@@ -22,7 +22,8 @@ pub use loaded::{
     validate_with,
 };
 pub use schema::{
-    Aim, CURRENT_VERSION, Camera, GeometryRef, LightKind, LightSettings, MapPreset, MapRef, MediumSettings, Method,
-    PhaseSettings, PlaneSpacing, Quality, RenderSettings, ScatterResolution, Scene, SlabWeights, Transform,
+    Aim, CURRENT_VERSION, Camera, FogVolumeSettings, GeometryRef, LightKind, LightSettings, MapPreset, MapRef,
+    MediumSettings, Method, PhaseSettings, PlaneSpacing, Quality, RenderSettings, ScatterResolution, Scene,
+    SlabWeights, Transform,
 };
 pub use validate::Problem;

@@ -7,7 +7,7 @@ use crate::ronpath::{FieldPath, Tree};
 use crate::schema::{Camera, LightKind, LightSettings, MapRef, RenderSettings, Scene};
 use crate::source::{AssetSource, FileSystem, resolve};
 use glam::{Mat4, Quat, Vec3};
-use shafts_model::{IlluminationMap, Light, Medium, Phase, PointLight, SpotLight};
+use shafts_model::{DirectionalLight, IlluminationMap, Light, Medium, Phase, PointLight, SpotLight};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -108,6 +108,9 @@ impl LightSettings {
                 range: self.range,
                 radius: self.radius,
             }),
+            LightKind::Directional { illuminance_lux } => {
+                Light::Directional(DirectionalLight { orientation, illuminance: illuminance_lux, color: self.color })
+            }
         }
     }
 }
@@ -435,6 +438,12 @@ impl<'a> Loader<'a> {
             if g.import_lights {
                 for l in placed.lights {
                     let settings = l.settings;
+                    if matches!(settings.kind, LightKind::Directional { .. }) && scene.medium.volumes.is_empty() {
+                        self.warnings.push(Warning {
+                            location: at.clone(),
+                            kind: WarningKind::DirectionalLightWithoutVolume { name: settings.name.clone() },
+                        });
+                    }
                     out.lights.push(LoadedLight {
                         name: settings.name.clone(),
                         light: settings.model_light(),
@@ -510,7 +519,7 @@ impl<'a> Loader<'a> {
             MapRef::Ies { path, keep_candela, resolution } => {
                 let full = resolve(self.path, path);
                 let (w, h) = match light {
-                    Light::Spot(_) => (*resolution, *resolution),
+                    Light::Spot(_) | Light::Directional(_) => (*resolution, *resolution),
                     Light::Point(_) => (resolution.saturating_mul(2), *resolution),
                 };
                 if w > limit || h > limit {
@@ -532,11 +541,14 @@ impl<'a> Loader<'a> {
                 let ies = match &light {
                     Light::Spot(s) => profile.to_spot_map(s.outer_angle, *resolution),
                     Light::Point(_) => profile.to_latlong_map(*resolution),
+                    // Validation refuses a map on a directional light.
+                    Light::Directional(_) => return None,
                 };
                 if *keep_candela {
                     match &mut light {
                         Light::Spot(s) => s.intensity = ies.peak_candela,
                         Light::Point(p) => p.intensity = ies.peak_candela,
+                        Light::Directional(_) => {}
                     }
                 }
                 Some(ies.map)

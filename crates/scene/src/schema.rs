@@ -130,19 +130,64 @@ pub struct MediumSettings {
     /// The phase function: `Nishita(k: …)`, `Isotropic` or `HenyeyGreenstein(g: …)`. Default Nishita with
     /// K = 1/(8π), the normalised form.
     pub phase: PhaseSettings,
+    /// Fog volumes, at most 8: boxes the medium is limited to. Empty (the default): the medium fills space.
+    /// Where volumes overlap their densities add. A directional light needs at least one.
+    pub volumes: Vec<FogVolumeSettings>,
 }
 
 impl Default for MediumSettings {
     fn default() -> Self {
         let m = shafts_model::Medium::default();
-        Self { extinction: m.extinction, scattering: m.scattering, phase: Phase::default().into() }
+        Self { extinction: m.extinction, scattering: m.scattering, phase: Phase::default().into(), volumes: Vec::new() }
     }
 }
 
 impl MediumSettings {
-    /// The model's medium.
+    /// The model's medium. Volumes beyond the eighth or out of range (which validation reports) are left out.
     pub fn medium(&self) -> shafts_model::Medium {
-        shafts_model::Medium { extinction: self.extinction, scattering: self.scattering }
+        let volumes: Vec<shafts_model::FogVolume> = self
+            .volumes
+            .iter()
+            .map(FogVolumeSettings::model_volume)
+            .filter(|v| v.validate().is_ok())
+            .take(shafts_model::MAX_FOG_VOLUMES)
+            .collect();
+        let volumes = shafts_model::FogVolumes::new(&volumes).unwrap_or_default();
+        shafts_model::Medium { extinction: self.extinction, scattering: self.scattering, volumes }
+    }
+}
+
+/// A fog volume: a box of medium with a transform, as Bevy's and Godot's `FogVolume` have.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FogVolumeSettings {
+    /// A name for tools; may be empty.
+    pub name: String,
+    /// The box's centre, world space, metres. Default the origin.
+    pub center: Vec3,
+    /// The box's full size along its local X, Y and Z, metres, each > 0. Default (10, 10, 10).
+    pub size: Vec3,
+    /// Rotation about world +Y, degrees, finite. Default 0.
+    pub yaw_degrees: f32,
+    /// Factor on the medium's coefficients inside the box, finite and ≥ 0. Default 1.
+    pub density: f32,
+}
+
+impl Default for FogVolumeSettings {
+    fn default() -> Self {
+        Self { name: String::new(), center: Vec3::ZERO, size: Vec3::splat(10.0), yaw_degrees: 0.0, density: 1.0 }
+    }
+}
+
+impl FogVolumeSettings {
+    /// The model's volume.
+    pub fn model_volume(&self) -> shafts_model::FogVolume {
+        shafts_model::FogVolume {
+            center: self.center,
+            orientation: glam::Quat::from_rotation_y(self.yaw_degrees.to_radians()),
+            half_extents: 0.5 * self.size,
+            density: self.density,
+        }
     }
 }
 
@@ -200,6 +245,19 @@ pub enum LightKind {
     },
     /// An omnidirectional light; its map is latitude–longitude with the pole on the aim.
     Point,
+    /// A light from infinitely far away (the sun) shining along the aim. Its `position` only places the editor's
+    /// handle; `intensity_candela`, `range`, `radius` and `map` do not apply. It lights the medium inside the
+    /// medium's fog volumes, which it needs.
+    Directional {
+        /// Illuminance on a surface facing the light, lux, finite and ≥ 0 (glTF's directional intensity).
+        /// Default 10.
+        #[serde(default = "default_illuminance_lux")]
+        illuminance_lux: f32,
+    },
+}
+
+fn default_illuminance_lux() -> f32 {
+    10.0
 }
 
 fn default_inner_degrees() -> f32 {
@@ -222,7 +280,7 @@ impl Default for LightKind {
 pub struct LightSettings {
     /// A name for tools; may be empty.
     pub name: String,
-    /// Spot (with its cone) or point. Default a spot with 24° inner and 30° outer half-angles.
+    /// Spot (with its cone), point or directional. Default a spot with 24° inner and 30° outer half-angles.
     pub kind: LightKind,
     /// Position in world space, metres. Default (0, 5, 0).
     pub position: Vec3,

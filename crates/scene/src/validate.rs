@@ -139,8 +139,38 @@ impl Scene {
             }
         }
 
+        if m.volumes.len() > shafts_model::MAX_FOG_VOLUMES {
+            c.push(
+                p.f("volumes"),
+                format!("{} fog volumes: at most {} are supported", m.volumes.len(), shafts_model::MAX_FOG_VOLUMES),
+            );
+        }
+        for (i, v) in m.volumes.iter().enumerate() {
+            let vp = p.f("volumes").i(i);
+            c.finite_vec(vp.f("center"), v.center);
+            if !v.size.to_array().iter().all(|x| x.is_finite() && *x > 0.0) {
+                c.push(vp.f("size"), format!("{} is out of range: expected sizes > 0 metres", v.size));
+            }
+            c.finite(vp.f("yaw_degrees"), v.yaw_degrees);
+            c.non_negative(vp.f("density"), v.density);
+        }
+
         for (i, light) in self.lights.iter().enumerate() {
             let p = root.f("lights").i(i);
+            if let LightKind::Directional { illuminance_lux } = light.kind {
+                c.non_negative(p.f("kind").f("illuminance_lux"), illuminance_lux);
+                if m.volumes.is_empty() {
+                    c.push(
+                        p.f("kind"),
+                        "a directional light needs a fog volume to light: add one to medium.volumes (in a medium \
+                         that fills space its light would cross an infinite path)"
+                            .to_string(),
+                    );
+                }
+                if light.map != MapRef::None {
+                    c.push(p.f("map"), "a directional light takes no illumination map: expected None".to_string());
+                }
+            }
             c.finite_vec(p.f("position"), light.position);
             c.aim(p.f("aim"), &light.aim, light.position);
             c.non_negative(p.f("intensity_candela"), light.intensity_candela);

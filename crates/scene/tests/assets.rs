@@ -148,7 +148,7 @@ fn the_benchmark_scene_is_the_peers() {
 }
 
 fn to_light_local(light: &Light, p: Vec3) -> Vec3 {
-    light.orientation().inverse() * (p - light.position())
+    light.orientation().inverse() * (p - light.position().unwrap())
 }
 
 #[test]
@@ -166,7 +166,7 @@ fn validation_scenes_are_what_they_say() {
     let (w, h) = s.render.image_size;
     let clip = s.camera.clip_from_view(w as f32 / h as f32)
         * s.camera.view_from_world()
-        * s.lights[0].light.position().extend(1.0);
+        * s.lights[0].light.position().unwrap().extend(1.0);
     let ndc = clip.xyz() / clip.w;
     assert!(clip.w > 0.0 && ndc.x.abs() < 0.9 && ndc.y.abs() < 0.9 && (0.0..1.0).contains(&ndc.z), "{ndc}");
     assert!(s.lights[0].light.radius() > 0.0);

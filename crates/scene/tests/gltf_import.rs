@@ -65,7 +65,7 @@ fn stage_lights_and_camera_carry_over() {
         LightKind::Spot { inner_angle_degrees, outer_angle_degrees } => {
             assert!((inner_angle_degrees - 24.0).abs() < 1e-4 && (outer_angle_degrees - 30.0).abs() < 1e-4);
         }
-        LightKind::Point => panic!("key is a spot"),
+        other => panic!("key is a spot, not {other:?}"),
     }
     assert_eq!(key.intensity_candela, 100.0);
     assert_eq!(key.color, Vec3::new(1.0, 0.95, 0.85));
@@ -181,10 +181,15 @@ fn node_transforms_cameras_and_lights_compose() {
             assert!(outer_angle_degrees < 90.0 && outer_angle_degrees > 89.0);
             assert!((inner_angle_degrees - 1f32.to_degrees()).abs() < 1e-3);
         }
-        LightKind::Point => panic!(),
+        other => panic!("wide is a spot, not {other:?}"),
     }
     assert!(wide.settings.model_light().validate().is_ok());
-    assert_eq!(g.lights.len(), 3, "the directional light is skipped");
+    assert_eq!(g.lights.len(), 4, "the directional light is imported");
+    let sun = g.lights.iter().find(|l| l.settings.name == "sun").unwrap();
+    assert_eq!(sun.settings.kind, LightKind::Directional { illuminance_lux: 3.0 });
+    let model = sun.settings.model_light();
+    assert!(model.is_directional() && model.validate().is_ok());
+    assert_eq!(model.emission(), Vec3::splat(3.0), "lux, as glTF gives it");
 
     // The triangle has no normals: flat ones are made. The points primitive is skipped.
     assert_eq!(g.meshes.len(), 1);
@@ -197,8 +202,7 @@ fn node_transforms_cameras_and_lights_compose() {
     assert!(close(world[0][1], Vec3::new(2.0, 0.0, 0.0)));
 
     let features: Vec<String> = warnings.iter().map(|w| w.kind.to_string()).collect();
-    for expected in ["KHR_materials_clearcoat", "directional light sun", "orthographic", "primitive mode Points", "90°"]
-    {
+    for expected in ["KHR_materials_clearcoat", "orthographic", "primitive mode Points", "90°"] {
         assert!(features.iter().any(|f| f.contains(expected)), "no warning about {expected}: {features:#?}");
     }
     assert!(warnings.iter().all(|w| w.location.file.ends_with("hand.gltf")));

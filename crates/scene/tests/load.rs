@@ -77,7 +77,7 @@ fn geometry_transforms_and_imported_lights() {
     assert_eq!(loaded.lights[0].origin, LightOrigin::Scene(0));
     assert_eq!(loaded.lights[1].origin, LightOrigin::Gltf { geometry: 1, light: 0 });
     assert_eq!(loaded.lights[1].name, "key");
-    assert!((loaded.lights[1].light.position() - Vec3::new(20.0, 5.0, 0.0)).length() < 1e-5);
+    assert!((loaded.lights[1].light.position().unwrap() - Vec3::new(20.0, 5.0, 0.0)).length() < 1e-5);
     assert_eq!(loaded.gltf_cameras.len(), 2);
 }
 

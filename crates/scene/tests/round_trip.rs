@@ -3,9 +3,9 @@
 use glam::{Quat, Vec3};
 use proptest::prelude::*;
 use shafts_scene::{
-    Aim, Camera, GeometryRef, LightKind, LightSettings, MapPreset, MapRef, MediumSettings, Method, PhaseSettings,
-    PlaneSpacing, Quality, RenderSettings, ScatterResolution, Scene, SlabWeights, Transform, parse_unchecked, read,
-    save, to_ron_string,
+    Aim, Camera, FogVolumeSettings, GeometryRef, LightKind, LightSettings, MapPreset, MapRef, MediumSettings, Method,
+    PhaseSettings, PlaneSpacing, Quality, RenderSettings, ScatterResolution, Scene, SlabWeights, Transform,
+    parse_unchecked, read, save, to_ron_string,
 };
 use std::path::Path;
 
@@ -65,6 +65,7 @@ fn light() -> impl Strategy<Value = LightSettings> {
     let kind = prop_oneof![
         Just(LightKind::Point),
         (float(), float()).prop_map(|(i, o)| LightKind::Spot { inner_angle_degrees: i, outer_angle_degrees: o }),
+        float().prop_map(|illuminance_lux| LightKind::Directional { illuminance_lux }),
     ];
     (
         (text(), kind, vec3(), aim(), float(), vec3()),
@@ -133,11 +134,11 @@ fn scene() -> impl Strategy<Value = Scene> {
         Just(PhaseSettings::Isotropic),
         float().prop_map(|g| PhaseSettings::HenyeyGreenstein { g }),
     ];
-    let medium = (float(), float(), phase).prop_map(|(extinction, scattering, phase)| MediumSettings {
-        extinction,
-        scattering,
-        phase,
+    let volume = (text(), vec3(), vec3(), float(), float()).prop_map(|(name, center, size, yaw_degrees, density)| {
+        FogVolumeSettings { name, center, size, yaw_degrees, density }
     });
+    let medium = (float(), float(), phase, prop::collection::vec(volume, 0..3))
+        .prop_map(|(extinction, scattering, phase, volumes)| MediumSettings { extinction, scattering, phase, volumes });
     let geometry = (text(), vec3(), quat(), vec3(), any::<bool>()).prop_map(
         |(path, translation, rotation, scale, import_lights)| GeometryRef {
             path,
@@ -176,7 +177,12 @@ fn valid_scene() -> impl Strategy<Value = Scene> {
         |(sigma, albedo, fov, lights, plane_count, delta_t)| Scene {
             description: "valid".into(),
             camera: Camera { fov_y_degrees: fov, ..Camera::default() },
-            medium: MediumSettings { extinction: sigma, scattering: sigma * albedo, phase: PhaseSettings::Isotropic },
+            medium: MediumSettings {
+                extinction: sigma,
+                scattering: sigma * albedo,
+                phase: PhaseSettings::Isotropic,
+                volumes: vec![FogVolumeSettings::default()],
+            },
             lights,
             render: RenderSettings {
                 plane_count,

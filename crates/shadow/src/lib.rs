@@ -1,6 +1,6 @@
 #![doc = include_str!("../README.md")]
 
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat4, Quat, Vec3, Vec4};
 use shafts_gpu::{GpuMesh, MeshVertex};
 use shafts_model::Light;
 use std::hash::{Hash, Hasher};
@@ -132,7 +132,7 @@ pub struct ShadowPass {
 
 fn layers_for(light: &Light) -> u32 {
     match light {
-        Light::Spot(_) => 1,
+        Light::Spot(_) | Light::Directional(_) => 1,
         Light::Point(_) => 6,
     }
 }
@@ -369,18 +369,29 @@ impl ShadowPass {
         if map.rendered_key == Some(key) {
             return ShadowPlan { reused: true, ..Default::default() };
         }
-        // Depth range over the casters, so that depth precision goes where the shadows are.
-        let position = light.position();
-        let (mut near, mut far) = (f32::MAX, 0.0f32);
-        for c in &relevant {
-            let (center, radius) = c.mesh.world_bounds(&c.transform);
-            let d = (center - position).length();
-            near = near.min(d - radius);
-            far = far.max(d + radius);
-        }
-        let far = (far * 1.05).max(1e-3);
-        let near = (near * 0.95).max(far * 1e-4).max(1e-4);
-        map.view_projs = light_view_projections(light, near, far);
+        let bounds: Vec<(Vec3, f32)> = relevant.iter().map(|c| c.mesh.world_bounds(&c.transform)).collect();
+        let (near, far) = match light.position() {
+            // Depth range over the casters, so that depth precision goes where the shadows are.
+            Some(position) => {
+                let (mut near, mut far) = (f32::MAX, 0.0f32);
+                for (center, radius) in &bounds {
+                    let d = (*center - position).length();
+                    near = near.min(d - radius);
+                    far = far.max(d + radius);
+                }
+                let far = (far * 1.05).max(1e-3);
+                let near = (near * 0.95).max(far * 1e-4).max(1e-4);
+                map.view_projs = light_view_projections(light, near, far);
+                (near, far)
+            }
+            // The lookup's params.z carries the map's width in metres for a directional light (surfaces offset
+            // their lookup by a few texels of it).
+            None => {
+                let (view_proj, width) = directional_view_projection(light.orientation(), &bounds);
+                map.view_projs = [view_proj; 6];
+                (width, 0.0)
+            }
+        };
         map.depth_range = (near, far);
         if map.models_capacity < casters.len() {
             let (buffer, capacity) = Self::models_buffer(device, casters.len().next_power_of_two());
@@ -394,6 +405,7 @@ impl ShadowPass {
             queue.write_buffer(&map.faces, i as u64 * FACE_STRIDE, bytemuck::cast_slice(&vp.to_cols_array()));
         }
         let kind = if map.layers == 6 { 2.0 } else { 1.0 };
+        let position = light.position().unwrap_or(Vec3::ZERO);
         let data = ShadowData {
             view_proj: map.view_projs.map(|m| m.to_cols_array()),
             light: [position.x, position.y, position.z, kind],
@@ -460,7 +472,8 @@ impl ShadowData {
 fn frame_key(light: &Light, settings: ShadowSettings, casters: &[ShadowCaster<'_>]) -> u64 {
     let mut h = std::hash::DefaultHasher::new();
     let bits = |v: &[f32], h: &mut std::hash::DefaultHasher| v.iter().for_each(|x| x.to_bits().hash(h));
-    bits(&light.position().to_array(), &mut h);
+    bits(&light.position().unwrap_or(Vec3::ZERO).to_array(), &mut h);
+    light.is_directional().hash(&mut h);
     bits(&light.orientation().to_array(), &mut h);
     if let Light::Spot(s) = light {
         bits(&[s.outer_angle], &mut h);
@@ -474,12 +487,41 @@ fn frame_key(light: &Light, settings: ShadowSettings, casters: &[ShadowCaster<'_
     h.finish()
 }
 
+/// A directional light's view-projection: an orthographic box along the light's −Z that holds every caster's
+/// bounding sphere (`(center, radius)`, world space), with a 1% margin, WebGPU depth 0..1; and the box's width in
+/// metres (the larger of its two sides).
+///
+/// Receivers outside its square are beside every caster and receivers beyond its far plane behind them, so the
+/// lookup's rules (outside: lit; beyond far: compared at the far plane) stay right with a map no larger than the
+/// casters' shadow.
+pub fn directional_view_projection(orientation: Quat, casters: &[(Vec3, f32)]) -> (Mat4, f32) {
+    let to_light = Mat4::from_quat(orientation.inverse());
+    let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    for (center, radius) in casters {
+        let c = to_light.transform_point3(*center);
+        lo = lo.min(c - Vec3::splat(*radius));
+        hi = hi.max(c + Vec3::splat(*radius));
+    }
+    if !(lo.cmple(hi).all()) {
+        (lo, hi) = (Vec3::splat(-1.0), Vec3::splat(1.0));
+    }
+    let margin = 0.01 * (hi - lo).max_element().max(1e-3);
+    let (lo, hi) = (lo - Vec3::splat(margin), hi + Vec3::splat(margin));
+    // Light space looks down −Z: near is the largest z.
+    let width = (hi.x - lo.x).max(hi.y - lo.y);
+    (Mat4::orthographic_rh(lo.x, hi.x, lo.y, hi.y, -hi.z, -lo.z) * to_light, width)
+}
+
 /// The light's view-projection per layer: for a spot, a square perspective whose field of view covers the outer
-/// cone; for a point light, the six 90° cube faces. WebGPU depth 0..1.
+/// cone; for a point light, the six 90° cube faces. WebGPU depth 0..1. A directional light's depends on its
+/// casters ([`directional_view_projection`]); here it is the identity.
 pub fn light_view_projections(light: &Light, near: f32, far: f32) -> [Mat4; 6] {
-    let position = light.position();
+    let Some(position) = light.position() else {
+        return [Mat4::IDENTITY; 6];
+    };
     let orientation = light.orientation();
     match light {
+        Light::Directional(_) => [Mat4::IDENTITY; 6],
         Light::Spot(spot) => {
             let forward = orientation * Vec3::NEG_Z;
             let up = orientation * Vec3::Y;
@@ -555,10 +597,10 @@ pub fn caster_meets_light(caster: &ShadowCaster<'_>, light: &Light) -> bool {
         return false;
     }
     match light {
-        Light::Point(_) => true,
-        Light::Spot(_) => {
+        Light::Point(_) | Light::Directional(_) => true,
+        Light::Spot(spot) => {
             let axis = light.orientation() * Vec3::NEG_Z;
-            let apex = light.position();
+            let apex = spot.position;
             caster.mesh.world_corners(&caster.transform).iter().any(|c| (*c - apex).dot(axis) > 0.0)
         }
     }
@@ -567,14 +609,17 @@ pub fn caster_meets_light(caster: &ShadowCaster<'_>, light: &Light) -> bool {
 /// Whether a sphere can receive or block any of `light`'s light: inside its range and, for a spot, its cone
 /// (a conservative sphere-against-cone test).
 pub fn sphere_meets_light(center: Vec3, radius: f32, light: &Light) -> bool {
-    let v = center - light.position();
+    let Some(position) = light.position() else {
+        return true;
+    };
+    let v = center - position;
     if let Some(range) = light.range()
         && v.length() - radius > range
     {
         return false;
     }
     match light {
-        Light::Point(_) => true,
+        Light::Point(_) | Light::Directional(_) => true,
         Light::Spot(spot) => {
             let axis = light.orientation() * Vec3::NEG_Z;
             let along = v.dot(axis);

@@ -5,9 +5,11 @@
 
 struct ShadowData {
     view_proj: array<mat4x4<f32>, 6>,
-    // xyz: light position; w: 0 no map, 1 spot (one layer), 2 point (six layers).
+    // xyz: light position; w: 0 no map, 1 one layer (spot: perspective; directional: orthographic), 2 point (six
+    // layers).
     light: vec4<f32>,
-    // x: 1 / resolution; y: PCF radius in texels (0 = one hardware-filtered tap); zw: unused.
+    // x: 1 / resolution; y: PCF radius in texels (0 = one hardware-filtered tap); z, w: the light's depth range
+    // near and far (a directional light: z its map's width in metres).
     params: vec4<f32>,
 }
 

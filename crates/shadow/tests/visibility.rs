@@ -138,7 +138,7 @@ fn check(light: Light, settings: ShadowSettings, min_agreement: f64) {
     pass.record(&mut encoder, &map, &casters, &plan, None);
     gpu.queue.submit([encoder.finish()]);
 
-    let exact = SphereOccluder { light: light.position().as_dvec3(), center: center.as_dvec3(), radius: 0.5 };
+    let exact = SphereOccluder { light: light.position().unwrap().as_dvec3(), center: center.as_dvec3(), radius: 0.5 };
     let points = test_points();
     let got = probe(&gpu, &pass, &map, &points);
     let mut agree = 0usize;

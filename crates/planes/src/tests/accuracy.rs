@@ -20,7 +20,7 @@ fn the_evaluator_converges_to_the_reference() {
     let light = bench_spot(Some(6.0));
     let lit = lit(&light, 0.5, Phase::nishita_normalized());
     let occluder =
-        SphereOccluder { light: light.position().as_dvec3(), center: DVec3::new(0.0, 2.5, 0.0), radius: 0.5 };
+        SphereOccluder { light: light.position().unwrap().as_dvec3(), center: DVec3::new(0.0, 2.5, 0.0), radius: 0.5 };
     for (vis, shadowed) in [(&Unoccluded as &dyn Visibility, false), (&occluder as &dyn Visibility, true)] {
         let modes = [
             (WeightMode::Point, false),
@@ -77,7 +77,7 @@ fn near_light_setup(grid: u32, vertex_at_light: bool) -> (Camera, Light, PlaneSe
 
 /// NDC points whose rays pass the light at `h`, in several directions.
 fn pixels_at(camera: &Camera, light: &Light, h: f32) -> Vec<Vec2> {
-    let centre = camera.project(light.position()).unwrap();
+    let centre = camera.project(light.position().unwrap()).unwrap();
     let scale = camera.half_extents().y * 3.0;
     (0..8)
         .map(|k| {
@@ -166,7 +166,7 @@ fn slab_weights_are_exact_along_vertex_rays_however_close_to_the_light() {
     let slab = generate(&camera, &lit, &PlaneSettings { weights: WeightMode::Slab, ..s }).unwrap();
     let point = generate(&camera, &lit, &PlaneSettings { weights: WeightMode::Point, ..s }).unwrap();
     let [z0, z1] = slab.stats().depth_range.unwrap();
-    let at = camera.project(light.position()).unwrap();
+    let at = camera.project(light.position().unwrap()).unwrap();
     let (xs, ys) = slab.grid_lines();
     let mut checked = 0;
     let mut worst_point = 0.0f64;

@@ -141,7 +141,7 @@ fn cones_and_ranges_smaller_than_a_cell_are_kept() {
     for light in [Light::Spot(needle), Light::Point(tiny), Light::Spot(away)] {
         let lit = lit(&light, 0.5, Phase::nishita_normalized());
         // 25 planes, the middle one through the light.
-        let z = camera.view_depth(light.position());
+        let z = camera.view_depth(light.position().unwrap());
         let s =
             PlaneSettings { depth_range: DepthRange::Explicit { near: z - 0.75, far: z + 0.75 }, ..settings(25, 12) };
         let (culled, full) = both(&camera, &lit, &s);

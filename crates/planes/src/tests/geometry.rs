@@ -157,7 +157,7 @@ fn near_light_spacing_is_densest_at_the_light_and_tiles_the_range() {
         assert_eq!(w[0].slab[1], w[1].slab[0], "slabs tile without gaps");
         assert!(w[0].depth < w[1].depth);
     }
-    let light_depth = camera.view_depth(light.position());
+    let light_depth = camera.view_depth(light.position().unwrap());
     let widths: Vec<(f32, f32)> =
         planes.iter().map(|p| ((p.depth - light_depth).abs(), p.slab[1] - p.slab[0])).collect();
     let nearest = widths.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
@@ -176,12 +176,12 @@ fn vertex_at_light_inserts_grid_lines_through_its_projection() {
     let mesh = generate(&camera, &lit, &s).unwrap();
     let (xs, ys) = mesh.grid_lines();
     assert_eq!((xs.len(), ys.len()), (12, 12));
-    let at = camera.project(light.position()).unwrap();
+    let at = camera.project(light.position().unwrap()).unwrap();
     let on = |lines: &[f32], x: f32| lines.iter().any(|l| (l - x).abs() < 1e-6);
     assert!(on(xs, at.x) && on(ys, at.y), "{at} in {xs:?} / {ys:?}");
     assert!(xs.windows(2).all(|w| w[0] < w[1]) && ys.windows(2).all(|w| w[0] < w[1]));
     // On each plane, one vertex lies on the camera's ray through the light.
-    let to_light = (light.position() - camera.position).normalize();
+    let to_light = (light.position().unwrap() - camera.position).normalize();
     for plane in mesh.planes() {
         let verts = &mesh.vertices()[plane.first_vertex as usize..][..plane.vertex_count as usize];
         let best = verts
@@ -245,7 +245,7 @@ fn radiance_is_i_times_h_times_xi_summed_in_front_of_the_surface() {
     let mut sum = Vec3::ZERO;
     for k in 0..mesh.planes().len() {
         if let Some(f) = mesh.fragment(k, ndc) {
-            let towards = (f.position - light.position()).normalize();
+            let towards = (f.position - light.position().unwrap()).normalize();
             sum += light.intensity_towards(towards, None) * f.weight;
         }
     }

@@ -50,7 +50,8 @@ fn no_nan_or_inf_with_the_light_on_a_plane_and_on_a_vertex() {
                     let mesh = generate(&camera, &lit, &s).unwrap();
                     assert!(!mesh.is_empty());
                     if planes < 40 {
-                        let on_light = mesh.vertices().iter().any(|v| Vec3::from(v.position) == light.position());
+                        let on_light =
+                            mesh.vertices().iter().any(|v| Vec3::from(v.position) == light.position().unwrap());
                         assert!(on_light, "a vertex exactly at the light");
                     }
                     let probes = [Vec2::ZERO, Vec2::new(1e-7, 0.0), Vec2::new(0.01, -0.02), Vec2::new(0.5, 0.5)];
