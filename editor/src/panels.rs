@@ -242,6 +242,9 @@ pub fn settings_panel(app: &mut EditorApp, ui: &mut Ui) {
     egui::CollapsingHeader::new("Quality").default_open(true).show(ui, |ui| quality(app, ui));
     egui::CollapsingHeader::new("Illumination map").default_open(true).show(ui, |ui| map_panel(app, ui));
     egui::CollapsingHeader::new("Statistics").default_open(true).show(ui, |ui| statistics(app, ui));
+    egui::CollapsingHeader::new(format!("Fog volumes ({})", app.doc.scene.medium.volumes.len()))
+        .id_salt("fog volumes")
+        .show(ui, |ui| fog_volume_list(&mut app.doc.scene.medium, ui));
 }
 
 fn medium(app: &mut EditorApp, ui: &mut Ui) {
@@ -292,7 +295,6 @@ fn medium(app: &mut EditorApp, ui: &mut Ui) {
             ui.label(RichText::new("F(α) = 1/(4π)").weak().small());
         }
     }
-    fog_volumes(medium, ui);
     let phase: shafts_model::Phase = medium.phase.into();
     ui.horizontal(|ui| {
         crate::plots::phase_polar_plot(ui, phase, 120.0, app.prefs.phase_log_scale)
@@ -302,15 +304,11 @@ fn medium(app: &mut EditorApp, ui: &mut Ui) {
 }
 
 /// The medium's fog volumes: a list with add and remove, each box's centre, size, yaw and density.
-fn fog_volumes(medium: &mut shafts_scene::MediumSettings, ui: &mut Ui) {
-    ui.separator();
-    ui.horizontal(|ui| {
-        ui.label("Fog volumes");
-        let full = medium.volumes.len() >= shafts_model::MAX_FOG_VOLUMES;
-        if ui.add_enabled(!full, egui::Button::new("Add")).on_hover_text("A 10 m box at the origin").clicked() {
-            medium.volumes.push(shafts_scene::FogVolumeSettings::default());
-        }
-    });
+fn fog_volume_list(medium: &mut shafts_scene::MediumSettings, ui: &mut Ui) {
+    let full = medium.volumes.len() >= shafts_model::MAX_FOG_VOLUMES;
+    if ui.add_enabled(!full, egui::Button::new("Add volume")).on_hover_text("A 10 m box at the origin").clicked() {
+        medium.volumes.push(shafts_scene::FogVolumeSettings::default());
+    }
     if medium.volumes.is_empty() {
         ui.label(RichText::new("None: the medium fills space (a sun needs a volume)").weak().small());
     }

@@ -63,7 +63,19 @@ pub fn incident_radiance_f64(light: &Light, map: Option<&IlluminationMap>, mediu
 /// Inside fog volumes σ_s is the local one and σ(t + r) the optical depth of both paths; a directional light has
 /// no 1/r² and its path runs to the edge of the volumes.
 pub fn sample_weight(camera: Vec3, point: Vec3, light: &Light, medium: &Medium, phase: &Phase, dt: f32) -> f32 {
-    sample_weight_f64(camera.as_dvec3(), point.as_dvec3(), light, medium, phase, f64::from(dt)) as f32
+    let Some(position) = light.position().filter(|_| !medium.volumes.is_bounded()) else {
+        return sample_weight_f64(camera.as_dvec3(), point.as_dvec3(), light, medium, phase, f64::from(dt)) as f32;
+    };
+    // A medium that fills space, in f32 as the GPU passes compute it.
+    let to_point = point - position;
+    let to_camera = camera - point;
+    let (r2, t2) = (to_point.length_squared(), to_camera.length_squared());
+    let (r, t) = (r2.sqrt(), t2.sqrt());
+    let cos_alpha = if r > 0.0 && t > 0.0 { to_point.dot(to_camera) / (r * t) } else { 1.0 };
+    let radius = light.radius();
+    medium.scattering * phase.eval(cos_alpha) * (-medium.extinction * (t + r)).exp() * light.range_window(r)
+        / (r2 + radius * radius).max(MIN_DISTANCE_SQUARED)
+        * dt
 }
 
 /// [`sample_weight`] in f64.

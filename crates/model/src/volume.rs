@@ -39,14 +39,14 @@ impl FogVolume {
         Self { center: 0.5 * (a + b), orientation: Quat::IDENTITY, half_extents: 0.5 * (a - b).abs(), density: 1.0 }
     }
 
-    fn to_local(&self, point: DVec3, direction: DVec3) -> (DVec3, DVec3) {
+    fn in_box_frame(&self, point: DVec3, direction: DVec3) -> (DVec3, DVec3) {
         let inverse: DQuat = self.orientation.as_dquat().normalize().inverse();
         (inverse * (point - self.center.as_dvec3()), inverse * direction)
     }
 
     /// Whether `point` is inside the box (its faces included).
     pub fn contains(&self, point: DVec3) -> bool {
-        let (local, _) = self.to_local(point, DVec3::ZERO);
+        let (local, _) = self.in_box_frame(point, DVec3::ZERO);
         let h = self.half_extents.as_dvec3();
         local.x.abs() <= h.x && local.y.abs() <= h.y && local.z.abs() <= h.z
     }
@@ -54,7 +54,7 @@ impl FogVolume {
     /// The parameters `[t_in, t_out]` where the line `origin + t direction` is inside the box, or `None` when it
     /// misses it (the slab method in the box's frame; `direction` need not be unit).
     pub fn line_interval(&self, origin: DVec3, direction: DVec3) -> Option<[f64; 2]> {
-        let (o, d) = self.to_local(origin, direction);
+        let (o, d) = self.in_box_frame(origin, direction);
         let h = self.half_extents.as_dvec3();
         let (mut t_in, mut t_out) = (f64::NEG_INFINITY, f64::INFINITY);
         for axis in 0..3 {

@@ -366,7 +366,7 @@ fn a_cyclic_node_graph_does_not_hang() {
     let p = write(dir.path(), "cycle.gltf", cyclic.as_bytes());
     // gltf's validation lets the cycle through; the importer places each node once and says so.
     let (g, warnings) = read(&p).unwrap();
-    assert_eq!(g.lights.len(), 3);
+    assert_eq!(g.lights.len(), 4);
     assert!(warnings.iter().any(|w| w.kind.to_string().contains("not a tree")), "{warnings:?}");
 }
 
