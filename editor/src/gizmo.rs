@@ -238,6 +238,136 @@ impl Gizmo {
 }
 
 /// A polyline in world space, clipped to the near plane.
+/// A handle of a fog volume.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VolumeHandle {
+    /// The centre: moves the box in the plane facing the camera.
+    Move,
+    /// The centre of the box's +X (0), +Y (1) or +Z (2) face in its own frame: resizes it along that axis,
+    /// symmetrically about the centre.
+    Size(usize),
+}
+
+#[derive(Clone, Debug)]
+struct VolumeDrag {
+    volume: usize,
+    handle: VolumeHandle,
+    start: shafts_scene::FogVolumeSettings,
+    anchor: Vec3,
+    grab: Vec3,
+}
+
+/// The fog volumes' handles across frames: each volume's centre and three face handles, always shown. A drag is
+/// one undo step (the document gathers the changes made while the button is held).
+#[derive(Clone, Debug, Default)]
+pub struct VolumeGizmo {
+    drag: Option<VolumeDrag>,
+}
+
+impl VolumeGizmo {
+    /// Whether a volume handle is being dragged.
+    pub fn is_dragging(&self) -> bool {
+        self.drag.is_some()
+    }
+
+    /// World points of a volume's handles.
+    fn handle_points(volume: &shafts_scene::FogVolumeSettings) -> Vec<(VolumeHandle, Vec3)> {
+        let model = volume.model_volume();
+        let mut out = vec![(VolumeHandle::Move, volume.center)];
+        for i in 0..3 {
+            let axis = model.orientation * axis_vector(i);
+            out.push((VolumeHandle::Size(i), volume.center + axis * model.half_extents[i]));
+        }
+        out
+    }
+
+    /// The handle under `pos`: (volume, handle), nearest first.
+    fn hit(
+        projector: &Projector,
+        volumes: &[shafts_scene::FogVolumeSettings],
+        pos: Pos2,
+    ) -> Option<(usize, VolumeHandle, Vec3)> {
+        volumes
+            .iter()
+            .enumerate()
+            .flat_map(|(i, v)| Self::handle_points(v).into_iter().map(move |(h, p)| (i, h, p)))
+            .filter_map(|(i, h, p)| projector.project(p).map(|q| (i, h, p, (q - pos).length())))
+            .filter(|(.., d)| *d <= GRAB_RADIUS)
+            .min_by(|a, b| a.3.total_cmp(&b.3))
+            .map(|(i, h, p, _)| (i, h, p))
+    }
+
+    /// Handles input and draws the handles; `volumes` are edited in place. Returns whether a handle is dragged.
+    pub fn ui(
+        &mut self,
+        ui: &egui::Ui,
+        response: &egui::Response,
+        projector: &Projector,
+        volumes: &mut [shafts_scene::FogVolumeSettings],
+    ) -> bool {
+        let press_origin = ui.input(|i| i.pointer.press_origin());
+        if response.drag_started_by(egui::PointerButton::Primary)
+            && let Some(origin) = press_origin
+            && let Some((index, handle, anchor)) = Self::hit(projector, volumes, origin)
+        {
+            let volume = &volumes[index];
+            let grabbed = match handle {
+                VolumeHandle::Move => projector.on_plane(origin, anchor, projector.forward),
+                VolumeHandle::Size(i) => {
+                    projector.on_axis(origin, anchor, volume.model_volume().orientation * axis_vector(i))
+                }
+            };
+            self.drag = Some(VolumeDrag {
+                volume: index,
+                handle,
+                start: volume.clone(),
+                anchor,
+                grab: grabbed.map_or(Vec3::ZERO, |g| g - anchor),
+            });
+        }
+        let mut dragging = false;
+        if let Some(drag) = &self.drag {
+            if response.dragged_by(egui::PointerButton::Primary) && drag.volume < volumes.len() {
+                if let Some(pos) = ui.input(|i| i.pointer.hover_pos()) {
+                    Self::apply(drag, projector, pos, &mut volumes[drag.volume]);
+                }
+                dragging = true;
+            } else {
+                self.drag = None;
+            }
+        }
+        let painter = ui.painter_at(projector.rect);
+        let color = Color32::from_rgb(120, 170, 220);
+        for volume in volumes.iter() {
+            for (handle, p) in Self::handle_points(volume) {
+                if let Some(q) = projector.project(p) {
+                    let r = if handle == VolumeHandle::Move { 4.0 } else { 3.0 };
+                    painter.rect_filled(egui::Rect::from_center_size(q, egui::vec2(2.0 * r, 2.0 * r)), 1.0, color);
+                }
+            }
+        }
+        dragging
+    }
+
+    fn apply(drag: &VolumeDrag, projector: &Projector, pos: Pos2, volume: &mut shafts_scene::FogVolumeSettings) {
+        let start = &drag.start;
+        match drag.handle {
+            VolumeHandle::Move => {
+                if let Some(hit) = projector.on_plane(pos, drag.anchor, projector.forward) {
+                    volume.center = start.center + (hit - drag.grab - drag.anchor);
+                }
+            }
+            VolumeHandle::Size(i) => {
+                let axis = start.model_volume().orientation * axis_vector(i);
+                if let Some(hit) = projector.on_axis(pos, drag.anchor, axis) {
+                    let half = (hit - drag.grab - start.center).dot(axis).abs().max(0.005);
+                    volume.size[i] = 2.0 * half;
+                }
+            }
+        }
+    }
+}
+
 /// Draws each fog volume's box as a wireframe.
 pub fn draw_fog_volumes(painter: &egui::Painter, projector: &Projector, volumes: &[shafts_scene::FogVolumeSettings]) {
     let stroke = Stroke::new(1.0, Color32::from_rgb(120, 170, 220).gamma_multiply(0.7));

@@ -187,6 +187,8 @@ pub struct Viewport {
     pub camera: ViewCamera,
     /// Light handles.
     pub gizmo: Gizmo,
+    /// Fog volume handles.
+    pub volume_gizmo: crate::gizmo::VolumeGizmo,
     /// Fly mode: WASD (and Q/E) move, dragging looks around.
     pub fly_mode: bool,
     /// The GPU renderer, when there is a device.
@@ -220,6 +222,7 @@ impl Viewport {
         Self {
             camera,
             gizmo: Gizmo::default(),
+            volume_gizmo: crate::gizmo::VolumeGizmo::default(),
             fly_mode: false,
             gpu,
             stats: None,
@@ -277,7 +280,10 @@ impl Viewport {
         if let Some(i) = gizmo.clicked_light {
             doc.selected = Some(i);
         }
-        if !gizmo.dragging {
+        // A light's handle wins; otherwise a volume's may take the drag.
+        let volume_dragging =
+            !gizmo.dragging && self.volume_gizmo.ui(ui, &response, &projector, &mut doc.scene.medium.volumes);
+        if !gizmo.dragging && !volume_dragging {
             self.navigate(ui, &response);
         }
         if response.hovered() && ui.input(|i| i.key_pressed(egui::Key::F)) && !ui.ctx().egui_wants_keyboard_input() {

@@ -65,6 +65,35 @@ fn dragging_the_move_handle_moves_the_light_in_one_undo_step() {
 }
 
 #[test]
+fn dragging_a_fog_volume_handle_resizes_it_in_one_undo_step() {
+    let rs = common::render_state();
+    let mut app = common::app(None, &ScriptedDialogs::new(), Some(rs.clone()));
+    app.doc.scene.medium.volumes.push(shafts_scene::FogVolumeSettings {
+        center: glam::Vec3::new(0.0, 1.0, 0.0),
+        size: glam::Vec3::new(2.0, 2.0, 2.0),
+        ..Default::default()
+    });
+    let mut harness = viewport_harness(app, rs);
+    harness.run();
+    let app = harness.state();
+    let projector = Projector::new(&app.viewport.camera, app.viewport.rect());
+    // The +X face handle, dragged outwards along the box's X axis.
+    let face = glam::Vec3::new(1.0, 1.0, 0.0);
+    let handle = projector.project(face).expect("the volume is in view");
+    let further = projector.project(glam::Vec3::new(1.6, 1.0, 0.0)).unwrap();
+    let before = harness.state().doc.history_len();
+    drag(&mut harness, handle, further);
+    let app = harness.state();
+    let size = app.doc.scene.medium.volumes[0].size;
+    assert!((size.x - 3.2).abs() < 0.1, "the box grew to 2 × 1.6 m along X: {size}");
+    assert_eq!((size.y, size.z), (2.0, 2.0), "only X changed");
+    assert_eq!(app.doc.history_len(), (before.0 + 1, 0), "one undo step for the whole drag");
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    harness.run();
+    assert_eq!(harness.state().doc.scene.medium.volumes[0].size, glam::Vec3::splat(2.0));
+}
+
+#[test]
 fn orbit_pan_and_zoom_move_the_view_not_the_scene() {
     let rs = common::render_state();
     let mut harness = viewport_harness(common::app(None, &ScriptedDialogs::new(), Some(rs.clone())), rs);

@@ -1,4 +1,4 @@
-//! Golden images of the paper's three Figure 6 scenes, and finiteness of the validation scenes by every method.
+//! Golden images of the paper's three Figure 6 scenes and of the sun-through-windows room, and finiteness of the validation scenes by every method.
 //!
 //! A golden comparison is per pixel ([`shafts_tests::compare_golden`]): it fails when more than 0.2% of the pixels
 //! differ from the golden image by more than one level in some sRGB channel, so that a 5% change of the beam fails
@@ -76,9 +76,14 @@ fn figure6c_matches_its_golden_image() {
 }
 
 #[test]
+fn sun_through_windows_matches_its_golden_image() {
+    check_golden("sun-through-windows");
+}
+
+#[test]
 fn validation_scenes_are_finite_by_every_method() {
     let gpu = gpu();
-    for name in ["no-occluder", "light-in-view", "camera-in-cone", "forward-scatter"] {
+    for name in ["no-occluder", "light-in-view", "camera-in-cone", "forward-scatter", "sun-through-windows"] {
         let scene = load(name);
         let mut r = renderer(&gpu, &scene);
         let camera = camera_for(&scene.camera, 48, 48);

@@ -427,10 +427,34 @@ fn range_window(r: f32) -> f32 {
     return w * w;
 }
 
-// ξ (eq. 7) without Δt: σ_s F(α) e^{−σ(t + r)} w(r) / (r² + ε²) at `point` (shafts_model::sample_weight).
+// ξ (eq. 7) without Δt: σ_s F(α) e^{−σ(t + r)} w(r) / (r² + ε²) at `point` (shafts_model::sample_weight). Inside
+// fog volumes σ_s is the local one and σ(t + r) the paths' optical depth; a directional light has no 1/r².
 fn sample_weight_density(point: vec3<f32>) -> f32 {
     let to_point = point - light.position.xyz;
     let to_camera = frame.camera.xyz - point;
+    if light_is_directional() {
+        if !fog_is_bounded() {
+            return 0.0;
+        }
+        let t = length(to_camera);
+        var cos_sun = 1.0;
+        if t > 0.0 {
+            cos_sun = dot(light_axis(), to_camera) / t;
+        }
+        return frame.medium.y * fog_density(point) * phase(cos_sun) * fog_transmittance_between(frame.camera.xyz, point)
+            * fog_transmittance_from_infinity(point, light_axis());
+    }
+    if fog_is_bounded() {
+        let r = length(to_point);
+        let t = length(to_camera);
+        var cos_alpha = 1.0;
+        if r > 0.0 && t > 0.0 {
+            cos_alpha = dot(to_point, to_camera) / (r * t);
+        }
+        return frame.medium.y * fog_density(point) * phase(cos_alpha) * fog_transmittance_between(frame.camera.xyz, point)
+            * fog_transmittance_between(light.position.xyz, point) * range_window(r)
+            / max(r * r + light_radius_squared(), MIN_DISTANCE_SQUARED);
+    }
     let r2 = dot(to_point, to_point);
     let t2 = dot(to_camera, to_camera);
     let r = sqrt(r2);
@@ -443,8 +467,12 @@ fn sample_weight_density(point: vec3<f32>) -> f32 {
         / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED);
 }
 
-// The unit direction from the light to `point`, or the light's axis at the light itself.
+// The unit direction from the light to `point`, or the light's axis at the light itself and for a directional
+// light.
 fn direction_from_light(point: vec3<f32>) -> vec3<f32> {
+    if light_is_directional() {
+        return light_axis();
+    }
     let d = point - light.position.xyz;
     let len = length(d);
     if len > 0.0 {

@@ -52,7 +52,10 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
     let t1 = slab.y * stretch;
     if GEOMETRY == 1u {
         let to_light = world - light.position.xyz;
-        out.g = (slab.y - slab.x) * stretch / max(dot(to_light, to_light) + light_radius_squared(), MIN_DISTANCE_SQUARED);
+        out.g = (slab.y - slab.x) * stretch;
+        if !light_is_directional() {
+            out.g /= max(dot(to_light, to_light) + light_radius_squared(), MIN_DISTANCE_SQUARED);
+        }
         out.intensity = stretch_intensity(world, d, t0, t1);
         return out;
     }
@@ -63,7 +66,7 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
     let in_inner = one_minus_cos > 0.0 && in_forward_cone(origin + d * t0, axis, sin2)
         && in_forward_cone(origin + d * t1, axis, sin2);
     if !light_has_cone() || in_inner {
-        out.g = slab_geometry(d, t0, t1);
+        out.g = fog_slab_geometry(d, t0, t1);
         out.intensity = stretch_intensity(world, d, t0, t1);
         return out;
     }
@@ -171,6 +174,32 @@ fn ray_light_geometry(d: vec3<f32>) -> vec2<f32> {
     let w = light.position.xyz - frame.camera.xyz;
     let c = cross(w, d);
     return vec2<f32>(dot(d, w), max(sqrt(dot(c, c) + light_radius_squared()), light_min_ray_distance()));
+}
+
+// G of slab weights over [t0, t1] for any light: F(α)·(t1 − t0) for a directional light, slab_geometry otherwise.
+fn slab_geometry_of_light(d: vec3<f32>, t0: f32, t1: f32) -> f32 {
+    if light_is_directional() {
+        return phase(dot(light_axis(), -d)) * (t1 - t0);
+    }
+    return slab_geometry(d, t0, t1);
+}
+
+// G of slab weights over [t0, t1], clipped to the fog volumes (each part times its density) when there are any
+// (shafts_planes::eval::fog_slab_geometry).
+fn fog_slab_geometry(d: vec3<f32>, t0: f32, t1: f32) -> f32 {
+    if !fog_is_bounded() {
+        return slab_geometry_of_light(d, t0, t1);
+    }
+    var sum = 0.0;
+    for (var i = 0u; i < u32(frame.fog.x); i++) {
+        let s = fog_interval(i, frame.camera.xyz, d);
+        let a = max(s.x, t0);
+        let b = min(s.y, t1);
+        if b > a {
+            sum += frame.volumes[i].center.w * slab_geometry_of_light(d, a, b);
+        }
+    }
+    return sum;
 }
 
 // G of slab weights over [t0, t1] along the view ray with unit direction d.

@@ -123,3 +123,78 @@ fn gpu_planes_approach_the_reference() {
     assert!(errors[0].3 < 0.05, "paper settings: {errors:?}");
     assert!(errors[2].3 < errors[0].3, "the accurate stage should beat plain slab weights: {errors:?}");
 }
+
+/// A sun and a spot light in a medium bounded by two fog volumes (one rotated, densities 1 and 2): the GPU planes
+/// against the CPU evaluator of the same sum (≤ 1e-3) in every weight mode, and against the reference.
+#[test]
+fn gpu_planes_in_fog_volumes_match_the_cpu_evaluator_and_approach_the_reference() {
+    use shafts_model::{DirectionalLight, FogVolume, FogVolumes};
+    let gpu = gpu();
+    let (spot, camera, medium, phase) = scene();
+    let volumes = FogVolumes::new(&[
+        FogVolume::from_corners(Vec3::new(-2.0, 0.0, -2.0), Vec3::new(1.5, 3.0, 2.0)),
+        FogVolume {
+            center: Vec3::new(1.0, 2.0, -1.0),
+            orientation: glam::Quat::from_rotation_y(0.5),
+            half_extents: Vec3::new(1.0, 1.5, 1.2),
+            density: 2.0,
+        },
+    ])
+    .unwrap();
+    let medium = medium.within(volumes);
+    let sun = Light::Directional(DirectionalLight {
+        orientation: shafts_model::light::orientation_towards(Vec3::new(0.4, -1.0, -0.3)),
+        illuminance: 4.0,
+        color: Vec3::ONE,
+    });
+    for (name, light) in [("sun", sun), ("spot", spot)] {
+        for (weights, per_fragment) in [
+            (WeightMode::Slab, true),
+            (WeightMode::Slab, false),
+            (WeightMode::Point, false),
+            (WeightMode::Fragment, false),
+        ] {
+            let lit = LitMedium { light: &light, map: None, medium, phase };
+            let settings = PlaneSettings {
+                weights,
+                inverse_square_per_fragment: per_fragment,
+                spacing: Spacing::Uniform { count: 48 },
+                ..PlaneSettings::paper(weights)
+            };
+            let mesh = shafts_planes::generate(&camera, &lit, &settings).unwrap();
+            assert!(!mesh.is_empty(), "{name}");
+            let stats = mesh.stats();
+            assert!(stats.quads_culled > 0, "{name}: the volumes' projection culls quads: {stats:?}");
+            let params = FrameParams { medium, phase, exposure: 8.0, ..FrameParams::default() };
+            let image = planes_image(&gpu, &light, None, &params, &camera, &mesh, SIZE, SIZE);
+            let got: Vec<f64> = image.iter().map(|p| f64::from(p[0])).collect();
+            let want = cpu_image(&mesh, &lit);
+            assert!(want.iter().filter(|v| **v > 0.0).count() > 200, "{name}: the medium should cover the image");
+            let d = mean_relative_difference(&got, &want);
+            eprintln!("{name} {weights:?} per fragment={per_fragment}: GPU vs CPU mean relative difference {d:.2e}");
+            assert!(d <= 1e-3, "{name} {weights:?}: mean relative difference {d}");
+            if weights == WeightMode::Slab && per_fragment {
+                // Against the reference: the default weights' error, all pixels.
+                let settings = ReferenceSettings { rel_tol: 1e-7, ..ReferenceSettings::default() };
+                let truth: Vec<f64> = (0..SIZE * SIZE)
+                    .map(|k| {
+                        let ndc =
+                            Camera::pixel_ndc(Vec2::new((k % SIZE) as f32, (k / SIZE) as f32), UVec2::splat(SIZE));
+                        let dir = camera.ndc_direction_f64(ndc.as_dvec2());
+                        let ray = shafts_model::Ray {
+                            origin: camera.position.as_dvec3(),
+                            direction: dir.normalize(),
+                            length: f64::from(camera.far) * dir.length(),
+                        };
+                        in_scattering_unshadowed(&ray, &lit, &settings).unwrap().value.x
+                    })
+                    .collect();
+                let num: f64 = want.iter().zip(&truth).map(|(g, w)| (g - w).powi(2)).sum();
+                let den: f64 = truth.iter().map(|w| w * w).sum();
+                let rel_rmse = (num / den).sqrt();
+                eprintln!("{name}: 48 slab planes vs the reference, I_s relative RMSE {:.3}%", 100.0 * rel_rmse);
+                assert!(rel_rmse < 0.02, "{name}: {rel_rmse}");
+            }
+        }
+    }
+}

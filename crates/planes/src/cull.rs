@@ -90,6 +90,45 @@ pub fn influence_radius(lit: &LitMedium<'_>, cutoff: Option<f32>) -> f64 {
     range.min(cut)
 }
 
+/// Where a medium bounded by fog volumes can be, as the planes see it: the view depths of the volumes' corners and,
+/// when every corner is in front of the camera, the NDC rectangle of their projections (which holds every plane's
+/// cross-section of the volumes, the boxes being convex and the projection of a cross-section lying inside the
+/// projection of its box).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct FogCull {
+    /// View depths [nearest, farthest] of the corners.
+    pub depths: (f64, f64),
+    /// NDC [x0, y0, x1, y1], or `None` when some corner is at or behind the camera.
+    pub rect: Option<[f64; 4]>,
+}
+
+impl FogCull {
+    /// `None` when the medium fills space.
+    pub fn new(view: &View, volumes: &shafts_model::FogVolumes) -> Option<Self> {
+        if !volumes.is_bounded() {
+            return None;
+        }
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut rect = Some([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY]);
+        for volume in volumes.as_slice().iter().filter(|v| v.density > 0.0) {
+            for corner in volume.corners() {
+                let v = corner.as_dvec3() - view.eye;
+                let z = v.dot(view.forward);
+                lo = lo.min(z);
+                hi = hi.max(z);
+                if z <= 0.0 {
+                    rect = None;
+                }
+                if let Some(r) = rect.as_mut() {
+                    let (x, y) = (v.dot(view.right) / (z * view.tx), v.dot(view.up) / (z * view.ty));
+                    *r = [r[0].min(x), r[1].min(y), r[2].max(x), r[3].max(y)];
+                }
+            }
+        }
+        Some(Self { depths: (lo, hi), rect })
+    }
+}
+
 /// An interval of a line parameter; empty when `lo > hi`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Interval {

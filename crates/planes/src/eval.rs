@@ -33,7 +33,7 @@ use crate::{Camera, PlaneMesh, WeightMode};
 use glam::{Vec2, Vec3};
 use shafts_model::reference::LitMedium;
 use shafts_model::terms::MIN_DISTANCE_SQUARED;
-use shafts_model::{IlluminationMap, Light, Phase, Visibility, sample_weight};
+use shafts_model::{FogVolumes, IlluminationMap, Light, Phase, Visibility, sample_weight};
 
 /// The interpolated attributes of one fragment of one plane.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,6 +63,9 @@ pub struct FragmentStage {
     /// fragment (Nishita and isotropic in closed form, Henyey–Greenstein by Gauss–Legendre on pieces); `None`
     /// otherwise.
     pub phase: Option<Phase>,
+    /// The medium's fog volumes: with any, G counts only the parts of a fragment's stretch inside them, times their
+    /// density ([`geometry_factor`]).
+    pub volumes: FogVolumes,
 }
 
 /// The inverse-square geometry of a fragment's stretch of view ray, G, in f32 as a shader computes it. With
@@ -84,6 +87,10 @@ pub struct FragmentStage {
 /// ε is the light's radius. G is the factor of the weight that varies fastest near the light; dividing it out
 /// of the vertex weights and multiplying it back per fragment leaves only the slowly varying phase and
 /// attenuation to Gouraud interpolation.
+///
+/// A directional light has no 1/r²: G = Δt for point weights and F(α)·(t₁ − t₀) for slab weights (α is the same
+/// along the ray). In a medium bounded by fog volumes ([`FragmentStage::volumes`]) the slab G is Σᵢ dᵢ G(stretch ∩
+/// boxᵢ), so a box's face stays sharp inside a quad ([`fog_slab_geometry`]).
 pub fn geometry_factor(camera: &Camera, light: &Light, stage: &FragmentStage, position: Vec3, slab: [f32; 2]) -> f32 {
     let v = position - camera.position;
     let (t, z) = (v.length(), v.dot(camera.forward()));
@@ -93,13 +100,42 @@ pub fn geometry_factor(camera: &Camera, light: &Light, stage: &FragmentStage, po
     let stretch = t / z;
     let eps2 = light.radius() * light.radius();
     match stage.weights {
+        WeightMode::Point if light.is_directional() => (slab[1] - slab[0]) * stretch,
         WeightMode::Point => {
             let r2 = (position - crate::apex(light)).length_squared();
             (slab[1] - slab[0]) * stretch / (r2 + eps2).max(MIN_DISTANCE_SQUARED)
         }
-        WeightMode::Slab => slab_geometry(camera, light, stage, v / t, [slab[0] * stretch, slab[1] * stretch]),
+        WeightMode::Slab => fog_slab_geometry(camera, light, stage, v / t, [slab[0] * stretch, slab[1] * stretch]),
         WeightMode::Fragment => 1.0,
     }
+}
+
+/// The slab G of [`geometry_factor`] for the stretch `[t0, t1]` of the view ray along the unit `d`, clipped to the
+/// fog volumes when the medium has any (each part times its volume's density), for any light. `scatter.wgsl`'s
+/// `fog_slab_geometry` is the GPU twin.
+pub fn fog_slab_geometry(camera: &Camera, light: &Light, stage: &FragmentStage, d: Vec3, [t0, t1]: [f32; 2]) -> f32 {
+    let base = |a: f32, b: f32| -> f32 {
+        if light.is_directional() {
+            let f = stage.phase.map_or(1.0, |phase| phase.eval(light.axis().dot(-d)));
+            f * (b - a)
+        } else {
+            slab_geometry(camera, light, stage, d, [a, b])
+        }
+    };
+    if !stage.volumes.is_bounded() {
+        return base(t0, t1);
+    }
+    let origin = camera.position.as_dvec3();
+    let mut sum = 0.0;
+    for volume in stage.volumes.as_slice() {
+        if let Some([a, b]) = volume.line_interval(origin, d.as_dvec3()) {
+            let (a, b) = ((a as f32).max(t0), (b as f32).min(t1));
+            if b > a {
+                sum += volume.density * base(a, b);
+            }
+        }
+    }
+    sum
 }
 
 /// G of slab weights for the stretch `[t0, t1]` of the view ray with unit direction `d` ([`geometry_factor`]).
@@ -318,7 +354,7 @@ pub fn fragment_sample(
     let (axis, inner_sin2) = axis_and_sin2(light, spot.inner_angle);
     let in_inner = |p: Vec3| in_cone(crate::apex(light), axis, inner_sin2, p);
     if spot.inner_angle > 0.0 && in_inner(origin + d * t0) && in_inner(origin + d * t1) {
-        return at_plane(slab_geometry(camera, light, stage, d, [t0, t1]));
+        return at_plane(fog_slab_geometry(camera, light, stage, d, [t0, t1]));
     }
     let Some([c0, c1]) = clip_to_cone(light, origin, d, t0, t1, 0.0) else {
         return FragmentSample { point: position, geometry: 0.0, intensity: Vec3::ZERO, replaces_weight: true };
@@ -468,9 +504,12 @@ fn intensity_at_lod(lit: &LitMedium<'_>, p: Vec3, lod: f32) -> Vec3 {
     light.intensity_towards_lod(towards, lit.map, lod)
 }
 
-/// I(θ,Φ) towards `p` (the light's axis at the light itself).
+/// I(θ,Φ) towards `p` (the light's axis at the light itself, and for a directional light).
 fn intensity_at(lit: &LitMedium<'_>, p: Vec3) -> Vec3 {
     let light = lit.light;
+    if light.is_directional() {
+        return light.intensity_towards(light.axis(), lit.map);
+    }
     let to_point = p - crate::apex(light);
     let r = to_point.length();
     let towards = if r > 0.0 { to_point / r } else { light.orientation() * Vec3::NEG_Z };

@@ -18,22 +18,9 @@ pub use mesh::{PlaneInfo, PlaneMesh, PlaneStats, PlaneVertex, VertexAttribute, g
 pub use settings::{DepthRange, MAX_GRID, MAX_PLANES, PlaneSettings, SlabSettings, Spacing, WeightMode};
 pub use slab::slab_weight;
 
-use shafts_model::reference::LitMedium;
 use shafts_model::{Light, ModelError};
 
-/// Whether the sampling planes draw `lit`: a spot or point light in a medium without fog volumes. `Err` names
-/// what they do not draw ([`PlanesError::Unsupported`]); the renderer ray-marches such a light.
-pub fn supports(lit: &LitMedium<'_>) -> Result<(), PlanesError> {
-    if lit.light.is_directional() {
-        return Err(PlanesError::Unsupported { what: "a directional light" });
-    }
-    if lit.medium.volumes.is_bounded() {
-        return Err(PlanesError::Unsupported { what: "a medium bounded by fog volumes" });
-    }
-    Ok(())
-}
-
-/// The light's position; the origin for a directional light, which the planes never draw ([`supports`]).
+/// The light's position; the origin for a directional light, whose code paths never read it.
 pub(crate) fn apex(light: &Light) -> glam::Vec3 {
     light.position().unwrap_or(glam::Vec3::ZERO)
 }
@@ -65,13 +52,6 @@ pub enum PlanesError {
     /// The light, medium or phase function is out of range.
     #[error(transparent)]
     Model(#[from] ModelError),
-    /// The planes draw spot and point lights in a medium that fills space; a directional light, or a medium
-    /// bounded by fog volumes, is drawn by the ray march ([`supports`]).
-    #[error("the sampling planes draw spot and point lights in a medium without fog volumes; {what} is ray-marched")]
-    Unsupported {
-        /// What the planes do not draw.
-        what: &'static str,
-    },
     /// A fixed spacing would put more than [`MAX_PLANES`] planes in the depth range.
     #[error("a fixed spacing gives {planes} planes, more than MAX_PLANES")]
     TooManyPlanes {

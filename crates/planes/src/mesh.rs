@@ -1,6 +1,6 @@
 //! Generating the planes: the lattice of depths, the quad grids, culling and the per-vertex weights.
 
-use crate::cull::{FootprintScratch, Span, View, Volume, influence_radius};
+use crate::cull::{FogCull, FootprintScratch, Span, View, Volume, influence_radius};
 use crate::eval::{FragmentStage, geometry_factor};
 use crate::slab::SlabRule;
 use crate::{Camera, DepthRange, MAX_PLANES, PlaneSettings, PlanesError, Spacing, WeightMode};
@@ -270,7 +270,6 @@ impl PlaneMesh {
         lit.light.validate()?;
         lit.medium.validate()?;
         lit.phase.validate()?;
-        crate::supports(lit)?;
         let camera = &Camera { orientation: camera.orientation.normalize(), ..*camera };
         self.camera = Some(*camera);
         self.stage = Some(FragmentStage {
@@ -279,16 +278,20 @@ impl PlaneMesh {
                 && settings.weights != WeightMode::Fragment,
             min_ray_distance: settings.slab.min_ray_distance,
             phase: (settings.weights == WeightMode::Slab && settings.inverse_square_per_fragment).then_some(lit.phase),
+            volumes: lit.medium.volumes,
         });
 
         let view = View::new(camera);
         let light_pos = crate::apex(lit.light).as_dvec3();
-        self.grid(&view, light_pos, settings);
+        let directional = lit.light.is_directional();
+        let grid_settings = PlaneSettings { vertex_at_light: settings.vertex_at_light && !directional, ..*settings };
+        self.grid(&view, light_pos, &grid_settings);
         let (nx, ny) = (self.xs.len() - 1, self.ys.len() - 1);
         let radius = influence_radius(lit, settings.intensity_cutoff)
             .min(settings.occlusion_radius.map_or(f64::INFINITY, f64::from));
         self.stats.influence_radius = radius as f32;
         let volume = Volume::new(lit, radius, view.eye);
+        let fog = FogCull::new(&view, &lit.medium.volumes);
 
         let (near, far) = (f64::from(camera.near), f64::from(camera.far));
         let (z0, z1) = match settings.depth_range {
@@ -296,6 +299,8 @@ impl PlaneMesh {
             DepthRange::Explicit { near: a, far: b } => (f64::from(a).max(near), f64::from(b).min(far)),
             DepthRange::Light => {
                 let (lo, hi) = volume.depth_extent(&view, volume.radius, true);
+                // Inside the fog volumes, when there are any.
+                let (lo, hi) = fog.map_or((lo, hi), |f| (lo.max(f.depths.0), hi.min(f.depths.1)));
                 let (lo, hi) = (lo.max(near), hi.min(far));
                 if lo < hi { self.refine(&volume, &view, lo, hi) } else { (lo, hi) }
             }
@@ -303,7 +308,8 @@ impl PlaneMesh {
         if !(z1 > z0) {
             return Ok(());
         }
-        let light_depth = (light_pos - view.eye).dot(view.forward);
+        // A directional light has no depth: near-light spacing concentrates on the middle of the range.
+        let light_depth = if directional { 0.5 * (z0 + z1) } else { (light_pos - view.eye).dot(view.forward) };
         let mut lattice = std::mem::take(&mut self.scratch.lattice);
         let built = build_lattice(&settings.spacing, z0, z1, near, light_depth, &mut lattice);
         // The medium between the camera and the near plane is in front of every plane: when the light's volume
@@ -321,7 +327,7 @@ impl PlaneMesh {
             if most_vertices > u64::from(u32::MAX) || lattice.len() as u64 * cells * 6 > u64::from(u32::MAX) {
                 return Err(PlanesError::TooLarge { vertices: most_vertices });
             }
-            self.emit_planes(&view, lit, settings, &volume, &lattice);
+            self.emit_planes(&view, lit, settings, (&volume, fog.as_ref()), &lattice);
             Ok(())
         });
         self.scratch.lattice = lattice;
@@ -407,7 +413,7 @@ impl PlaneMesh {
         view: &View,
         lit: &LitMedium<'_>,
         settings: &PlaneSettings,
-        volume: &Volume,
+        (volume, fog): (&Volume, Option<&FogCull>),
         lattice: &[[f64; 3]],
     ) {
         let (nx, ny) = (self.xs.len() - 1, self.ys.len() - 1);
@@ -428,7 +434,22 @@ impl PlaneMesh {
         }
         let stretch = view.max_ray_stretch();
         let kernel = Kernel::new(view, lit, settings);
+        // The cells the fog volumes' projection can cover.
+        let fog_cells = fog.and_then(|f| f.rect).map(|[x0, y0, x1, y1]| {
+            let cells = |lines: &[f64], a: f64, b: f64| {
+                let first = lines[1..].partition_point(|&l| l < a);
+                let last = lines[..lines.len() - 1].partition_point(|&l| l <= b);
+                (first as u32, last as u32)
+            };
+            (cells(&scratch.xs64, x0, x1), cells(&scratch.ys64, y0, y1))
+        });
         for (k, &[lo, mid, hi]) in lattice.iter().enumerate() {
+            if settings.cull
+                && let Some(f) = fog
+                && (hi < f.depths.0 || lo > f.depths.1)
+            {
+                continue;
+            }
             if settings.cull {
                 let pad = if settings.weights == WeightMode::Slab { (mid - lo).max(hi - mid) * stretch } else { 0.0 };
                 // Fragments of slab weights restored per fragment sample the cone anywhere in their slab
@@ -447,6 +468,22 @@ impl PlaneMesh {
                 }
             } else {
                 scratch.spans.fill(Span { start: 0, end: nx as u32 });
+            }
+            if settings.cull
+                && let Some(((cx0, cx1), (cy0, cy1))) = fog_cells
+            {
+                for (j, span) in scratch.spans.iter_mut().enumerate() {
+                    let j = j as u32;
+                    if j < cy0 || j >= cy1 {
+                        *span = Span::default();
+                    } else {
+                        span.start = span.start.max(cx0);
+                        span.end = span.end.min(cx1);
+                    }
+                }
+                if scratch.spans.iter().all(|s| s.len() == 0) {
+                    continue;
+                }
             }
             self.emit_plane(k as u32, [lo, mid, hi], &mut scratch, &kernel, view, lit.light);
         }
@@ -501,13 +538,24 @@ impl PlaneMesh {
             match kernel {
                 Kernel::Zero => {}
                 Kernel::Point(point) => point.row(&columns, base, ly2, z, plane.dz, weights),
+                Kernel::PointInVolumes(light, medium, phase) => {
+                    let y = f64::from(self.ys[j]);
+                    for (k, w) in weights.iter_mut().enumerate() {
+                        let x = f64::from(self.xs[first + k]);
+                        let d = view.forward + x * view.tx * view.right + y * view.ty * view.up;
+                        let point = view.eye + d * f64::from(z);
+                        let dt = (plane.hi - plane.lo) * d.length();
+                        *w = shafts_model::sample_weight_f64(view.eye, point, light, medium, phase, dt) as f32;
+                    }
+                }
                 Kernel::Slab(rule) => {
                     let y = f64::from(self.ys[j]);
                     for (k, w) in weights.iter_mut().enumerate() {
                         let x = f64::from(self.xs[first + k]);
                         let d = view.forward + x * view.tx * view.right + y * view.ty * view.up;
                         let stretch = d.length();
-                        *w = rule.weight(view.eye, d / stretch, plane.lo * stretch, plane.hi * stretch) as f32;
+                        *w = rule.weight_in_volumes(view.eye, d / stretch, plane.lo * stretch, plane.hi * stretch)
+                            as f32;
                     }
                 }
             }
@@ -527,10 +575,20 @@ impl PlaneMesh {
                 };
             }
             if let Some((camera, light, stage)) = &divide {
+                let bounded = stage.volumes.is_bounded();
                 for v in out.iter_mut() {
-                    // G is 0 where the weight is (a phase of K = 0): the fragment's own G is then 0 too.
-                    let ratio = v.weight / geometry_factor(camera, light, stage, Vec3::from(v.position), slab);
-                    v.weight = if ratio.is_finite() { ratio } else { 0.0 };
+                    let g = geometry_factor(camera, light, stage, Vec3::from(v.position), slab);
+                    let ratio = v.weight / g;
+                    v.weight = if ratio.is_finite() {
+                        ratio
+                    } else if bounded && g == 0.0 {
+                        // The vertex's stretch misses every volume: W / G there is the limit of the weight's
+                        // other factors, so that quads reaching into a volume interpolate towards the right value.
+                        fog_ratio_limit(camera, light, kernel_medium(kernel), Vec3::from(v.position))
+                    } else {
+                        // G is 0 where the weight is (a phase of K = 0): the fragment's own G is then 0 too.
+                        0.0
+                    };
                 }
             }
         }
@@ -564,6 +622,31 @@ impl PlaneMesh {
             first_row,
         });
     }
+}
+
+/// The medium a kernel was made for, where it keeps one.
+fn kernel_medium(kernel: &Kernel) -> Option<shafts_model::Medium> {
+    match kernel {
+        Kernel::PointInVolumes(_, medium, _) => Some(*medium),
+        Kernel::Slab(rule) => Some(rule.medium()),
+        Kernel::Zero | Kernel::Point(_) => None,
+    }
+}
+
+/// W / G at a vertex whose stretch lies outside every fog volume: σ_s e^{−σ(τ_view + τ_light)} w(r), the factors of
+/// the weight that G leaves out, continued outside the volumes.
+fn fog_ratio_limit(camera: &Camera, light: &Light, medium: Option<shafts_model::Medium>, position: Vec3) -> f32 {
+    let Some(medium) = medium else { return 0.0 };
+    let p = position.as_dvec3();
+    let view = medium.transmittance_between(camera.position.as_dvec3(), p);
+    let (to_light, window) = match light.position() {
+        Some(at) => {
+            let r = (p - at.as_dvec3()).length();
+            (medium.transmittance_between(at.as_dvec3(), p), light.range_window(r))
+        }
+        None => (medium.transmittance_from_infinity(p, light.axis().as_dvec3()), 1.0),
+    };
+    (f64::from(medium.scattering) * view * to_light * window) as f32
 }
 
 /// Inserts `x` into the sorted `lines` unless it lies outside (−1, 1) or within a thousandth of a cell of a line.
@@ -640,6 +723,8 @@ struct PlaneConstants {
 enum Kernel {
     Zero,
     Point(PointKernel),
+    /// Point weights by `shafts_model::sample_weight_f64`, for a directional light or a bounded medium.
+    PointInVolumes(Light, shafts_model::Medium, Phase),
     Slab(SlabRule),
 }
 
@@ -647,6 +732,10 @@ impl Kernel {
     fn new(view: &View, lit: &LitMedium<'_>, settings: &PlaneSettings) -> Self {
         match settings.weights {
             WeightMode::Fragment => Kernel::Zero,
+            // The vectorised kernel is for a positional light in a medium that fills space.
+            WeightMode::Point if lit.light.is_directional() || lit.medium.volumes.is_bounded() => {
+                Kernel::PointInVolumes(*lit.light, lit.medium, lit.phase)
+            }
             WeightMode::Point => Kernel::Point(PointKernel::new(view, lit)),
             WeightMode::Slab => Kernel::Slab(SlabRule::new(lit, &settings.slab)),
         }

@@ -43,7 +43,7 @@ use crate::SlabSettings;
 use glam::DVec3;
 use shafts_model::phase::angular_integral;
 use shafts_model::reference::LitMedium;
-use shafts_model::{Light, Phase};
+use shafts_model::{FogVolumes, Light, Phase};
 use std::f64::consts::{FRAC_PI_4, PI};
 
 /// Below this width in v = asinh((t − b)/h) a slab is integrated directly in t.
@@ -96,6 +96,7 @@ impl GaussLegendre {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct SlabRule {
     light: Light,
+    volumes: FogVolumes,
     light_position: DVec3,
     extinction: f64,
     scattering: f64,
@@ -113,6 +114,7 @@ impl SlabRule {
         let piece = f64::from(settings.max_piece);
         Self {
             light: *lit.light,
+            volumes: lit.medium.volumes,
             light_position: crate::apex(lit.light).as_dvec3(),
             extinction: f64::from(lit.medium.extinction),
             scattering: f64::from(lit.medium.scattering),
@@ -123,6 +125,72 @@ impl SlabRule {
             piece,
             rule: GaussLegendre::new(settings.points as usize),
         }
+    }
+
+    /// The medium the rule integrates.
+    pub fn medium(&self) -> shafts_model::Medium {
+        shafts_model::Medium {
+            extinction: self.extinction as f32,
+            scattering: self.scattering as f32,
+            volumes: self.volumes,
+        }
+    }
+
+    /// A(t) = e^{−σ(t + r)} w(r) at distance `t` along the ray (`r` from the light); inside fog volumes the exponent
+    /// is σ times the optical lengths of the camera's and the light's paths.
+    fn attenuation(&self, origin: DVec3, direction: DVec3, t: f64, r: f64) -> f64 {
+        let window = self.light.range_window(r);
+        if !self.volumes.is_bounded() {
+            return (-self.extinction * (t + r)).exp() * window;
+        }
+        let point = origin + direction * t;
+        let tau = self.volumes.optical_length(origin, direction, 0.0, t)
+            + self.volumes.optical_length_between(self.light_position, point);
+        (-self.extinction * tau).exp() * window
+    }
+
+    /// W over [t0, t1] with the medium's fog volumes: Σᵢ dᵢ W(stretch ∩ boxᵢ); [`SlabRule::weight`] without them.
+    /// For a directional light, σ_s F(α) Σᵢ dᵢ ∫ A over each part, A = e^{−σ(τ_view + τ_sun)}, by the rule on up to
+    /// four pieces a part.
+    pub fn weight_in_volumes(&self, origin: DVec3, direction: DVec3, t0: f64, t1: f64) -> f64 {
+        if !self.volumes.is_bounded() {
+            return if self.light.is_directional() { 0.0 } else { self.weight(origin, direction, t0, t1) };
+        }
+        let mut sum = 0.0;
+        for volume in self.volumes.as_slice() {
+            let Some([a, b]) = volume.line_interval(origin, direction) else { continue };
+            let (a, b) = (a.max(t0), b.min(t1));
+            if !(b > a) || volume.density == 0.0 {
+                continue;
+            }
+            let part = if self.light.is_directional() {
+                self.directional(origin, direction, a, b)
+            } else {
+                self.weight(origin, direction, a, b)
+            };
+            sum += f64::from(volume.density) * part;
+        }
+        sum
+    }
+
+    /// σ_s F(α) ∫ e^{−σ(τ_view + τ_sun)} dt over [t0, t1] for a directional light.
+    fn directional(&self, origin: DVec3, direction: DVec3, t0: f64, t1: f64) -> f64 {
+        let travel = self.light.axis().as_dvec3();
+        let phase = self.phase.eval(travel.dot(-direction));
+        let pieces = 4;
+        let half = 0.5 * (t1 - t0) / f64::from(pieces);
+        let mut sum = 0.0;
+        for p in 0..pieces {
+            let mid = t0 + f64::from(2 * p + 1) * half;
+            for k in 0..self.rule.n {
+                let t = mid + half * self.rule.nodes[k];
+                let point = origin + direction * t;
+                let tau = self.volumes.optical_length(origin, direction, 0.0, t)
+                    + self.volumes.optical_length(point, -travel, 0.0, f64::INFINITY);
+                sum += half * self.rule.weights[k] * (-self.extinction * tau).exp();
+            }
+        }
+        self.scattering * phase * sum
     }
 
     /// W over t ∈ [t0, t1] along the ray from `origin` in the unit direction `direction`.
@@ -153,7 +221,7 @@ impl SlabRule {
                 let along = t - b;
                 let r = along.hypot(h);
                 let cos_alpha = if r > 0.0 { -along / r } else { 1.0 };
-                let attenuation = (-self.extinction * (t + r)).exp() * self.light.range_window(r);
+                let attenuation = self.attenuation(origin, direction, t, r);
                 sum +=
                     half * self.rule.weights[k] * self.phase.eval(cos_alpha) * attenuation / (along * along + hp * hp);
             }
@@ -175,7 +243,7 @@ impl SlabRule {
                 let w = half * self.rule.weights[k] * hv * u.cosh() / (reg * reg);
                 let r = along.hypot(h);
                 let cos_alpha = if r > 0.0 { -along / r } else { 1.0 };
-                let attenuation = (-self.extinction * (b + along + r)).exp() * self.light.range_window(r);
+                let attenuation = self.attenuation(origin, direction, b + along, r);
                 numerator += w * self.phase.eval(cos_alpha) * attenuation;
                 if self.closed_form {
                     // The closed form's phase angle: cos 2ξ = −(t − b) / √((t − b)² + h'²).
@@ -220,7 +288,7 @@ pub fn slab_weight(
     let Some(direction) = direction.try_normalize() else {
         return 0.0;
     };
-    SlabRule::new(lit, settings).weight(origin, direction, t0, t1)
+    SlabRule::new(lit, settings).weight_in_volumes(origin, direction, t0, t1)
 }
 
 #[cfg(test)]

@@ -90,9 +90,6 @@ pub struct FrameStats {
     pub quads_culled: u32,
     /// Plane vertices uploaded.
     pub plane_vertices: u32,
-    /// Lights asked for the planes that the planes do not draw (a directional light, or any light in a medium
-    /// bounded by fog volumes: [`shafts_planes::supports`]), ray-marched instead.
-    pub planes_unsupported: u32,
 }
 
 /// Timings and statistics of one frame.
@@ -579,15 +576,7 @@ impl Renderer {
                 stats.scatter_skipped += 1;
                 continue;
             }
-            let planes_draw_it = shafts_planes::supports(&lit).is_ok();
-            let method = match quality.method {
-                ScatterMethod::Planes | ScatterMethod::PlanesFragment if !planes_draw_it => {
-                    stats.planes_unsupported += 1;
-                    ScatterMethod::Raymarch
-                }
-                other => other,
-            };
-            match method {
+            match quality.method {
                 ScatterMethod::Planes | ScatterMethod::PlanesFragment => {
                     let mesh = shafts_planes::generate(camera, &lit, &light_settings)?;
                     let s = mesh.stats();

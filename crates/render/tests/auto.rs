@@ -120,8 +120,7 @@ fn the_ray_march_matches_its_cpu_twin_with_a_map() {
 #[test]
 fn sun_spot_and_point_in_a_fog_volume_match_the_ray_march_cpu_twin() {
     // The sun-through-windows scene without its room, so that nothing casts shadows: each light alone, ray-marched
-    // inside the fog volume, against shafts_render::auto::ray_march. Asked for the planes, every light is
-    // ray-marched instead (the planes do not draw a bounded medium or a directional light).
+    // inside the fog volume, against shafts_render::auto::ray_march.
     let mut scene = load("sun-through-windows");
     scene.instances.clear();
     scene.meshes.clear();
@@ -133,7 +132,7 @@ fn sun_spot_and_point_in_a_fog_volume_match_the_ray_march_cpu_twin() {
     for (i, loaded) in scene.lights.iter().enumerate() {
         let lights = (0..scene.lights.len())
             .map(|k| LightQuality {
-                method: ScatterMethod::Planes,
+                method: ScatterMethod::Raymarch,
                 plane_count: 16,
                 raymarch_steps: if k == i { steps } else { 1 },
             })
@@ -143,8 +142,7 @@ fn sun_spot_and_point_in_a_fog_volume_match_the_ray_march_cpu_twin() {
         only.lights = vec![loaded.clone()];
         let mut r_one = renderer(&gpu, &only);
         let one = shafts_render::FrameOptions { lights: vec![o.lights[i]], ..o.clone() };
-        let report = r_one.render(&camera, SIZE, SIZE, &one).unwrap();
-        assert_eq!(report.stats.planes_unsupported, 1, "{}: ray-marched instead of the planes", loaded.name);
+        r_one.render(&camera, SIZE, SIZE, &one).unwrap();
         let got = r_one.read_scatter().unwrap();
         let lit = shafts_model::reference::LitMedium {
             light: &loaded.light,

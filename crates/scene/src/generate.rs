@@ -312,6 +312,18 @@ impl GltfBuilder {
         self.lights.len() - 1
     }
 
+    /// Adds a directional light (lux), shining down its node's −Z.
+    pub fn directional_light(&mut self, name: &str, illuminance: f32, color: [f32; 3]) -> usize {
+        self.lights.push(LightJ {
+            name: name.to_string(),
+            ty: "directional",
+            intensity: illuminance,
+            color,
+            spot: None,
+        });
+        self.lights.len() - 1
+    }
+
     /// Adds a node at the scene's root.
     pub fn node(&mut self, spec: NodeSpec) -> usize {
         let rotation = (spec.rotation != Quat::IDENTITY).then(|| spec.rotation.normalize().to_array());

@@ -35,24 +35,56 @@ fn ron_seed() -> Vec<u8> {
     shafts_scene::embedded::default_scene_source().as_bytes().to_vec()
 }
 
+/// The floor under a sun, so that mutations reach the directional light's import and the fog volume that
+/// `Scene::from_gltf` adds for it.
+fn sunny_floor() -> generate::GltfBuilder {
+    let mut b = generate::floor();
+    let sun = b.directional_light("sun", 20.0, [1.0, 0.95, 0.9]);
+    b.node(generate::NodeSpec {
+        name: "sun".into(),
+        light: Some(sun),
+        rotation: glam::Quat::from_rotation_x(-1.0),
+        ..generate::NodeSpec::default()
+    });
+    b
+}
+
 fn gltf_seed() -> Vec<u8> {
-    generate::floor().to_gltf().into_bytes()
+    sunny_floor().to_gltf().into_bytes()
+}
+
+/// A scene with a sun, a spot and a point light in a fog volume.
+fn sun_ron_seed() -> Vec<u8> {
+    let bytes = shafts_scene::embedded::FILES.iter().find(|(p, _)| *p == "scenes/sun-through-windows.ron");
+    bytes.map_or_else(Vec::new, |(_, b)| b.to_vec())
 }
 
 fn glb_seed() -> Vec<u8> {
-    generate::floor().to_glb()
+    sunny_floor().to_glb()
 }
 
+/// Imports, and builds the scene `shafts render model.gltf` would: lights (directional ones with their fog volume),
+/// camera and medium, which must validate.
 fn import(bytes: &[u8], name: &str) -> Result<(), shafts_scene::SceneError> {
     let dir = std::env::temp_dir();
-    shafts_scene::gltf::import(bytes, &dir.join(name), &FileSystem, &options()).map(|_| ())
+    let path = dir.join(name);
+    let (imported, _) = shafts_scene::gltf::import(bytes, &path, &FileSystem, &options())?;
+    let (scene, _) = shafts_scene::Scene::from_gltf(&path, name, &imported);
+    let sun = scene.lights.iter().any(|l| matches!(l.kind, shafts_scene::LightKind::Directional { .. }));
+    assert!(!sun || !scene.medium.volumes.is_empty(), "a sun comes with a fog volume");
+    assert!(scene.medium.medium().validate().is_ok(), "{:?}", scene.medium);
+    Ok(())
 }
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
     #[test]
-    fn ron_loader_never_panics(bytes in prop_oneof![prop::collection::vec(any::<u8>(), 0..200), mutated(ron_seed())]) {
+    fn ron_loader_never_panics(bytes in prop_oneof![
+        prop::collection::vec(any::<u8>(), 0..200),
+        mutated(ron_seed()),
+        mutated(sun_ron_seed()),
+    ]) {
         let text = String::from_utf8_lossy(&bytes);
         let _ = parse(&text, Path::new("fuzz.ron"));
         let _ = check_source(&text, Path::new("fuzz.ron"));
