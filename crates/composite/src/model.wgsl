@@ -59,6 +59,10 @@ struct Light {
 
 // The shader variant without an illumination map never fetches one (a uniform map is folded into the emission).
 override USE_MAP: bool = true;
+// Whether the fog-volume and directional-light terms are compiled into the hot functions (sample_weight_density,
+// the planes' geometry factor): the planes' pass leaves them out for a positional light in a medium that fills
+// space, where they would cost registers in its inner loops.
+override GENERIC_LIGHT: bool = true;
 
 const PI: f32 = 3.14159265358979;
 
@@ -432,7 +436,7 @@ fn range_window(r: f32) -> f32 {
 fn sample_weight_density(point: vec3<f32>) -> f32 {
     let to_point = point - light.position.xyz;
     let to_camera = frame.camera.xyz - point;
-    if light_is_directional() {
+    if GENERIC_LIGHT && light_is_directional() {
         if !fog_is_bounded() {
             return 0.0;
         }
@@ -444,7 +448,7 @@ fn sample_weight_density(point: vec3<f32>) -> f32 {
         return frame.medium.y * fog_density(point) * phase(cos_sun) * fog_transmittance_between(frame.camera.xyz, point)
             * fog_transmittance_from_infinity(point, light_axis());
     }
-    if fog_is_bounded() {
+    if GENERIC_LIGHT && fog_is_bounded() {
         let r = length(to_point);
         let t = length(to_camera);
         var cos_alpha = 1.0;

@@ -95,17 +95,26 @@ fn pipeline_index(fragment_weights: bool, geometry: u32, use_map: bool) -> usize
     base + usize::from(use_map)
 }
 
+/// The shader variants: indexed by [`pipeline_index`], the first eight without the fog-volume and directional
+/// terms (`GENERIC_LIGHT`), the next eight with them.
+const VARIANTS: usize = 16;
+
 /// Draws sampling planes into a [`ScatterOutput`]: the scatter target, or a reduced one.
 #[derive(Debug)]
 pub struct ScatterPass {
-    /// Indexed by [`pipeline_index`]: (geometry 0, 1, 2) × (map or not) for vertex weights, then the two
-    /// fragment-weight variants.
-    pipelines: Vec<wgpu::RenderPipeline>,
+    /// Indexed by [`pipeline_index`] (+ 8 for `GENERIC_LIGHT`): (geometry 0, 1, 2) × (map or not) for vertex
+    /// weights, then the two fragment-weight variants; each compiled on first use.
+    pipelines: Vec<std::sync::OnceLock<wgpu::RenderPipeline>>,
+    device: wgpu::Device,
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    hdr: wgpu::TextureFormat,
 }
 
 impl ScatterPass {
-    /// The eight shader variants (vertex weights with each geometry mode, or fragment weights; with or without a
-    /// map) for `hdr` targets.
+    /// The pass for `hdr` targets. Its sixteen shader variants (vertex weights with each geometry mode, or
+    /// fragment weights; with or without a map; with or without the fog-volume and directional terms) are compiled
+    /// when a draw first needs them.
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, shadow: &ShadowPass, hdr: wgpu::TextureFormat) -> Self {
         let module = crate::pipeline::module(device, "scatter", source());
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -113,40 +122,45 @@ impl ScatterPass {
             bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.light), Some(shadow.lookup_layout())],
             immediate_size: 0,
         });
-        let variants = [(false, 0u32), (false, 1), (false, 2), (true, 0)];
-        let pipelines = variants
-            .iter()
-            .flat_map(|&(fragment, geometry)| [(fragment, geometry, false), (fragment, geometry, true)])
-            .map(|(fragment, geometry, use_map)| {
-                let constants = [
-                    ("FRAGMENT_WEIGHTS", f64::from(u8::from(fragment))),
-                    ("GEOMETRY", f64::from(geometry)),
-                    ("USE_MAP", f64::from(u8::from(use_map))),
-                ];
-                crate::pipeline::render_pipeline(
-                    device,
-                    &crate::pipeline::PipelineSpec {
-                        label: "scatter",
-                        layout: &layout,
-                        module: &module,
-                        vertex: "vs_plane",
-                        fragment: "fs_plane",
-                        buffers: &[Some(PLANE_VERTEX_LAYOUT)],
-                        depth: Some(wgpu::DepthStencilState {
-                            format: DEPTH_FORMAT,
-                            depth_write_enabled: Some(false),
-                            depth_compare: Some(wgpu::CompareFunction::Less),
-                            stencil: Default::default(),
-                            bias: Default::default(),
-                        }),
-                        format: hdr,
-                        blend: Some(crate::ADDITIVE),
-                        constants: &constants,
-                    },
-                )
-            })
-            .collect();
-        Self { pipelines }
+        let pipelines = (0..VARIANTS).map(|_| std::sync::OnceLock::new()).collect();
+        Self { pipelines, device: device.clone(), module, layout, hdr }
+    }
+
+    /// The pipeline of variant `index` ([`VARIANTS`]), compiled on first use.
+    fn pipeline(&self, index: usize) -> &wgpu::RenderPipeline {
+        self.pipelines[index].get_or_init(|| {
+            let generic = index >= 8;
+            let base = index % 8;
+            let (fragment, geometry) = if base >= 6 { (true, 0) } else { (false, (base / 2) as u32) };
+            let use_map = base % 2 == 1;
+            let constants = [
+                ("FRAGMENT_WEIGHTS", f64::from(u8::from(fragment))),
+                ("GEOMETRY", f64::from(geometry)),
+                ("USE_MAP", f64::from(u8::from(use_map))),
+                ("GENERIC_LIGHT", f64::from(u8::from(generic))),
+            ];
+            crate::pipeline::render_pipeline(
+                &self.device,
+                &crate::pipeline::PipelineSpec {
+                    label: "scatter",
+                    layout: &self.layout,
+                    module: &self.module,
+                    vertex: "vs_plane",
+                    fragment: "fs_plane",
+                    buffers: &[Some(PLANE_VERTEX_LAYOUT)],
+                    depth: Some(wgpu::DepthStencilState {
+                        format: DEPTH_FORMAT,
+                        depth_write_enabled: Some(false),
+                        depth_compare: Some(wgpu::CompareFunction::Less),
+                        stencil: Default::default(),
+                        bias: Default::default(),
+                    }),
+                    format: self.hdr,
+                    blend: Some(crate::ADDITIVE),
+                    constants: &constants,
+                },
+            )
+        })
     }
 
     /// Records the planes of every light into `output`, depth-tested against its depth. Returns the number of
@@ -184,7 +198,8 @@ impl ScatterPass {
                 continue;
             }
             let (fragment, geometry) = variant(&draw.stage);
-            pass.set_pipeline(&self.pipelines[pipeline_index(fragment, geometry, draw.light.has_map())]);
+            let generic = if draw.stage.needs_volumes() { 8 } else { 0 };
+            pass.set_pipeline(self.pipeline(generic + pipeline_index(fragment, geometry, draw.light.has_map())));
             pass.set_bind_group(1, &draw.light.bind_group, &[]);
             pass.set_bind_group(2, draw.shadow.bind_group(), &[]);
             pass.set_vertex_buffer(0, vertices.slice(..));

@@ -53,7 +53,7 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
     if GEOMETRY == 1u {
         let to_light = world - light.position.xyz;
         out.g = (slab.y - slab.x) * stretch;
-        if !light_is_directional() {
+        if !(GENERIC_LIGHT && light_is_directional()) {
             out.g /= max(dot(to_light, to_light) + light_radius_squared(), MIN_DISTANCE_SQUARED);
         }
         out.intensity = stretch_intensity(world, d, t0, t1);
@@ -178,7 +178,7 @@ fn ray_light_geometry(d: vec3<f32>) -> vec2<f32> {
 
 // G of slab weights over [t0, t1] for any light: F(α)·(t1 − t0) for a directional light, slab_geometry otherwise.
 fn slab_geometry_of_light(d: vec3<f32>, t0: f32, t1: f32) -> f32 {
-    if light_is_directional() {
+    if GENERIC_LIGHT && light_is_directional() {
         return phase(dot(light_axis(), -d)) * (t1 - t0);
     }
     return slab_geometry(d, t0, t1);
@@ -187,7 +187,7 @@ fn slab_geometry_of_light(d: vec3<f32>, t0: f32, t1: f32) -> f32 {
 // G of slab weights over [t0, t1], clipped to the fog volumes (each part times its density) when there are any
 // (shafts_planes::eval::fog_slab_geometry).
 fn fog_slab_geometry(d: vec3<f32>, t0: f32, t1: f32) -> f32 {
-    if !fog_is_bounded() {
+    if !(GENERIC_LIGHT && fog_is_bounded()) {
         return slab_geometry_of_light(d, t0, t1);
     }
     var sum = 0.0;

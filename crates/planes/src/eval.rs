@@ -66,6 +66,16 @@ pub struct FragmentStage {
     /// The medium's fog volumes: with any, G counts only the parts of a fragment's stretch inside them, times their
     /// density ([`geometry_factor`]).
     pub volumes: FogVolumes,
+    /// Whether the light is directional (no 1/r²).
+    pub directional: bool,
+}
+
+impl FragmentStage {
+    /// Whether the fragments need the fog-volume and directional-light terms: the GPU pass compiles them only
+    /// then.
+    pub fn needs_volumes(&self) -> bool {
+        self.directional || self.volumes.is_bounded()
+    }
 }
 
 /// The inverse-square geometry of a fragment's stretch of view ray, G, in f32 as a shader computes it. With

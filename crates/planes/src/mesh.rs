@@ -279,6 +279,7 @@ impl PlaneMesh {
             min_ray_distance: settings.slab.min_ray_distance,
             phase: (settings.weights == WeightMode::Slab && settings.inverse_square_per_fragment).then_some(lit.phase),
             volumes: lit.medium.volumes,
+            directional: lit.light.is_directional(),
         });
 
         let view = View::new(camera);
