@@ -36,9 +36,18 @@ use std::path::{Path, PathBuf};
 
 /// The scenes benchmarked when none are named: the paper's three Figure 6 scenes, the scene on which a peer
 /// measured Bevy's volumetric fog (`docs/benchmarks.md`), the editor's default scene, and the two validation
-/// scenes with the light in view (Nishita's phase, and forward-scattering Henyey–Greenstein).
-pub const DEFAULT_SCENES: [&str; 7] =
-    ["figure6a", "figure6b", "figure6c", "benchmark", "default", "light-in-view", "forward-scatter"];
+/// scenes with the light in view (Nishita's phase, and forward-scattering Henyey–Greenstein), and the sun through
+/// windows into a room bounded by a fog volume.
+pub const DEFAULT_SCENES: [&str; 8] = [
+    "figure6a",
+    "figure6b",
+    "figure6c",
+    "benchmark",
+    "default",
+    "light-in-view",
+    "forward-scatter",
+    "sun-through-windows",
+];
 
 /// The passes that make the in-scattering, as [`shafts_render::PassTiming`] names them.
 pub const SCATTERING_PASSES: [&str; 3] = ["downsample", "scatter", "upsample"];
