@@ -264,29 +264,9 @@ pub fn in_scattering<V: Visibility + ?Sized>(
             continue;
         }
         let n = ((settings.visibility_samples as f64 * (ub - ua) / total).ceil() as usize).max(2);
-        let mut prev_u = ua;
-        let mut prev_lit = setup.is_lit(visibility, ua);
-        for i in 1..=n {
-            let u = ua + (ub - ua) * i as f64 / n as f64;
-            let lit_here = setup.is_lit(visibility, u);
-            if lit_here != prev_lit {
-                let (mut lo, mut hi) = (prev_u, u);
-                for _ in 0..64 {
-                    let mid = 0.5 * (lo + hi);
-                    if mid <= lo || mid >= hi {
-                        break;
-                    }
-                    if setup.is_lit(visibility, mid) == prev_lit {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
-                shadow_breaks.push(setup.t_of(0.5 * (lo + hi)));
-            }
-            prev_u = u;
-            prev_lit = lit_here;
-        }
+        let mut found = Vec::new();
+        sampled_transitions(ua, ub, n, |u| setup.is_lit(visibility, u), &mut found);
+        shadow_breaks.extend(found.into_iter().map(|u| setup.t_of(u)));
     }
     if !shadow_breaks.is_empty() {
         for &(ua, ub) in &pieces {
@@ -391,24 +371,7 @@ fn directional<V: Visibility + ?Sized>(
             cuts.extend(exact.into_iter().filter(|t| *t > a && *t < b));
         } else {
             let n = ((settings.visibility_samples as f64 * (b - a) / total.max(1e-300)).ceil() as usize).max(2);
-            let is_lit = |t: f64| visibility.is_lit(ray.at(t));
-            let (mut prev_t, mut prev_lit) = (a, is_lit(a));
-            for i in 1..=n {
-                let t = a + (b - a) * i as f64 / n as f64;
-                let lit_here = is_lit(t);
-                if lit_here != prev_lit {
-                    let (mut lo, mut hi) = (prev_t, t);
-                    for _ in 0..64 {
-                        let mid = 0.5 * (lo + hi);
-                        if mid <= lo || mid >= hi {
-                            break;
-                        }
-                        if is_lit(mid) == prev_lit { lo = mid } else { hi = mid }
-                    }
-                    cuts.push(0.5 * (lo + hi));
-                }
-                (prev_t, prev_lit) = (t, lit_here);
-            }
+            sampled_transitions(a, b, n, |t| visibility.is_lit(ray.at(t)), &mut cuts);
         }
         cuts.sort_by(f64::total_cmp);
         lit_pieces.extend(
@@ -454,6 +417,28 @@ fn directional<V: Visibility + ?Sized>(
         evaluations,
         converged,
     })
+}
+
+/// Pushes onto `out` each place in [lo, hi] where `is_lit` changes between `n` + 1 evenly spaced samples, located
+/// by bisection to the variable's precision. Changes that come and go between two samples are missed.
+fn sampled_transitions(lo: f64, hi: f64, n: usize, is_lit: impl Fn(f64) -> bool, out: &mut Vec<f64>) {
+    let (mut prev, mut prev_lit) = (lo, is_lit(lo));
+    for i in 1..=n {
+        let x = lo + (hi - lo) * i as f64 / n as f64;
+        let lit_here = is_lit(x);
+        if lit_here != prev_lit {
+            let (mut a, mut b) = (prev, x);
+            for _ in 0..64 {
+                let mid = 0.5 * (a + b);
+                if mid <= a || mid >= b {
+                    break;
+                }
+                if is_lit(mid) == prev_lit { a = mid } else { b = mid }
+            }
+            out.push(0.5 * (a + b));
+        }
+        (prev, prev_lit) = (x, lit_here);
+    }
 }
 
 /// Sorts `breaks` (in t), drops near-duplicates, and returns the pieces between them in the integration variable,

@@ -91,29 +91,9 @@ fn the_ray_march_matches_its_cpu_twin_with_a_map() {
             phase: scene.phase,
         };
         let bound = shafts_planes::influence_radius(&lit, o.planes.intensity_cutoff);
-        let (mut diff, mut total) = (0.0f64, 0.0f64);
-        for y in 0..SIZE {
-            for x in 0..SIZE {
-                let ndc =
-                    shafts_planes::Camera::pixel_ndc(glam::Vec2::new(x as f32, y as f32), glam::UVec2::splat(SIZE));
-                let ray = camera.ndc_direction(ndc);
-                let want = shafts_render::auto::ray_march(
-                    &lit,
-                    camera.position,
-                    ray.normalize(),
-                    camera.far * ray.length(),
-                    bound,
-                    steps,
-                    &shafts_model::Unoccluded,
-                ) * loaded.volumetric_multiplier;
-                let g = got[(y * SIZE + x) as usize];
-                diff += (f64::from(g[0]) - f64::from(want.x)).abs();
-                total += f64::from(want.x).abs();
-            }
-        }
-        let relative = diff / total;
+        let relative = against_the_march_twin(&got, &lit, &camera, bound, steps, loaded.volumetric_multiplier);
         eprintln!("{steps} steps: GPU vs CPU mean relative difference {relative:.2e}");
-        assert!(total > 0.0 && relative <= 1e-3, "{steps} steps: {relative}");
+        assert!(relative <= 1e-3, "{steps} steps: {relative}");
     }
 }
 
@@ -151,32 +131,45 @@ fn sun_spot_and_point_in_a_fog_volume_match_the_ray_march_cpu_twin() {
             phase: scene.phase,
         };
         let bound = shafts_planes::influence_radius(&lit, o.planes.intensity_cutoff);
-        let (mut diff, mut total) = (0.0f64, 0.0f64);
-        for y in 0..SIZE {
-            for x in 0..SIZE {
-                let ndc =
-                    shafts_planes::Camera::pixel_ndc(glam::Vec2::new(x as f32, y as f32), glam::UVec2::splat(SIZE));
-                let ray = camera.ndc_direction(ndc);
-                let want = shafts_render::auto::ray_march(
-                    &lit,
-                    camera.position,
-                    ray.normalize(),
-                    camera.far * ray.length(),
-                    bound,
-                    steps,
-                    &shafts_model::Unoccluded,
-                ) * loaded.volumetric_multiplier;
-                let g = got[(y * SIZE + x) as usize];
-                for c in 0..3 {
-                    diff += (f64::from(g[c]) - f64::from(want[c])).abs();
-                    total += f64::from(want[c]).abs();
-                }
-            }
-        }
-        let relative = diff / total;
+        let relative = against_the_march_twin(&got, &lit, &camera, bound, steps, loaded.volumetric_multiplier);
         eprintln!("{}: GPU vs CPU mean relative difference {relative:.2e}", loaded.name);
-        assert!(total > 0.0 && relative <= 1e-3, "{}: {relative}", loaded.name);
+        assert!(relative <= 1e-3, "{}: {relative}", loaded.name);
         // The full scene's frame with all three lights renders too.
         r.render(&camera, SIZE, SIZE, &o).unwrap();
     }
+}
+
+/// Mean relative difference, over all pixels and channels, between the GPU's I_s `got` and
+/// `shafts_render::auto::ray_march` of `lit` with `steps` unjittered steps (no shadows).
+fn against_the_march_twin(
+    got: &[[f32; 4]],
+    lit: &shafts_model::reference::LitMedium<'_>,
+    camera: &shafts_planes::Camera,
+    bound: f64,
+    steps: u32,
+    multiplier: f32,
+) -> f64 {
+    let (mut diff, mut total) = (0.0f64, 0.0f64);
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let ndc = shafts_planes::Camera::pixel_ndc(glam::Vec2::new(x as f32, y as f32), glam::UVec2::splat(SIZE));
+            let ray = camera.ndc_direction(ndc);
+            let want = shafts_render::auto::ray_march(
+                lit,
+                camera.position,
+                ray.normalize(),
+                camera.far * ray.length(),
+                bound,
+                steps,
+                &shafts_model::Unoccluded,
+            ) * multiplier;
+            let g = got[(y * SIZE + x) as usize];
+            for c in 0..3 {
+                diff += (f64::from(g[c]) - f64::from(want[c])).abs();
+                total += f64::from(want[c]).abs();
+            }
+        }
+    }
+    assert!(total > 0.0, "the ray march's twin gave nothing to compare");
+    diff / total
 }
