@@ -1,4 +1,5 @@
-//! The glTF importer (JSON and GLB): any input gives an import or an error. External files are never read.
+//! The glTF importer (JSON and GLB): any input gives an import or an error, and an import gives a scene whose
+//! medium validates, with a fog volume when the file has a directional light. External files are never read.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -24,5 +25,9 @@ fuzz_target!(|data: &[u8]| {
             assert_eq!(m.indices.len() % 3, 0);
         }
         assert!(imported.instances.iter().all(|i| i.mesh < imported.meshes.len()));
+        let (scene, _) = shafts_scene::Scene::from_gltf(Path::new("fuzz.gltf"), "fuzz.gltf", &imported);
+        let sun = scene.lights.iter().any(|l| matches!(l.kind, shafts_scene::LightKind::Directional { .. }));
+        assert!(!sun || !scene.medium.volumes.is_empty());
+        assert!(scene.medium.medium().validate().is_ok());
     }
 });
