@@ -5,7 +5,7 @@
 
 use glam::DVec3;
 use shafts_cli::args::{
-    BenchArgs, Cli, MethodArg, NewArgs, QualityArgs, ReferenceArgs, RenderArgs, StressLevel, ValidateArgs,
+    BenchArgs, Cli, CompareArgs, MethodArg, NewArgs, QualityArgs, ReferenceArgs, RenderArgs, StressLevel, ValidateArgs,
 };
 use shafts_cli::reference::{Reference, ReferenceOptions, ShadowRays};
 use shafts_model::reference::{LitMedium, ReferenceSettings, in_scattering};
@@ -538,6 +538,37 @@ fn the_reduced_stress_sweep_passes() {
 }
 
 #[test]
+fn compare_measures_an_exr_against_its_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let (image, reference) = (dir.path().join("image.exr"), dir.path().join("reference.exr"));
+    // A reference, and the same image 10% brighter on every other pixel.
+    let (w, h) = (8u32, 4u32);
+    let truth: Vec<[f32; 3]> = (0..w * h).map(|i| [1.0 + i as f32, 2.0, 0.5]).collect();
+    let brighter: Vec<[f32; 3]> =
+        truth.iter().enumerate().map(|(i, p)| if i % 2 == 0 { p.map(|c| c * 1.1) } else { *p }).collect();
+    shafts_cli::images::write_exr(&reference, w, h, &truth).unwrap();
+    shafts_cli::images::write_exr(&image, w, h, &brighter).unwrap();
+    let m = ok(shafts_cli::metrics::compare_files(&CompareArgs { image, reference: reference.clone() }));
+    let (mut err2, mut ref2) = (0.0f64, 0.0f64);
+    for (i, p) in truth.iter().enumerate() {
+        for &c in p {
+            ref2 += f64::from(c).powi(2);
+            if i % 2 == 0 {
+                err2 += (0.1 * f64::from(c)).powi(2);
+            }
+        }
+    }
+    let want = (err2 / ref2).sqrt();
+    assert!((m.rel_rmse - want).abs() < 1e-5 * want, "{} against {want}", m.rel_rmse);
+    assert_eq!((m.compared, m.skipped, m.non_finite), (32, 0, 0));
+    // Images of different sizes: an error that names both and their sizes.
+    let small = dir.path().join("small.exr");
+    shafts_cli::images::write_exr(&small, 4, 4, &truth[..16]).unwrap();
+    let error = shafts_cli::metrics::compare_files(&CompareArgs { image: small, reference }).unwrap_err().to_string();
+    assert!(error.contains("small.exr") && error.contains("4×4") && error.contains("8×4"), "{error}");
+}
+
+#[test]
 fn command_lines_parse() {
     use clap::Parser;
     let cli =
@@ -551,6 +582,8 @@ fn command_lines_parse() {
     }
     let cli = Cli::parse_from(["shafts", "bench", "--quick", "--out", "d", "x.ron", "y.ron"]);
     assert!(matches!(cli.command, shafts_cli::args::Command::Bench(ref b) if b.quick && b.scenes.len() == 2));
+    let cli = Cli::parse_from(["shafts", "compare", "a.exr", "b.exr"]);
+    assert!(matches!(cli.command, shafts_cli::args::Command::Compare(ref c) if c.reference == Path::new("b.exr")));
     let cli = Cli::parse_from(["shafts", "stress", "--quick"]);
     assert!(matches!(cli.command, shafts_cli::args::Command::Stress(ref s) if s.level() == StressLevel::Quick));
     assert!(Cli::try_parse_from(["shafts", "validate"]).is_err());

@@ -30,6 +30,9 @@ pub enum Command {
     Bench(BenchArgs),
     /// Render extreme configurations by every method and check for NaN, Inf, bound violations and divergence.
     Stress(StressArgs),
+    /// Compare a linear image (EXR) with a reference (EXR, from `shafts reference`): relative RMSE, maximum error
+    /// and PSNR, as the bench measures them.
+    Compare(CompareArgs),
     /// Print the renderer's GPU memory at 1920×1080 with one spot light and a 2048² shadow map.
     Memory,
 }
@@ -219,6 +222,15 @@ pub struct ValidateArgs {
     /// The scene files to check.
     #[arg(required = true)]
     pub scenes: Vec<PathBuf>,
+}
+
+/// `shafts compare`.
+#[derive(Clone, Debug, Args)]
+pub struct CompareArgs {
+    /// The image to judge (OpenEXR, linear).
+    pub image: PathBuf,
+    /// The reference (OpenEXR, linear), of the same size.
+    pub reference: PathBuf,
 }
 
 /// `shafts new`.

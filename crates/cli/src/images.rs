@@ -1,5 +1,5 @@
 //! Writing images: linear radiance to OpenEXR, display images to PNG, and the renderer's tone curve for images
-//! that do not come from the GPU's display target.
+//! that do not come from the GPU's display target; reading linear OpenEXR back.
 
 use anyhow::{Context, Result, bail};
 use shafts_model::display::{aces, srgb_encode};
@@ -87,6 +87,16 @@ pub(crate) fn create_parent(path: &Path) -> Result<()> {
         std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
     }
     Ok(())
+}
+
+/// Reads an OpenEXR file as linear RGB: width, height and pixels row by row from the top.
+///
+/// # Errors
+///
+/// A file that cannot be read or is not an image.
+pub fn read_exr(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>)> {
+    let image = image::open(path).with_context(|| format!("{}: not a readable image", path.display()))?.to_rgb32f();
+    Ok((image.width(), image.height(), image.pixels().map(|p| p.0).collect()))
 }
 
 #[cfg(test)]

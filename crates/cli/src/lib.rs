@@ -30,6 +30,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Bench(a) if a.worker_reference.is_some() => bench::run_worker(&a).map(|_| ExitCode::SUCCESS),
         Command::Bench(a) => bench::bench(&a).map(|_| ExitCode::SUCCESS),
         Command::Stress(a) => stress::stress(&a).map(|r| ok(r.passed())),
+        Command::Compare(a) => metrics::compare_files(&a).map(|_| ExitCode::SUCCESS),
         Command::Memory => {
             let gpu = render::gpu()?;
             let memory = bench::measure_memory(&gpu)?;

@@ -104,6 +104,38 @@ pub fn compare_excluding<const N: usize>(test: &[[f32; N]], reference: &[DVec3],
     }
 }
 
+/// `shafts compare`: the figures of one EXR against another, printed and returned.
+///
+/// # Errors
+///
+/// A file that cannot be read, or images of different sizes.
+pub fn compare_files(args: &crate::args::CompareArgs) -> anyhow::Result<ErrorMetrics> {
+    let (w, h, image) = crate::images::read_exr(&args.image)?;
+    let (rw, rh, reference) = crate::images::read_exr(&args.reference)?;
+    if (w, h) != (rw, rh) {
+        anyhow::bail!(
+            "{} is {w}×{h} but the reference {} is {rw}×{rh}: render both at one size",
+            args.image.display(),
+            args.reference.display()
+        );
+    }
+    let reference: Vec<DVec3> = reference.iter().map(|p| glam::Vec3::from_array(*p).as_dvec3()).collect();
+    let m = compare(&image, &reference);
+    println!(
+        "{} against {} ({w}×{h}): relative RMSE {:.3}%, maximum error {:.3}%, PSNR {:.1} dB ({} pixels compared, {} \
+         skipped, {} non-finite)",
+        args.image.display(),
+        args.reference.display(),
+        100.0 * m.rel_rmse,
+        100.0 * m.max_error,
+        m.psnr_db,
+        m.compared,
+        m.skipped,
+        m.non_finite
+    );
+    Ok(m)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

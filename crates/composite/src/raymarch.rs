@@ -7,6 +7,16 @@ use shafts_shadow::{ShadowMap, ShadowPass};
 
 const SHADER: &str = include_str!("raymarch.wgsl");
 
+/// Bisection taps that place a shadow edge found between two steps of a directional light's march: the edge is
+/// then known to 2^−4 of a step (the shader's `EDGE_BISECTIONS`; the CPU twin, `shafts_render::auto::ray_march`,
+/// uses it too).
+pub const EDGE_BISECTIONS: u32 = 4;
+
+/// Taps across a stretch between two steps of a directional light's march that agree on H but where the map's
+/// depth range pyramid says it may change (a shadow thinner than a step), and across the half-steps at the ends
+/// (the shader's `STRETCH_TAPS`; the CPU twin uses it too).
+pub const STRETCH_TAPS: u32 = 8;
+
 /// The WGSL of the pass, as compiled.
 pub fn source() -> String {
     shafts_gpu::compose_wgsl(&[
@@ -21,12 +31,13 @@ pub fn source() -> String {
 /// Adds each light's ray-marched in-scattering into a [`ScatterOutput`]: the scatter target, or a reduced one.
 #[derive(Debug)]
 pub struct RaymarchPass {
-    pipelines: [wgpu::RenderPipeline; 2],
+    /// Without and with a map: spot and point lights, then directional ones.
+    pipelines: [[wgpu::RenderPipeline; 2]; 2],
     depth_layout: wgpu::BindGroupLayout,
 }
 
 impl RaymarchPass {
-    /// The pipelines (with and without a map) for `hdr` targets.
+    /// The pipelines (spot and point lights, directional lights; each with and without a map) for `hdr` targets.
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, shadow: &ShadowPass, hdr: wgpu::TextureFormat) -> Self {
         let depth_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("scene depth"),
@@ -43,23 +54,29 @@ impl RaymarchPass {
             ],
             immediate_size: 0,
         });
-        let pipelines = [false, true].map(|use_map| {
-            let constants = [("USE_MAP", f64::from(u8::from(use_map)))];
-            crate::pipeline::render_pipeline(
-                device,
-                &crate::pipeline::PipelineSpec {
-                    label: "raymarch",
-                    layout: &layout,
-                    module: &module,
-                    vertex: "vs_fullscreen",
-                    fragment: "fs_raymarch",
-                    buffers: &[],
-                    depth: None,
-                    format: hdr,
-                    blend: Some(crate::ADDITIVE),
-                    constants: &constants,
-                },
-            )
+        let pipelines = ["fs_raymarch", "fs_raymarch_directional"].map(|fragment| {
+            [false, true].map(|use_map| {
+                let constants = [
+                    ("USE_MAP", f64::from(u8::from(use_map))),
+                    ("EDGE_BISECTIONS", f64::from(EDGE_BISECTIONS)),
+                    ("STRETCH_TAPS", f64::from(STRETCH_TAPS)),
+                ];
+                crate::pipeline::render_pipeline(
+                    device,
+                    &crate::pipeline::PipelineSpec {
+                        label: "raymarch",
+                        layout: &layout,
+                        module: &module,
+                        vertex: "vs_fullscreen",
+                        fragment,
+                        buffers: &[],
+                        depth: None,
+                        format: hdr,
+                        blend: Some(crate::ADDITIVE),
+                        constants: &constants,
+                    },
+                )
+            })
         });
         Self { pipelines, depth_layout }
     }
@@ -99,7 +116,7 @@ impl RaymarchPass {
         pass.set_bind_group(0, &frame.bind_group, &[]);
         pass.set_bind_group(3, depth, &[]);
         for (light, shadow) in lights {
-            pass.set_pipeline(&self.pipelines[usize::from(light.has_map())]);
+            pass.set_pipeline(&self.pipelines[usize::from(light.is_directional())][usize::from(light.has_map())]);
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);
             pass.draw(0..3, 0..1);

@@ -2,8 +2,11 @@
 // over the part of the view ray in front of the scene that is inside the light's bounding sphere and, for a spot,
 // its cone — the same volume the planes are limited to, so that the comparison is fair — and inside the fog
 // volumes when there are any, optionally jittered per pixel and frame (interleaved gradient noise). A directional
-// light is marched over the fog volumes (it lights nothing elsewhere). Its CPU twin is
-// shafts_render::auto::ray_march.
+// light is marched over the fog volumes (it lights nothing elsewhere), in its own entry point: where H changes
+// between two of its steps the edge is placed by bisection (edge_correction), and where two steps agree but the
+// map's depth range pyramid says H may change between them, or in the half-steps at the ends, STRETCH_TAPS taps
+// measure it (stretch_correction), so that the shadows of window frames and table legs thinner than a step are
+// not missed. Its CPU twin is shafts_render::auto::ray_march.
 
 @group(3) @binding(0) var scene_depth: texture_depth_2d;
 
@@ -12,27 +15,96 @@ fn interleaved_gradient_noise(pixel: vec2<f32>, frame_index: f32) -> f32 {
     return fract(52.9829189 * fract(0.06711056 * p.x + 0.00583715 * p.y));
 }
 
-@fragment
-fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
+// Bisection taps that place a shadow edge found between two steps (raymarch::EDGE_BISECTIONS).
+override EDGE_BISECTIONS: f32 = 4.0;
+// Taps across a stretch between two steps that agree but whose footprint in a one-layer map holds an edge
+// (raymarch::STRETCH_TAPS).
+override STRETCH_TAPS: f32 = 8.0;
+
+
+// H at ray parameter t: a one-layer map (spot, directional) from the clip coordinates, stepped along the ray; a
+// point light's six layers from the world position.
+fn march_visibility(camera: vec3<f32>, dir: vec3<f32>, clip_origin: vec4<f32>, clip_step: vec4<f32>, t: f32) -> f32 {
+    if shadow.light.w == 1.0 {
+        return shadow_visibility_tap_clip(clip_origin + t * clip_step);
+    }
+    return shadow_visibility_tap(camera + dir * t);
+}
+
+// Where H changes between two steps, at ta with H = ha and at tb with H = hb: the point where it crosses their
+// mean, placed by EDGE_BISECTIONS taps.
+fn march_edge(camera: vec3<f32>, dir: vec3<f32>, clip_origin: vec4<f32>, clip_step: vec4<f32>, ta: f32, tb: f32,
+              ha: f32, hb: f32) -> f32 {
+    let middle = 0.5 * (ha + hb);
+    var lo = ta;
+    var hi = tb;
+    for (var k = 0.0; k < EDGE_BISECTIONS; k += 1.0) {
+        let mid = 0.5 * (lo + hi);
+        if (march_visibility(camera, dir, clip_origin, clip_step, mid) > middle) == (ha > middle) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    return 0.5 * (lo + hi);
+}
+
+// The midpoint sum gives each step the H of its sample over its whole stretch [t0 + i dt, t0 + (i + 1) dt]. Where
+// H changes between steps i − 1 and i, the edge lies at `edge`, not at the stretches' boundary t0 + i dt: the
+// stretch between the two belongs to the other side. This is that correction, in units of the sum (× dt later),
+// with the integrand there taken as the mean of the two steps'.
+fn edge_correction(edge: f32, boundary: f32, dt: f32, ha: f32, hb: f32) -> f32 {
+    return (ha - hb) * (edge - boundary) / dt;
+}
+
+// The lit fraction of the stretch between two steps at ta and tb, from STRETCH_TAPS taps at the midpoints of equal
+// parts of it.
+fn stretch_visibility(camera: vec3<f32>, dir: vec3<f32>, clip_origin: vec4<f32>, clip_step: vec4<f32>, ta: f32,
+                      tb: f32) -> f32 {
+    var lit = 0.0;
+    for (var k = 0.0; k < STRETCH_TAPS; k += 1.0) {
+        lit += march_visibility(camera, dir, clip_origin, clip_step, ta + (k + 0.5) / STRETCH_TAPS * (tb - ta));
+    }
+    return lit / STRETCH_TAPS;
+}
+
+// The correction, in units of the sum, for a stretch [ta, tb] between two steps that splits at `boundary` into the
+// steps' shares (H = ha and hb) but is lit by `fraction` of its length.
+fn stretch_correction(fraction: f32, ta: f32, tb: f32, boundary: f32, dt: f32, ha: f32, hb: f32) -> f32 {
+    return (fraction * (tb - ta) - ha * (boundary - ta) - hb * (tb - boundary)) / dt;
+}
+
+// The pixel's view ray: its direction and the part of it in front of the scene and inside the fog volumes.
+struct ViewRay {
+    dir: vec3<f32>,
+    t0: f32,
+    t1: f32,
+}
+
+fn view_ray(pixel: vec2<f32>) -> ViewRay {
     // The target is the image or a reduced copy of it (the same view in fewer texels): NDC from its own size.
-    let pixel = in.clip.xy;
     let size = vec2<f32>(textureDimensions(scene_depth));
     let ndc = vec2<f32>(pixel.x / size.x * 2.0 - 1.0, 1.0 - pixel.y / size.y * 2.0);
     let depth = textureLoad(scene_depth, vec2<i32>(pixel), 0);
-    let camera = frame.camera.xyz;
     let ray = frame.ray_centre.xyz + ndc.x * frame.ray_x.xyz + ndc.y * frame.ray_y.xyz;
     let stretch = length(ray);
     let dir = ray / stretch;
-    // View depth of the scene (the far plane where nothing was drawn), then distance along the ray.
-    var t1 = linear_view_depth(depth, vec3<f32>(frame.depth_from_ndc.xy, frame.viewport.w)) * stretch;
-    var t0 = 0.0;
-    // Clip to the fog volumes.
-    let span = fog_span(camera, dir, t0, t1);
-    t0 = span.x;
-    t1 = span.y;
-    if light_is_directional() {
-        return vec4<f32>(march_directional(pixel, camera, dir, t0, t1), 1.0);
-    }
+    // View depth of the scene (the far plane where nothing was drawn), then distance along the ray, clipped to the
+    // fog volumes.
+    let t1 = linear_view_depth(depth, vec3<f32>(frame.depth_from_ndc.xy, frame.viewport.w)) * stretch;
+    let span = fog_span(frame.camera.xyz, dir, 0.0, t1);
+    return ViewRay(dir, span.x, span.y);
+}
+
+// A spot or point light's march.
+@fragment
+fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
+        let pixel = in.clip.xy;
+    let view = view_ray(pixel);
+    let camera = frame.camera.xyz;
+    let dir = view.dir;
+    var t0 = view.t0;
+    var t1 = view.t1;
     // Clip to the light's bounding sphere.
     let bound = light_bound();
     if bound > 0.0 && t1 > t0 {
@@ -113,6 +185,14 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     return vec4<f32>(sum * dt * light_volumetric_multiplier() * frame_exposure(), 1.0);
 }
 
+// A directional light's march, in a pipeline of its own so that the spot and point lights' shader does not carry
+// its per-pixel set-up.
+@fragment
+fn fs_raymarch_directional(in: FullscreenOut) -> @location(0) vec4<f32> {
+    let view = view_ray(in.clip.xy);
+    return vec4<f32>(march_directional(in.clip.xy, frame.camera.xyz, view.dir, view.t0, view.t1), 1.0);
+}
+
 // A directional light's march over [t0, t1] (already clipped to the fog volumes): σ_s F(α) E Σ density H
 // e^{−σ_t τ_view} e^{−σ_t τ_sun} Δt, with α fixed by the ray and the light's direction. The map is orthographic
 // and the same one-layer lookup as a spot's.
@@ -131,16 +211,95 @@ fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f3
     let clip_origin = shadow.view_proj[0] * vec4<f32>(camera, 1.0);
     let clip_step = shadow.view_proj[0] * vec4<f32>(dir, 0.0);
     let sigma_t = frame.medium.x;
+    // Per volume, set up once per pixel: the view ray's interval in it (its density and τ_view at any t), and the
+    // ray and the way to the sun in its unit box (τ_sun from the point at t by the slab method). The per-step sums
+    // below are fog_density, fog_optical_length and fog_transmittance_from_infinity on these.
+    let count = u32(frame.fog.x);
+    var view_in: array<vec2<f32>, 8>;
+    var unit_origin: array<vec3<f32>, 8>;
+    var unit_step: array<vec3<f32>, 8>;
+    var unit_sun: array<vec3<f32>, 8>;
+    for (var k = 0u; k < count; k++) {
+        let v = frame.volumes[k];
+        view_in[k] = fog_interval(k, camera, dir);
+        let rel = camera - v.center.xyz;
+        unit_origin[k] = vec3<f32>(dot(v.to_unit_x.xyz, rel), dot(v.to_unit_y.xyz, rel), dot(v.to_unit_z.xyz, rel));
+        unit_step[k] = vec3<f32>(dot(v.to_unit_x.xyz, dir), dot(v.to_unit_y.xyz, dir), dot(v.to_unit_z.xyz, dir));
+        unit_sun[k] = -vec3<f32>(dot(v.to_unit_x.xyz, travel), dot(v.to_unit_y.xyz, travel), dot(v.to_unit_z.xyz, travel));
+    }
     var sum = 0.0;
+    var previous = vec3<f32>(0.0); // t, H, integrand of the step before
+    var first = vec3<f32>(0.0); // and of the first
+    var previous_at = vec4<f32>(0.0); // the map lookups of the step before and of the first
+    var first_at = vec4<f32>(0.0);
     for (var i = 0.0; i < steps; i += 1.0) {
         let t = t0 + (i + offset) * dt;
         var h = 1.0;
+        var at = vec4<f32>(0.0, 0.0, 0.0, -1.0);
         if shadows {
-            h = shadow_visibility_tap_clip(clip_origin + t * clip_step);
+            at = shadow_lookup_clip(clip_origin + t * clip_step, 0u);
+            h = shadow_tap_at(at);
         }
-        let p = camera + dir * t;
-        sum += h * fog_density(p) * exp(-sigma_t * fog_optical_length(camera, dir, 0.0, t))
-            * fog_transmittance_from_infinity(p, travel);
+        var density = 0.0;
+        var tau = 0.0;
+        for (var k = 0u; k < count; k++) {
+            let weight = frame.volumes[k].center.w;
+            let span = view_in[k];
+            if t >= span.x && t <= span.y {
+                density += weight;
+            }
+            tau += weight * max(min(span.y, t) - max(span.x, 0.0), 0.0);
+            let o = unit_origin[k] + t * unit_step[k];
+            let d = unit_sun[k];
+            var exit = 3.4e38;
+            var entry = 0.0;
+            for (var j = 0; j < 3; j++) {
+                if d[j] == 0.0 {
+                    if abs(o[j]) > 1.0 {
+                        exit = -1.0;
+                    }
+                } else {
+                    let a = (-1.0 - o[j]) / d[j];
+                    let b = (1.0 - o[j]) / d[j];
+                    entry = max(entry, min(a, b));
+                    exit = min(exit, max(a, b));
+                }
+            }
+            tau += weight * max(exit - entry, 0.0);
+        }
+        var f = density * exp(-sigma_t * tau);
+        if !fog_is_bounded() {
+            let p = camera + dir * t;
+            f = fog_transmittance_from_infinity(p, travel) * exp(-sigma_t * t);
+        }
+        sum += h * f;
+        if i > 0.0 && shadows {
+            if abs(h - previous.y) > 0.5 {
+                let edge = march_edge(camera, dir, clip_origin, clip_step, previous.x, t, previous.y, h);
+                sum += 0.5 * (previous.z + f) * edge_correction(edge, t0 + i * dt, dt, previous.y, h);
+            } else if shadow_lookups_may_change(previous_at, at) {
+                let fraction = stretch_visibility(camera, dir, clip_origin, clip_step, previous.x, t);
+                sum += 0.5 * (previous.z + f)
+                    * stretch_correction(fraction, previous.x, t, t0 + i * dt, dt, previous.y, h);
+            }
+        }
+        if i == 0.0 {
+            first = vec3<f32>(t, h, f);
+            first_at = at;
+        }
+        previous = vec3<f32>(t, h, f);
+        previous_at = at;
+    }
+    if shadows {
+        // The half-steps before the first step and after the last, each one step's share.
+        if shadow_lookups_may_change(shadow_lookup_clip(clip_origin + t0 * clip_step, 0u), first_at) {
+            let fraction = stretch_visibility(camera, dir, clip_origin, clip_step, t0, first.x);
+            sum += first.z * stretch_correction(fraction, t0, first.x, t0, dt, 0.0, first.y);
+        }
+        if shadow_lookups_may_change(previous_at, shadow_lookup_clip(clip_origin + t1 * clip_step, 0u)) {
+            let fraction = stretch_visibility(camera, dir, clip_origin, clip_step, previous.x, t1);
+            sum += previous.z * stretch_correction(fraction, previous.x, t1, t1, dt, previous.y, 0.0);
+        }
     }
     let scale = frame.medium.y * phase(dot(travel, -dir)) * dt * light_volumetric_multiplier() * frame_exposure();
     return light.emission.rgb * (sum * scale);

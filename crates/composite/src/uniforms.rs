@@ -307,6 +307,7 @@ pub struct LightBinding {
     buffer: wgpu::Buffer,
     map: wgpu::Texture,
     has_map: bool,
+    directional: std::sync::atomic::AtomicBool,
     /// Group 1.
     pub bind_group: wgpu::BindGroup,
 }
@@ -369,7 +370,7 @@ impl LightBinding {
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view) },
             ],
         });
-        Self { buffer, map: texture, has_map: map.is_some(), bind_group }
+        Self { buffer, map: texture, has_map: map.is_some(), directional: false.into(), bind_group }
     }
 
     /// Whether a map texture is bound (and fetched).
@@ -377,8 +378,14 @@ impl LightBinding {
         self.has_map
     }
 
+    /// Whether the light last written ([`Self::write`]) is a directional one.
+    pub fn is_directional(&self) -> bool {
+        self.directional.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
     /// Uploads the light's values.
     pub fn write(&self, queue: &wgpu::Queue, light: &Light, params: &LightParams) {
+        self.directional.store(light.is_directional(), std::sync::atomic::Ordering::Relaxed);
         queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(&LightUniform::new(light, params, self.has_map)));
     }
 

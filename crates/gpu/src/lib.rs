@@ -6,7 +6,7 @@ mod timer;
 mod wgsl;
 
 pub use mesh::{GpuMesh, MeshVertex};
-pub use readback::{read_buffer, read_depth32, read_rgba8, read_rgba32f, read_rgba32f_or_16f};
+pub use readback::{read_buffer, read_depth32, read_rg32f, read_rgba8, read_rgba32f, read_rgba32f_or_16f};
 pub use timer::{PassTimer, PassTiming};
 pub use wgsl::{compose_wgsl, validate_wgsl};
 
@@ -191,6 +191,20 @@ pub fn capture<T>(device: &wgpu::Device, during: &str, f: impl FnOnce() -> T) ->
         (Some(e), _) => Err(GpuError::OutOfMemory { during: during.to_owned(), description: e.to_string() }),
         (None, Some(e)) => Err(GpuError::Validation { during: during.to_owned(), description: e.to_string() }),
         (None, None) => Ok(value),
+    }
+}
+
+/// The layout entry of a `texture_2d<f32>` read with `textureLoad` only (a float texture that is not filtered).
+pub fn unfilterable_texture_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
     }
 }
 

@@ -8,7 +8,7 @@ pub fn read_rgba32f(
     queue: &wgpu::Queue,
     texture: &wgpu::Texture,
 ) -> Result<Vec<[f32; 4]>, GpuError> {
-    let bytes = read_texture(device, queue, texture, 16, wgpu::TextureAspect::All)?;
+    let bytes = read_texture(device, queue, texture, 0, 16, wgpu::TextureAspect::All)?;
     Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&bytes).to_vec())
 }
 
@@ -20,7 +20,7 @@ pub fn read_rgba32f_or_16f(
 ) -> Result<Vec<[f32; 4]>, GpuError> {
     match texture.format() {
         wgpu::TextureFormat::Rgba16Float => {
-            let bytes = read_texture(device, queue, texture, 8, wgpu::TextureAspect::All)?;
+            let bytes = read_texture(device, queue, texture, 0, 8, wgpu::TextureAspect::All)?;
             Ok(bytemuck::cast_slice::<u8, [half::f16; 4]>(&bytes).iter().map(|p| p.map(half::f16::to_f32)).collect())
         }
         _ => read_rgba32f(device, queue, texture),
@@ -33,24 +33,36 @@ pub fn read_rgba8(
     queue: &wgpu::Queue,
     texture: &wgpu::Texture,
 ) -> Result<Vec<[u8; 4]>, GpuError> {
-    let bytes = read_texture(device, queue, texture, 4, wgpu::TextureAspect::All)?;
+    let bytes = read_texture(device, queue, texture, 0, 4, wgpu::TextureAspect::All)?;
     Ok(bytemuck::cast_slice::<u8, [u8; 4]>(&bytes).to_vec())
 }
 
 /// Reads a `Depth32Float` texture (layer 0).
 pub fn read_depth32(device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::Texture) -> Result<Vec<f32>, GpuError> {
-    let bytes = read_texture(device, queue, texture, 4, wgpu::TextureAspect::DepthOnly)?;
+    let bytes = read_texture(device, queue, texture, 0, 4, wgpu::TextureAspect::DepthOnly)?;
     Ok(bytemuck::cast_slice::<u8, f32>(&bytes).to_vec())
+}
+
+/// Reads one mip level of an `Rg32Float` texture (layer 0), row by row from the top.
+pub fn read_rg32f(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    mip_level: u32,
+) -> Result<Vec<[f32; 2]>, GpuError> {
+    let bytes = read_texture(device, queue, texture, mip_level, 8, wgpu::TextureAspect::All)?;
+    Ok(bytemuck::cast_slice::<u8, [f32; 2]>(&bytes).to_vec())
 }
 
 fn read_texture(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     texture: &wgpu::Texture,
+    mip_level: u32,
     texel_bytes: u32,
     aspect: wgpu::TextureAspect,
 ) -> Result<Vec<u8>, GpuError> {
-    let (width, height) = (texture.width(), texture.height());
+    let (width, height) = ((texture.width() >> mip_level).max(1), (texture.height() >> mip_level).max(1));
     let row = width * texel_bytes;
     let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let buffer = crate::capture(device, "allocating a readback buffer", || {
@@ -64,7 +76,7 @@ fn read_texture(
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
     crate::capture(device, "copying a texture for readback", || {
         encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect },
+            wgpu::TexelCopyTextureInfo { texture, mip_level, origin: wgpu::Origin3d::ZERO, aspect },
             wgpu::TexelCopyBufferInfo {
                 buffer: &buffer,
                 layout: wgpu::TexelCopyBufferLayout {

@@ -40,6 +40,7 @@
 
 use crate::options::{FrameOptions, LightQuality, ScatterMethod, ScatterResolution};
 use glam::{DVec3, Mat4, Vec2, Vec3};
+use shafts_composite::raymarch::{EDGE_BISECTIONS, STRETCH_TAPS};
 use shafts_model::reference::in_scattering;
 use shafts_model::reference::{LitMedium, ReferenceSettings};
 use shafts_model::{Light, Ray, Unoccluded, Visibility, sample_weight};
@@ -820,7 +821,10 @@ fn march(lit: &LitMedium<'_>, camera: Vec3, position: &Position, bound: f64, ste
 
 /// The ray march's sum for the view ray from `camera` along the unit `dir` that ends at `length` (the surface or
 /// the far plane), clipped to the light's bounding sphere of radius `bound` (when finite) and its cone:
-/// `raymarch.wgsl` for one light, `steps` midpoints unjittered, `visibility` in place of its shadow map.
+/// `raymarch.wgsl` for one light, `steps` midpoints unjittered, `visibility` in place of its shadow map. For a
+/// directional light, as its march does, each change of visibility between two steps is placed by
+/// [`EDGE_BISECTIONS`] bisections, and each stretch between steps that agree (and the half-steps at the ends)
+/// where the visibility reports a transition, or cannot tell, is measured by [`STRETCH_TAPS`] taps.
 pub fn ray_march(
     lit: &LitMedium<'_>,
     camera: Vec3,
@@ -838,16 +842,72 @@ pub fn ray_march(
     let steps = steps.max(1);
     let dt = (t1 - t0) / steps as f32;
     let light: &Light = lit.light;
+    let lit_at = |t: f32| h.is_lit((camera + dir * t).as_dvec3());
+    // A directional light's march (raymarch.wgsl, march_directional) refines its shadow edges: it reads the map's
+    // depth range pyramid to learn whether H may change on a stretch between two steps that agree; here the
+    // visibility's own transitions say so (unknown: it may). Spot and point lights keep the plain midpoint rule.
+    let refined = light.is_directional();
+    let ray = Ray { origin: camera.as_dvec3(), direction: dir.as_dvec3(), length: f64::from(length) };
+    let mut found = Vec::new();
+    let mut may_change = |ta: f32, tb: f32| {
+        found.clear();
+        refined && (!h.transitions(&ray, f64::from(ta), f64::from(tb), &mut found) || !found.is_empty())
+    };
+    let fraction_lit = |ta: f32, tb: f32| {
+        let taps = STRETCH_TAPS as f32;
+        (0..STRETCH_TAPS).filter(|&k| lit_at(ta + (k as f32 + 0.5) / taps * (tb - ta))).count() as f32 / taps
+    };
+    let value = |lit: bool| if lit { 1.0 } else { 0.0 };
+    // stretch_correction: [ta, tb] split at `boundary` into shares of H = ha and hb, lit by `fraction` of it.
+    let stretch = |fraction: f32, ta: f32, tb: f32, boundary: f32, ha: f32, hb: f32| {
+        (fraction * (tb - ta) - ha * (boundary - ta) - hb * (tb - boundary)) / dt
+    };
     let mut sum = Vec3::ZERO;
+    let mut first: Option<(f32, bool, Vec3)> = None;
+    let mut previous: Option<(f32, bool, Vec3)> = None;
     for i in 0..steps {
-        let point = camera + position.dir * (t0 + (i as f32 + 0.5) * dt);
-        if !h.is_lit(point.as_dvec3()) {
-            continue;
-        }
+        let t = t0 + (i as f32 + 0.5) * dt;
+        let point = camera + dir * t;
         let (towards, _) = light.towards_f64(point.as_dvec3());
-        let towards = towards.as_vec3();
         let weight = sample_weight(camera, point, light, &lit.medium, &lit.phase, dt);
-        sum += light.intensity_towards(towards, lit.map) * weight;
+        let c = light.intensity_towards(towards.as_vec3(), lit.map) * weight;
+        let is_lit = lit_at(t);
+        if is_lit {
+            sum += c;
+        }
+        let boundary = t0 + i as f32 * dt;
+        if let Some((ta, lit_a, ca)) = previous
+            && refined
+        {
+            if lit_a != is_lit {
+                // march_edge and edge_correction: the edge between two steps that disagree, by bisection.
+                let (mut lo, mut hi) = (ta, t);
+                for _ in 0..EDGE_BISECTIONS {
+                    let mid = 0.5 * (lo + hi);
+                    if lit_at(mid) == lit_a {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                let edge = 0.5 * (lo + hi);
+                sum += 0.5 * (ca + c) * ((value(lit_a) - value(is_lit)) * (edge - boundary) / dt);
+            } else if may_change(ta, t) {
+                let fraction = fraction_lit(ta, t);
+                sum += 0.5 * (ca + c) * stretch(fraction, ta, t, boundary, value(lit_a), value(is_lit));
+            }
+        }
+        first = first.or(Some((t, is_lit, c)));
+        previous = Some((t, is_lit, c));
+    }
+    // The half-steps before the first step and after the last.
+    if let (Some((tf, lit_f, cf)), Some((tl, lit_l, cl)), true) = (first, previous, refined) {
+        if may_change(t0, tf) {
+            sum += cf * stretch(fraction_lit(t0, tf), t0, tf, t0, 0.0, value(lit_f));
+        }
+        if may_change(tl, t1) {
+            sum += cl * stretch(fraction_lit(tl, t1), tl, t1, t1, value(lit_l), 0.0);
+        }
     }
     sum
 }

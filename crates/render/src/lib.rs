@@ -25,7 +25,7 @@ use shafts_model::reference::LitMedium;
 use shafts_model::{IlluminationMap, Light, Medium, Phase, SurfaceMaterial};
 pub use shafts_planes::Camera;
 use shafts_scene::{CameraView, LoadedLight, LoadedScene};
-use shafts_shadow::{ShadowCaster, ShadowMap, ShadowPass, ShadowSettings};
+use shafts_shadow::{OrientedBox, ShadowCaster, ShadowMap, ShadowPass, ShadowSettings, frustum_box_intersection};
 use std::time::Instant;
 
 /// Errors from rendering; none of them panics.
@@ -507,12 +507,17 @@ impl Renderer {
             })
             .collect();
         let shadow_settings = ShadowSettings { resolution: options.shadow_resolution, pcf_radius: options.pcf_radius };
+        let focus = if scene.lights.iter().any(|l| l.light.is_directional()) {
+            directional_focus(&scene.medium, &casters, camera.view_projection())
+        } else {
+            Vec::new()
+        };
         let mut plans = Vec::with_capacity(scene.lights.len());
         for light in &mut scene.lights {
             if !light.shadow.fits(&light.light, shadow_settings) {
                 light.shadow = self.shadow_pass.create_map(&device, &queue, &light.light, shadow_settings);
             }
-            let plan = self.shadow_pass.prepare(&device, &queue, &mut light.shadow, &light.light, &casters);
+            let plan = self.shadow_pass.prepare(&device, &queue, &mut light.shadow, &light.light, &casters, &focus);
             stats.shadow_maps_rendered += u32::from(plan.render);
             stats.shadow_maps_reused += u32::from(plan.reused);
             stats.shadow_maps_skipped += u32::from(plan.no_casters);
@@ -826,4 +831,27 @@ fn light_in_view(light: &Light, bound: f64, camera: &Camera) -> bool {
         let len = n.length();
         len == 0.0 || (n.dot(center) + p.w) / len >= -radius
     })
+}
+
+/// Where a directional light's shadow map is read this frame: the view frustum clipped to each fog volume (the
+/// in-scattering) and to the receivers' bounds (the surfaces). Empty, for no narrowing, when the medium fills space.
+fn directional_focus(medium: &Medium, casters: &[ShadowCaster<'_>], view_proj: Mat4) -> Vec<Vec3> {
+    let volumes = medium.volumes.as_slice();
+    if volumes.is_empty() {
+        return Vec::new();
+    }
+    let mut focus = Vec::new();
+    for v in volumes.iter().filter(|v| v.density > 0.0) {
+        let bounds = OrientedBox { center: v.center, orientation: v.orientation, half_extents: v.half_extents };
+        focus.extend(frustum_box_intersection(view_proj, &bounds));
+    }
+    let (mut lo, mut hi) = (Vec3::MAX, Vec3::MIN);
+    for corner in casters.iter().flat_map(|c| c.mesh.world_corners(&c.transform)) {
+        lo = lo.min(corner);
+        hi = hi.max(corner);
+    }
+    if lo.cmple(hi).all() {
+        focus.extend(frustum_box_intersection(view_proj, &OrientedBox::from_min_max(lo, hi)));
+    }
+    focus
 }

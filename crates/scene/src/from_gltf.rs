@@ -29,8 +29,10 @@ impl Scene {
     ///   [`WarningKind::LightAdded`] says so.
     /// - The medium is the default one (σ = σ_s = 0.1 m⁻¹), thinned to σ = 1 / diameter for scenes wider than
     ///   10 m, so that light crosses the whole scene with an optical depth of at most 1.
-    /// - With a directional light, which needs one, a fog volume holds the scene's bounding box grown by a tenth of
-    ///   its bounding radius on every side.
+    /// - A fog volume holds the box around the scene and its spot and point lights, grown by a tenth of the
+    ///   scene's bounding radius on every side, so the haze ends where the scene does (a directional light needs
+    ///   one to have a finite extent). A file without geometry and without a sun gets none, and its medium fills
+    ///   space.
     pub fn from_gltf(file: &Path, reference: &str, imported: &ImportedGltf) -> (Scene, Vec<Warning>) {
         let mut scene = Scene {
             lights: imported.lights.iter().map(|l| l.settings.clone()).collect(),
@@ -82,11 +84,19 @@ impl Scene {
             let sigma = 1.0 / diameter;
             scene.medium = MediumSettings { extinction: sigma, scattering: sigma, ..MediumSettings::default() };
         }
-        if scene.lights.iter().any(|l| matches!(l.kind, LightKind::Directional { .. })) {
+        let sun = scene.lights.iter().any(|l| matches!(l.kind, LightKind::Directional { .. }));
+        if bounds.is_some() || sun {
+            // The scene and its spot and point lights, so that a beam is hazy from the light down.
+            let (mut lo, mut hi) = (lo, hi);
+            for light in scene.lights.iter().filter(|l| !matches!(l.kind, LightKind::Directional { .. })) {
+                if light.position.is_finite() {
+                    (lo, hi) = (lo.min(light.position), hi.max(light.position));
+                }
+            }
             let margin = Vec3::splat(0.1 * radius);
             scene.medium.volumes.push(FogVolumeSettings {
                 name: "Scene (added)".into(),
-                center: centre,
+                center: (lo + hi) * 0.5,
                 size: (hi - lo) + 2.0 * margin,
                 ..FogVolumeSettings::default()
             });

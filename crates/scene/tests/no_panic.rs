@@ -63,7 +63,7 @@ fn glb_seed() -> Vec<u8> {
     sunny_floor().to_glb()
 }
 
-/// Imports, and builds the scene `shafts render model.gltf` would: lights (directional ones with their fog volume),
+/// Imports, and builds the scene `shafts render model.gltf` would: lights, the fog volume around the scene,
 /// camera and medium, which must validate.
 fn import(bytes: &[u8], name: &str) -> Result<(), shafts_scene::SceneError> {
     let dir = std::env::temp_dir();
@@ -71,7 +71,8 @@ fn import(bytes: &[u8], name: &str) -> Result<(), shafts_scene::SceneError> {
     let (imported, _) = shafts_scene::gltf::import(bytes, &path, &FileSystem, &options())?;
     let (scene, _) = shafts_scene::Scene::from_gltf(&path, name, &imported);
     let sun = scene.lights.iter().any(|l| matches!(l.kind, shafts_scene::LightKind::Directional { .. }));
-    assert!(!sun || !scene.medium.volumes.is_empty(), "a sun comes with a fog volume");
+    let bounded = sun || imported.bounds().is_some_and(|(lo, hi)| lo.is_finite() && hi.is_finite());
+    assert!(!bounded || !scene.medium.volumes.is_empty(), "a scene with geometry or a sun comes with a fog volume");
     assert!(scene.medium.medium().validate().is_ok(), "{:?}", scene.medium);
     Ok(())
 }

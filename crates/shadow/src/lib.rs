@@ -1,12 +1,18 @@
 #![doc = include_str!("../README.md")]
 
-use glam::{Mat4, Quat, Vec3, Vec4};
+use glam::{Mat4, Vec3, Vec4};
 use shafts_gpu::{GpuMesh, MeshVertex};
 use shafts_model::Light;
 use std::hash::{Hash, Hasher};
 
+mod fit;
+pub mod range;
+pub use fit::{OrientedBox, directional_view_projection, frustum_box_intersection};
+pub use range::{DepthRange, DepthRangePass, depth_range_pyramid};
+
 /// The visibility lookup, to include in passes that evaluate H. Its bindings live in group 2:
-/// 0 = `ShadowData` uniform, 1 = `texture_depth_2d_array`, 2 = `sampler_comparison` ([`ShadowPass::lookup_layout`]).
+/// 0 = `ShadowData` uniform, 1 = `texture_depth_2d_array`, 2 = `sampler_comparison`, 3 = a directional light's depth
+/// range pyramid, `texture_2d<f32>` ([`range`]) ([`ShadowPass::lookup_layout`]).
 pub const VISIBILITY_WGSL: &str = include_str!("visibility.wgsl");
 
 /// The bind group index [`VISIBILITY_WGSL`] expects.
@@ -75,6 +81,8 @@ pub struct ShadowMap {
     rendered_key: Option<u64>,
     view_projs: [Mat4; 6],
     depth_range: (f32, f32),
+    directional: bool,
+    range: DepthRange,
 }
 
 impl ShadowMap {
@@ -98,17 +106,24 @@ impl ShadowMap {
         &self.view_projs[..self.layers as usize]
     }
 
-    /// Bytes of GPU memory the map holds.
+    /// The depth range pyramid of a directional light's map (a 1×1 stand-in for other lights'), drawn with the map.
+    pub fn depth_range(&self) -> &DepthRange {
+        &self.range
+    }
+
+    /// Bytes of GPU memory the map holds, its depth range pyramid included.
     pub fn memory_bytes(&self) -> u64 {
         u64::from(self.settings.resolution).pow(2) * 4 * u64::from(self.layers)
+            + if self.directional { DepthRange::memory_bytes(self.settings.resolution) } else { 8 }
             + self.faces.size()
             + self.models.size()
             + self.data.size()
     }
 
-    /// Whether this map fits `light` (a spot needs one layer, a point light six) and `settings`.
+    /// Whether this map fits `light` (a spot needs one layer, a point light six, a directional light one and its
+    /// depth range pyramid) and `settings`.
     pub fn fits(&self, light: &Light, settings: ShadowSettings) -> bool {
-        self.layers == layers_for(light) && self.settings == settings
+        self.layers == layers_for(light) && self.directional == light.is_directional() && self.settings == settings
     }
 }
 
@@ -128,6 +143,7 @@ pub struct ShadowPass {
     render_layout: wgpu::BindGroupLayout,
     lookup_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
+    range_pass: DepthRangePass,
 }
 
 fn layers_for(light: &Light) -> u32 {
@@ -194,6 +210,7 @@ impl ShadowPass {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
                     count: None,
                 },
+                shafts_gpu::unfilterable_texture_entry(3, wgpu::ShaderStages::all()),
             ],
         });
         let shader = device.create_shader_module(wgpu::include_wgsl!("depth.wgsl"));
@@ -233,7 +250,7 @@ impl ShadowPass {
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
-        Self { pipeline, render_layout, lookup_layout, sampler }
+        Self { pipeline, render_layout, lookup_layout, sampler, range_pass: DepthRangePass::new(device) }
     }
 
     /// The layout of [`ShadowMap::bind_group`], for the pipelines that include [`VISIBILITY_WGSL`].
@@ -293,6 +310,8 @@ impl ShadowPass {
         });
         let (models, models_capacity) = Self::models_buffer(device, 16);
         let render_group = self.render_group(device, &faces, &models);
+        let directional = light.is_directional();
+        let range = self.range_pass.create(device, directional.then_some(&array_view), resolution);
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadow lookup"),
             layout: &self.lookup_layout,
@@ -300,6 +319,7 @@ impl ShadowPass {
                 wgpu::BindGroupEntry { binding: 0, resource: data.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&array_view) },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.sampler) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&range.view) },
             ],
         });
         ShadowMap {
@@ -316,6 +336,8 @@ impl ShadowPass {
             rendered_key: None,
             view_projs: [Mat4::IDENTITY; 6],
             depth_range: (1.0, 2.0),
+            directional,
+            range,
         }
     }
 
@@ -347,7 +369,9 @@ impl ShadowPass {
         })
     }
 
-    /// Decides whether the map must be drawn this frame, and uploads what drawing it needs.
+    /// Decides whether the map must be drawn this frame, and uploads what drawing it needs. `focus` bounds where a
+    /// directional light's map is read this frame ([`frustum_box_intersection`] of the view with the fog volumes
+    /// and the receivers); empty, or for other lights, it is ignored.
     pub fn prepare(
         &self,
         device: &wgpu::Device,
@@ -355,6 +379,7 @@ impl ShadowPass {
         map: &mut ShadowMap,
         light: &Light,
         casters: &[ShadowCaster<'_>],
+        focus: &[Vec3],
     ) -> ShadowPlan {
         let relevant: Vec<&ShadowCaster<'_>> =
             casters.iter().filter(|c| c.mesh.index_count > 0 && caster_meets_light(c, light)).collect();
@@ -365,11 +390,15 @@ impl ShadowPass {
             map.rendered_key = None;
             return ShadowPlan { no_casters: true, ..Default::default() };
         }
-        let key = frame_key(light, map.settings, casters);
+        let bounds: Vec<(Vec3, f32)> = relevant.iter().map(|c| c.mesh.world_bounds(&c.transform)).collect();
+        let directional = light.is_directional().then(|| {
+            let corners: Vec<Vec3> = relevant.iter().flat_map(|c| c.mesh.world_corners(&c.transform)).collect();
+            directional_view_projection(light.orientation(), &corners, focus, map.settings.resolution)
+        });
+        let key = frame_key(light, map.settings, casters, directional.map(|(vp, _)| vp));
         if map.rendered_key == Some(key) {
             return ShadowPlan { reused: true, ..Default::default() };
         }
-        let bounds: Vec<(Vec3, f32)> = relevant.iter().map(|c| c.mesh.world_bounds(&c.transform)).collect();
         let (near, far) = match light.position() {
             // Depth range over the casters, so that depth precision goes where the shadows are.
             Some(position) => {
@@ -387,7 +416,7 @@ impl ShadowPass {
             // The lookup's params.z carries the map's width in metres for a directional light (surfaces offset
             // their lookup by a few texels of it).
             None => {
-                let (view_proj, width) = directional_view_projection(light.orientation(), &bounds);
+                let (view_proj, width) = directional.unwrap_or((Mat4::IDENTITY, 1.0));
                 map.view_projs = [view_proj; 6];
                 (width, 0.0)
             }
@@ -416,7 +445,8 @@ impl ShadowPass {
         ShadowPlan { render: true, draws: relevant.len() as u32 * map.layers, ..Default::default() }
     }
 
-    /// Records the map's drawing, if `plan` says it is needed. `timestamps` times the first layer's pass.
+    /// Records the map's drawing, and its depth range pyramid's, if `plan` says it is needed. `timestamps` times the
+    /// first layer's pass.
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -456,6 +486,7 @@ impl ShadowPass {
                 pass.draw_indexed(0..caster.mesh.index_count, 0, i as u32..i as u32 + 1);
             }
         }
+        self.range_pass.record(encoder, &map.range);
     }
 }
 
@@ -469,9 +500,12 @@ impl ShadowData {
     }
 }
 
-fn frame_key(light: &Light, settings: ShadowSettings, casters: &[ShadowCaster<'_>]) -> u64 {
+fn frame_key(light: &Light, settings: ShadowSettings, casters: &[ShadowCaster<'_>], fitted: Option<Mat4>) -> u64 {
     let mut h = std::hash::DefaultHasher::new();
     let bits = |v: &[f32], h: &mut std::hash::DefaultHasher| v.iter().for_each(|x| x.to_bits().hash(h));
+    if let Some(view_proj) = fitted {
+        bits(&view_proj.to_cols_array(), &mut h);
+    }
     bits(&light.position().unwrap_or(Vec3::ZERO).to_array(), &mut h);
     light.is_directional().hash(&mut h);
     bits(&light.orientation().to_array(), &mut h);
@@ -487,34 +521,9 @@ fn frame_key(light: &Light, settings: ShadowSettings, casters: &[ShadowCaster<'_
     h.finish()
 }
 
-/// A directional light's view-projection: an orthographic box along the light's −Z that holds every caster's
-/// bounding sphere (`(center, radius)`, world space), with a 1% margin, WebGPU depth 0..1; and the box's width in
-/// metres (the larger of its two sides).
-///
-/// Receivers outside its square are beside every caster and receivers beyond its far plane behind them, so the
-/// lookup's rules (outside: lit; beyond far: compared at the far plane) stay right with a map no larger than the
-/// casters' shadow.
-pub fn directional_view_projection(orientation: Quat, casters: &[(Vec3, f32)]) -> (Mat4, f32) {
-    let to_light = Mat4::from_quat(orientation.inverse());
-    let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
-    for (center, radius) in casters {
-        let c = to_light.transform_point3(*center);
-        lo = lo.min(c - Vec3::splat(*radius));
-        hi = hi.max(c + Vec3::splat(*radius));
-    }
-    if !(lo.cmple(hi).all()) {
-        (lo, hi) = (Vec3::splat(-1.0), Vec3::splat(1.0));
-    }
-    let margin = 0.01 * (hi - lo).max_element().max(1e-3);
-    let (lo, hi) = (lo - Vec3::splat(margin), hi + Vec3::splat(margin));
-    // Light space looks down −Z: near is the largest z.
-    let width = (hi.x - lo.x).max(hi.y - lo.y);
-    (Mat4::orthographic_rh(lo.x, hi.x, lo.y, hi.y, -hi.z, -lo.z) * to_light, width)
-}
-
 /// The light's view-projection per layer: for a spot, a square perspective whose field of view covers the outer
 /// cone; for a point light, the six 90° cube faces. WebGPU depth 0..1. A directional light's depends on its
-/// casters ([`directional_view_projection`]); here it is the identity.
+/// casters and on where it is read ([`directional_view_projection`]); here it is the identity.
 pub fn light_view_projections(light: &Light, near: f32, far: f32) -> [Mat4; 6] {
     let Some(position) = light.position() else {
         return [Mat4::IDENTITY; 6];

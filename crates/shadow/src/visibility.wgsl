@@ -16,6 +16,8 @@ struct ShadowData {
 @group(2) @binding(0) var<uniform> shadow: ShadowData;
 @group(2) @binding(1) var shadow_map: texture_depth_2d_array;
 @group(2) @binding(2) var shadow_sampler: sampler_comparison;
+// A one-layer map's occluder depth range per block of texels, level k: 4·2^k texels per side (range.wgsl).
+@group(2) @binding(3) var shadow_range: texture_2d<f32>;
 
 fn shadow_cube_face(d: vec3<f32>) -> u32 {
     let a = abs(d);
@@ -67,7 +69,11 @@ fn shadow_visibility_tap(world: vec3<f32>) -> f32 {
 
 // shadow_visibility_tap for a spot light's single map, from the point's clip coordinates in it.
 fn shadow_visibility_tap_clip(clip: vec4<f32>) -> f32 {
-    let at = shadow_lookup_clip(clip, 0u);
+    return shadow_tap_at(shadow_lookup_clip(clip, 0u));
+}
+
+// The one-layer tap from a lookup already made (shadow_lookup_clip).
+fn shadow_tap_at(at: vec4<f32>) -> f32 {
     if at.w < 0.0 {
         return 1.0;
     }
@@ -100,4 +106,47 @@ fn shadow_visibility(world: vec3<f32>) -> f32 {
         }
     }
     return lit / taps;
+}
+
+// Whether H can change anywhere on the straight stretch between two points of a one-layer map, given by their
+// clip coordinates: whether the occluder depths over the stretch's footprint (at the pyramid's level where it
+// spans at most two texels per side, widened by a map texel for the filtered taps) straddle the stretch's own.
+// False for a point light's map, or no map; true where either end is outside the map. Its CPU twin is
+// shafts_shadow::range::segment_may_change.
+fn shadow_segment_may_change(a: vec4<f32>, b: vec4<f32>) -> bool {
+    return shadow_lookups_may_change(shadow_lookup_clip(a, 0u), shadow_lookup_clip(b, 0u));
+}
+
+// shadow_segment_may_change from the two ends' lookups (shadow_lookup_clip), which a march has made for its taps.
+fn shadow_lookups_may_change(la: vec4<f32>, lb: vec4<f32>) -> bool {
+    if shadow.light.w != 1.0 {
+        return false;
+    }
+    if la.w < 0.0 || lb.w < 0.0 {
+        return true;
+    }
+    let range = shadow_range_over(la.xy, lb.xy);
+    return !(range.x > max(la.z, lb.z) || range.y < min(la.z, lb.z));
+}
+
+// The least and greatest occluder depth over the footprint of the stretch between map coordinates a and b.
+fn shadow_range_over(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
+    let texels = 1.0 / shadow.params.x;
+    let lo = min(a, b) * texels - vec2<f32>(1.0);
+    let hi = max(a, b) * texels + vec2<f32>(1.0);
+    let levels = textureNumLevels(shadow_range);
+    let extent = max(hi.x - lo.x, hi.y - lo.y) / 4.0;
+    let level = u32(clamp(ceil(log2(max(extent, 1.0))), 0.0, f32(levels - 1u)));
+    // From level 0's size: a size query with a level that differs across invocations is not reliable on every
+    // driver (lavapipe answers one invocation's).
+    let size = max(vec2<i32>(textureDimensions(shadow_range) >> vec2<u32>(level)), vec2<i32>(1));
+    let cell = 4.0 * exp2(f32(level));
+    let first = clamp(vec2<i32>(floor(lo / cell)), vec2<i32>(0), size - vec2<i32>(1));
+    let last = clamp(vec2<i32>(floor(hi / cell)), vec2<i32>(0), size - vec2<i32>(1));
+    // At most two texels per side: the four corners cover them (twice over where first and last agree).
+    let r00 = textureLoad(shadow_range, first, i32(level)).xy;
+    let r10 = textureLoad(shadow_range, vec2<i32>(last.x, first.y), i32(level)).xy;
+    let r01 = textureLoad(shadow_range, vec2<i32>(first.x, last.y), i32(level)).xy;
+    let r11 = textureLoad(shadow_range, last, i32(level)).xy;
+    return vec2<f32>(min(min(r00.x, r10.x), min(r01.x, r11.x)), max(max(r00.y, r10.y), max(r01.y, r11.y)));
 }

@@ -45,10 +45,37 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 "#;
 
+/// `shadow_segment_may_change` for the stretch between each pair of world points (0 or 1).
+const SEGMENT_PROBE: &str = r#"
+@group(0) @binding(0) var<storage, read> points: array<vec4<f32>>;
+@group(0) @binding(1) var<storage, read_write> results: array<f32>;
+
+@compute @workgroup_size(64)
+fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x < arrayLength(&points) / 2u {
+        let a = shadow.view_proj[0] * vec4<f32>(points[2u * id.x].xyz, 1.0);
+        let b = shadow.view_proj[0] * vec4<f32>(points[2u * id.x + 1u].xyz, 1.0);
+        results[id.x] = select(0.0, 1.0, shadow_segment_may_change(a, b));
+    }
+}
+"#;
+
 /// Evaluates `shadow_visibility` at `points` on the GPU.
 fn probe(gpu: &GpuContext, pass: &ShadowPass, map: &ShadowMap, points: &[Vec3]) -> Vec<f32> {
+    run_probe(gpu, pass, map, PROBE, points, points.len())
+}
+
+/// Runs `shader`'s `probe` entry point over `points`, with `count` results.
+fn run_probe(
+    gpu: &GpuContext,
+    pass: &ShadowPass,
+    map: &ShadowMap,
+    shader: &str,
+    points: &[Vec3],
+    count: usize,
+) -> Vec<f32> {
     let device = &gpu.device;
-    let source = shafts_gpu::compose_wgsl(&[VISIBILITY_WGSL, PROBE]);
+    let source = shafts_gpu::compose_wgsl(&[VISIBILITY_WGSL, shader]);
     shafts_gpu::validate_wgsl(&source).unwrap();
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("probe"),
@@ -85,7 +112,7 @@ fn probe(gpu: &GpuContext, pass: &ShadowPass, map: &ShadowMap, points: &[Vec3]) 
         contents: bytemuck::cast_slice(&data),
         usage: wgpu::BufferUsages::STORAGE,
     });
-    let size = 4 * points.len() as u64;
+    let size = 4 * count.max(1) as u64;
     let output = device.create_buffer(&wgpu::BufferDescriptor {
         label: None,
         size,
@@ -132,7 +159,7 @@ fn check(light: Light, settings: ShadowSettings, min_agreement: f64) {
     let center = Vec3::new(0.0, 2.5, 0.0);
     let casters = [ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(center), id: 7 }];
     let mut map = pass.create_map(&gpu.device, &gpu.queue, &light, settings);
-    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters);
+    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters, &[]);
     assert!(plan.render && plan.draws >= 1, "{plan:?}");
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
     pass.record(&mut encoder, &map, &casters, &plan, None);
@@ -178,25 +205,27 @@ fn maps_are_skipped_without_casters_and_reused_while_still() {
     let mut map =
         pass.create_map(&gpu.device, &gpu.queue, &light, ShadowSettings { resolution: 64, ..Default::default() });
     let outside = [ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(Vec3::new(6.0, 1.0, 0.0)), id: 1 }];
-    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &outside);
+    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &outside, &[]);
     assert!(plan.no_casters && !plan.render);
     let inside = [ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(Vec3::new(0.0, 2.0, 0.0)), id: 1 }];
-    assert!(pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &inside).render);
-    let again = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &inside);
+    assert!(pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &inside, &[]).render);
+    let again = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &inside, &[]);
     assert!(again.reused && !again.render);
     let moved = [ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(Vec3::new(0.1, 2.0, 0.0)), id: 1 }];
-    assert!(pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &moved).render);
+    assert!(pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &moved, &[]).render);
     let mut turned = light;
     if let Light::Spot(s) = &mut turned {
         s.orientation = shafts_model::light::orientation_towards(Vec3::new(0.1, -1.0, 0.0));
     }
-    assert!(pass.prepare(&gpu.device, &gpu.queue, &mut map, &turned, &moved).render);
+    assert!(pass.prepare(&gpu.device, &gpu.queue, &mut map, &turned, &moved, &[]).render);
 }
 
 #[test]
 fn shaders_validate() {
     shafts_gpu::validate_wgsl(include_str!("../src/depth.wgsl")).unwrap();
     shafts_gpu::validate_wgsl(&shafts_gpu::compose_wgsl(&[VISIBILITY_WGSL, PROBE])).unwrap();
+    shafts_gpu::validate_wgsl(&shafts_gpu::compose_wgsl(&[VISIBILITY_WGSL, SEGMENT_PROBE])).unwrap();
+    shafts_gpu::validate_wgsl(include_str!("../src/range.wgsl")).unwrap();
 }
 
 #[test]
@@ -212,7 +241,7 @@ fn occlusion_radius_bounds_a_blocked_cone() {
     let light = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, outer));
     let mut map =
         pass.create_map(&gpu.device, &gpu.queue, &light, ShadowSettings { resolution: 128, ..Default::default() });
-    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters);
+    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters, &[]);
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
     pass.record(&mut encoder, &map, &casters, &plan, None);
     gpu.queue.submit([encoder.finish()]);
@@ -227,9 +256,94 @@ fn occlusion_radius_bounds_a_blocked_cone() {
     let wide = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::new(1.0, -0.2, 0.0), 0.5));
     let mut map =
         pass.create_map(&gpu.device, &gpu.queue, &wide, ShadowSettings { resolution: 64, ..Default::default() });
-    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &wide, &casters);
+    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &wide, &casters, &[]);
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
     pass.record(&mut encoder, &map, &casters, &plan, None);
     gpu.queue.submit([encoder.finish()]);
     assert_eq!(shafts_shadow::occlusion_radius(&gpu.device, &gpu.queue, &map, &wide).unwrap(), None);
+}
+
+#[test]
+fn the_depth_range_pyramid_and_its_segment_test_match_their_cpu_twins() {
+    // The sun straight down on a sphere over a large one (a ground), a 200² map (not a power of two, so the last
+    // texel of some levels takes an odd one left over).
+    let gpu = gpu();
+    let pass = ShadowPass::new(&gpu.device);
+    let sphere = uv_sphere(&gpu.device, &gpu.queue, 0.5);
+    let light = Light::Directional(shafts_model::DirectionalLight::default());
+    let resolution = 200;
+    let ground = Mat4::from_translation(Vec3::new(0.0, -6.0, 0.0)) * Mat4::from_scale(Vec3::splat(12.0));
+    let casters = [
+        ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(Vec3::new(0.2, 2.5, 0.0)), id: 7 },
+        ShadowCaster { mesh: &sphere, transform: ground, id: 8 },
+    ];
+    let mut map = pass.create_map(&gpu.device, &gpu.queue, &light, ShadowSettings { resolution, ..Default::default() });
+    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters, &[]);
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    pass.record(&mut encoder, &map, &casters, &plan, None);
+    gpu.queue.submit([encoder.finish()]);
+
+    let depths = shafts_gpu::read_depth32(&gpu.device, &gpu.queue, map.texture()).unwrap();
+    let pyramid = shafts_shadow::depth_range_pyramid(&depths, resolution);
+    assert_eq!(pyramid.len() as u32, shafts_shadow::DepthRange::levels(resolution));
+    assert_eq!(pyramid.last().map(Vec::len), Some(1));
+    let texture = map.depth_range().texture();
+    for (k, level) in pyramid.iter().enumerate() {
+        let got = shafts_gpu::read_rg32f(&gpu.device, &gpu.queue, texture, k as u32).unwrap();
+        let got: Vec<(f32, f32)> = got.iter().map(|r| (r[0], r[1])).collect();
+        assert_eq!(&got, level, "level {k}");
+    }
+    let (least, greatest) = pyramid.last().unwrap()[0];
+    assert!(least < greatest, "the spheres at their depths: {least} {greatest}");
+
+    // Stretches between random points above the ground: the GPU and the CPU twin decide alike, both answers occur, and
+    // a stretch said not to change has one visibility all along it (nearest-texel comparisons on the CPU).
+    let mut points = Vec::new();
+    let mut seed = 12345u32;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 17;
+        seed ^= seed << 5;
+        seed as f32 / u32::MAX as f32
+    };
+    for _ in 0..2000 {
+        let a = Vec3::new(next() * 3.0 - 1.5, next() * 3.0, next() * 3.0 - 1.5);
+        let b = a + Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 0.6;
+        points.extend([a, b]);
+    }
+    let got = run_probe(&gpu, &pass, &map, SEGMENT_PROBE, &points, points.len() / 2);
+    let view_proj = map.view_projections()[0];
+    let to_map = |p: Vec3| {
+        let n = view_proj.project_point3(p);
+        Vec3::new(0.5 + 0.5 * n.x, 0.5 - 0.5 * n.y, n.z.min(0.999_999))
+    };
+    let inside = |m: Vec3| m.x >= 0.0 && m.x <= 1.0 && m.y >= 0.0 && m.y <= 1.0 && m.z >= 0.0;
+    let lit = |m: Vec3| {
+        let res = resolution as f32;
+        let (x, y) = ((m.x * res).floor().min(res - 1.0) as usize, (m.y * res).floor().min(res - 1.0) as usize);
+        depths[y * resolution as usize + x] >= m.z
+    };
+    let (mut agree, mut compared, mut changing, mut still) = (0, 0, 0, 0);
+    for (pair, g) in points.chunks(2).zip(&got) {
+        let (a, b) = (to_map(pair[0]), to_map(pair[1]));
+        if !(inside(a) && inside(b)) {
+            assert_eq!(*g, 1.0, "a stretch leaving the map may change");
+            continue;
+        }
+        let cpu = shafts_shadow::range::segment_may_change(&pyramid, resolution, a, b);
+        compared += 1;
+        agree += usize::from(cpu == (*g == 1.0));
+        if cpu {
+            changing += 1;
+        } else {
+            still += 1;
+            let first = lit(a);
+            for k in 1..=32 {
+                let m = a.lerp(b, k as f32 / 32.0);
+                assert_eq!(lit(m), first, "a stretch said not to change does: {a} {b}");
+            }
+        }
+    }
+    assert!(changing > 50 && still > 50, "both answers should occur: {changing} {still}");
+    assert!(agree as f64 >= 0.995 * compared as f64, "{agree} of {compared} agree");
 }

@@ -61,7 +61,7 @@ pub fn raymarch_image(
     let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);
     light_binding.write(&gpu.queue, light, &LightParams { raymarch_steps: steps, ..LightParams::default() });
     let mut shadow_map = shadow.create_map(device, &gpu.queue, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
-    let plan = shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[]);
+    let plan = shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[], &[]);
     assert!(plan.no_casters);
     let depth = raymarch.depth_bind_group(device, &targets.depth.view);
     let mut encoder = device.create_command_encoder(&Default::default());
@@ -119,7 +119,7 @@ pub fn planes_image(
     let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);
     light_binding.write(&gpu.queue, light, &LightParams::default());
     let mut shadow_map = shadow.create_map(device, &gpu.queue, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
-    shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[]);
+    shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[], &[]);
     let mut buffers = PlaneBuffers::default();
     buffers.upload(device, &gpu.queue, mesh);
     let stage = mesh.fragment_stage().expect("a generated mesh has a stage");

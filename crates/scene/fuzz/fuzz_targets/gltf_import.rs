@@ -27,7 +27,8 @@ fuzz_target!(|data: &[u8]| {
         assert!(imported.instances.iter().all(|i| i.mesh < imported.meshes.len()));
         let (scene, _) = shafts_scene::Scene::from_gltf(Path::new("fuzz.gltf"), "fuzz.gltf", &imported);
         let sun = scene.lights.iter().any(|l| matches!(l.kind, shafts_scene::LightKind::Directional { .. }));
-        assert!(!sun || !scene.medium.volumes.is_empty());
+        let bounded = sun || imported.bounds().is_some_and(|(lo, hi)| lo.is_finite() && hi.is_finite());
+        assert!(!bounded || !scene.medium.volumes.is_empty());
         assert!(scene.medium.medium().validate().is_ok());
     }
 });
