@@ -22,25 +22,21 @@ override EDGE_BISECTIONS: f32 = 4.0;
 override STRETCH_TAPS: f32 = 8.0;
 
 
-// H at ray parameter t: a one-layer map (spot, directional) from the clip coordinates, stepped along the ray; a
-// point light's six layers from the world position.
-fn march_visibility(camera: vec3<f32>, dir: vec3<f32>, clip_origin: vec4<f32>, clip_step: vec4<f32>, t: f32) -> f32 {
-    if shadow.light.w == 1.0 {
-        return shadow_visibility_tap_clip(clip_origin + t * clip_step);
-    }
-    return shadow_visibility_tap(camera + dir * t);
+// H at ray parameter t in the directional light's map, from the clip coordinates stepped along the ray.
+fn march_visibility(clip_origin: vec4<f32>, clip_step: vec4<f32>, t: f32) -> f32 {
+    return shadow_visibility_tap_clip(clip_origin + t * clip_step);
 }
 
 // Where H changes between two steps, at ta with H = ha and at tb with H = hb: the point where it crosses their
 // mean, placed by EDGE_BISECTIONS taps.
-fn march_edge(camera: vec3<f32>, dir: vec3<f32>, clip_origin: vec4<f32>, clip_step: vec4<f32>, ta: f32, tb: f32,
+fn march_edge(clip_origin: vec4<f32>, clip_step: vec4<f32>, ta: f32, tb: f32,
               ha: f32, hb: f32) -> f32 {
     let middle = 0.5 * (ha + hb);
     var lo = ta;
     var hi = tb;
     for (var k = 0.0; k < EDGE_BISECTIONS; k += 1.0) {
         let mid = 0.5 * (lo + hi);
-        if (march_visibility(camera, dir, clip_origin, clip_step, mid) > middle) == (ha > middle) {
+        if (march_visibility(clip_origin, clip_step, mid) > middle) == (ha > middle) {
             lo = mid;
         } else {
             hi = mid;
@@ -59,11 +55,11 @@ fn edge_correction(edge: f32, boundary: f32, dt: f32, ha: f32, hb: f32) -> f32 {
 
 // The lit fraction of the stretch between two steps at ta and tb, from STRETCH_TAPS taps at the midpoints of equal
 // parts of it.
-fn stretch_visibility(camera: vec3<f32>, dir: vec3<f32>, clip_origin: vec4<f32>, clip_step: vec4<f32>, ta: f32,
+fn stretch_visibility(clip_origin: vec4<f32>, clip_step: vec4<f32>, ta: f32,
                       tb: f32) -> f32 {
     var lit = 0.0;
     for (var k = 0.0; k < STRETCH_TAPS; k += 1.0) {
-        lit += march_visibility(camera, dir, clip_origin, clip_step, ta + (k + 0.5) / STRETCH_TAPS * (tb - ta));
+        lit += march_visibility(clip_origin, clip_step, ta + (k + 0.5) / STRETCH_TAPS * (tb - ta));
     }
     return lit / STRETCH_TAPS;
 }
@@ -275,10 +271,10 @@ fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f3
         sum += h * f;
         if i > 0.0 && shadows {
             if abs(h - previous.y) > 0.5 {
-                let edge = march_edge(camera, dir, clip_origin, clip_step, previous.x, t, previous.y, h);
+                let edge = march_edge(clip_origin, clip_step, previous.x, t, previous.y, h);
                 sum += 0.5 * (previous.z + f) * edge_correction(edge, t0 + i * dt, dt, previous.y, h);
             } else if shadow_lookups_may_change(previous_at, at) {
-                let fraction = stretch_visibility(camera, dir, clip_origin, clip_step, previous.x, t);
+                let fraction = stretch_visibility(clip_origin, clip_step, previous.x, t);
                 sum += 0.5 * (previous.z + f)
                     * stretch_correction(fraction, previous.x, t, t0 + i * dt, dt, previous.y, h);
             }
@@ -293,11 +289,11 @@ fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f3
     if shadows {
         // The half-steps before the first step and after the last, each one step's share.
         if shadow_lookups_may_change(shadow_lookup_clip(clip_origin + t0 * clip_step, 0u), first_at) {
-            let fraction = stretch_visibility(camera, dir, clip_origin, clip_step, t0, first.x);
+            let fraction = stretch_visibility(clip_origin, clip_step, t0, first.x);
             sum += first.z * stretch_correction(fraction, t0, first.x, t0, dt, 0.0, first.y);
         }
         if shadow_lookups_may_change(previous_at, shadow_lookup_clip(clip_origin + t1 * clip_step, 0u)) {
-            let fraction = stretch_visibility(camera, dir, clip_origin, clip_step, previous.x, t1);
+            let fraction = stretch_visibility(clip_origin, clip_step, previous.x, t1);
             sum += previous.z * stretch_correction(fraction, previous.x, t1, t1, dt, previous.y, 0.0);
         }
     }
