@@ -58,7 +58,7 @@ impl SceneAssets {
         }
         let loaded = self.loaded.as_mut()?;
         let scene = &doc.scene;
-        loaded.camera = scene.camera.view();
+        loaded.camera = scene.camera.view(loaded.camera.aspect);
         loaded.medium = scene.medium.medium();
         loaded.phase = scene.medium.phase.into();
         loaded.render = scene.render.clone();

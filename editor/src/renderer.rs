@@ -2,7 +2,7 @@
 //! [`SceneRenderer`].
 
 use crate::viewport::{FrameStats, RenderedImage, SceneRenderer};
-use shafts_render::{FrameOptions, FrameReport, GpuContext, QualityPlan, Renderer, camera_for};
+use shafts_render::{FrameOptions, FrameReport, GpuContext, QualityPlan, Renderer};
 use shafts_scene::{Camera, LoadedScene, Quality};
 
 /// The format of the renderer's display image: sRGB RGBA8, which egui samples as it samples its own textures.
@@ -104,7 +104,7 @@ pub fn skipped_passes(report: &FrameReport) -> Vec<String> {
 impl ViewportRenderer {
     fn frame(&mut self, camera: &Camera, size: [u32; 2], preview: bool) -> Result<FrameReport, String> {
         let [width, height] = if preview { preview_size(size) } else { size };
-        let camera = camera_for(&camera.view(), width, height);
+        let camera = camera.view(1.0).for_image(width, height);
         let options = match (&mut self.auto, preview) {
             (_, true) => preview_options(&self.options),
             (None, false) => self.options.clone(),

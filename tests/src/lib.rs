@@ -48,8 +48,8 @@ pub fn renderer(gpu: &GpuContext, scene: &LoadedScene) -> Renderer {
 }
 
 /// The value of a command, or a panic with its whole error chain.
-pub fn ok<T>(r: anyhow::Result<T>) -> T {
-    r.unwrap_or_else(|e| panic!("{e:#}"))
+pub fn ok<T, E: Into<anyhow::Error>>(r: Result<T, E>) -> T {
+    r.map_err(Into::into).unwrap_or_else(|e: anyhow::Error| panic!("{e:#}"))
 }
 
 /// An EXR file's size and RGB pixels, row by row from the top.

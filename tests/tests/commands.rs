@@ -7,10 +7,10 @@ use glam::DVec3;
 use shafts_cli::args::{
     BenchArgs, Cli, CompareArgs, MethodArg, NewArgs, QualityArgs, ReferenceArgs, RenderArgs, StressLevel, ValidateArgs,
 };
-use shafts_cli::reference::{Reference, ReferenceOptions, ShadowRays};
 use shafts_model::reference::{LitMedium, ReferenceSettings, in_scattering};
 use shafts_model::{SphereOccluder, Visibility};
-use shafts_render::{FrameOptions, Renderer, ScatterMethod, camera_for};
+use shafts_reference::{Reference, ReferenceOptions, ShadowRays};
+use shafts_render::{FrameOptions, Renderer, ScatterMethod};
 use shafts_tests::{compare, exr, gpu, ok, scene_file};
 use std::path::{Path, PathBuf};
 
@@ -19,11 +19,10 @@ fn scene_with_reference(
     name: &str,
     w: u32,
     h: u32,
-) -> (shafts_scene::LoadedScene, shafts_planes::Camera, shafts_cli::reference::ReferenceImage, Renderer) {
+) -> (shafts_scene::LoadedScene, shafts_planes::Camera, shafts_reference::ReferenceImage, Renderer) {
     let scene = ok(shafts_cli::scenes::load(&scene_file(name)));
-    let camera = camera_for(&scene.camera, w, h);
-    let options = ReferenceOptions { progress: false, ..ReferenceOptions::default() };
-    let reference = ok(Reference::new(&scene, options).render(&camera, w, h));
+    let camera = scene.camera.for_image(w, h);
+    let reference = ok(Reference::new(&scene, ReferenceOptions::default()).render(&camera, w, h));
     let mut renderer = Renderer::new(gpu(), wgpu::TextureFormat::Rgba8UnormSrgb);
     renderer.set_scene(&scene).unwrap();
     (scene, camera, reference, renderer)
@@ -269,8 +268,8 @@ fn glossy_and_emissive_surfaces_agree_with_the_reference() {
     let (scene, warnings) = shafts_scene::load(&path).unwrap();
     assert!(warnings.is_empty(), "{warnings:?}");
     let (w, h) = (48, 36);
-    let camera = camera_for(&scene.camera, w, h);
-    let options = ReferenceOptions { progress: false, visibility_samples: 16, ..ReferenceOptions::default() };
+    let camera = scene.camera.for_image(w, h);
+    let options = ReferenceOptions { visibility_samples: 16, ..ReferenceOptions::default() };
     let tracer = Reference::new(&scene, options);
     let reference = ok(tracer.render(&camera, w, h));
     let mut renderer = Renderer::new(gpu(), wgpu::TextureFormat::Rgba8UnormSrgb);
@@ -332,7 +331,7 @@ fn reference_writes_the_ground_truth_and_agrees_with_the_renderer() {
     let reference = out.image;
     let mut renderer = Renderer::new(gpu(), wgpu::TextureFormat::Rgba8UnormSrgb);
     renderer.set_scene(&scene).unwrap();
-    let camera = camera_for(&scene.camera, w, h);
+    let camera = scene.camera.for_image(w, h);
     let options = FrameOptions {
         separate_scatter: true,
         method: ScatterMethod::Raymarch,
@@ -377,7 +376,7 @@ fn the_light_in_view_scenes_are_accurate_at_their_own_settings() {
 fn ray_cast_visibility_matches_the_exact_sphere() {
     // The benchmark scene's sphere (radius 0.5 at (0, 2.5, 0)) as triangles, against the exact ball.
     let scene = ok(shafts_cli::scenes::load(&scene_file("benchmark")));
-    let reference = Reference::new(&scene, ReferenceOptions { progress: false, ..ReferenceOptions::default() });
+    let reference = Reference::new(&scene, ReferenceOptions::default());
     let light = scene.lights[0].light.position().unwrap().as_dvec3();
     let rays = ShadowRays { tracer: reference.tracer(), light: &scene.lights[0].light };
     let exact = SphereOccluder { light, center: DVec3::new(0.0, 2.5, 0.0), radius: 0.5 };

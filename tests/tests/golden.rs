@@ -5,7 +5,7 @@
 //! (`a_five_percent_brighter_beam_fails`). It then writes `NAME-actual.png` and `NAME-difference.png` beside the
 //! golden image in `tests/golden/`. `SHAFTS_UPDATE_GOLDEN=1` regenerates them.
 
-use shafts_render::{FrameOptions, ScatterMethod, camera_for};
+use shafts_render::{FrameOptions, ScatterMethod};
 use shafts_scene::LoadedScene;
 use shafts_tests::{GoldenTolerance, compare_golden, gpu, load, renderer};
 use std::path::PathBuf;
@@ -27,7 +27,7 @@ fn options(scene: &LoadedScene) -> FrameOptions {
 fn display(scene: &LoadedScene) -> image::RgbaImage {
     let gpu = gpu();
     let mut r = renderer(&gpu, scene);
-    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let camera = scene.camera.for_image(SIZE, SIZE);
     r.render(&camera, SIZE, SIZE, &options(scene)).unwrap();
     image::RgbaImage::from_raw(SIZE, SIZE, r.read_display().unwrap().concat()).unwrap()
 }
@@ -86,7 +86,7 @@ fn validation_scenes_are_finite_by_every_method() {
     for name in ["no-occluder", "light-in-view", "camera-in-cone", "forward-scatter", "sun-through-windows"] {
         let scene = load(name);
         let mut r = renderer(&gpu, &scene);
-        let camera = camera_for(&scene.camera, 48, 48);
+        let camera = scene.camera.for_image(48, 48);
         for method in [ScatterMethod::Planes, ScatterMethod::PlanesFragment, ScatterMethod::Raymarch] {
             let options = FrameOptions { method, ..options(&scene) };
             r.render(&camera, 48, 48, &options).unwrap();

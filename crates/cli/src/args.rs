@@ -209,10 +209,10 @@ pub struct ReferenceArgs {
     #[arg(long)]
     pub scatter_only: bool,
     /// Relative tolerance of the quadrature per pixel and light.
-    #[arg(long, default_value_t = crate::reference::ReferenceOptions::default().rel_tol)]
+    #[arg(long, default_value_t = shafts_reference::ReferenceOptions::default().rel_tol)]
     pub tolerance: f64,
     /// Visibility samples per view ray, from which shadow edges are found by bisection.
-    #[arg(long, default_value_t = crate::reference::ReferenceOptions::default().visibility_samples)]
+    #[arg(long, default_value_t = shafts_reference::ReferenceOptions::default().visibility_samples)]
     pub visibility_samples: usize,
 }
 

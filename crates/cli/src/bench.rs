@@ -2,7 +2,7 @@
 //!
 //! Per scene:
 //!
-//! 1. The reference ([`crate::reference`]) is computed once, at the bench resolution.
+//! 1. The reference ([`shafts_reference`]) is computed once, at the bench resolution.
 //! 2. Each configuration of the sweep ([`sweep`]) renders a few warm-up frames, then `frames` measured frames,
 //!    as a frame is drawn for display (I_s added to the surfaces, or upsampled inside the tone mapping); the
 //!    figures are the medians of the GPU frame time (the sum of the passes' timestamps), of the scattering
@@ -23,13 +23,13 @@
 use crate::args::BenchArgs;
 use crate::metrics::{ErrorMetrics, compare};
 use crate::progress::Progress;
-use crate::reference::{Reference, ReferenceOptions, ReferenceStats};
 use crate::scenes;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use shafts_planes::{Spacing, WeightMode};
+use shafts_reference::{Reference, ReferenceOptions, ReferenceStats};
 use shafts_render::auto::quality_name;
-use shafts_render::{FrameOptions, GpuContext, QualityPlan, Renderer, ScatterMethod, ScatterResolution, camera_for};
+use shafts_render::{FrameOptions, GpuContext, QualityPlan, Renderer, ScatterMethod, ScatterResolution};
 use shafts_scene::LoadedScene;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -613,7 +613,7 @@ pub fn measure_memory(gpu: &GpuContext) -> Result<MemoryReport> {
                 separate_scatter,
                 ..FrameOptions::from_settings(&scene.render)
             };
-            renderer.render(&camera_for(&scene.camera, width, height), width, height, &options)?;
+            renderer.render(&scene.camera.for_image(width, height), width, height, &options)?;
             renderer.read_display()?;
             figures.push(MemoryFigure {
                 method: method.name(),
@@ -1072,10 +1072,10 @@ pub fn bench(args: &BenchArgs) -> Result<BenchReport> {
     for (scene, scene_arg) in loaded.iter().zip(&scene_args) {
         let name = scenes::short_name(scene);
         let (width, height) = bench_size(scene, args);
-        let camera = camera_for(&scene.camera, width, height);
+        let camera = scene.camera.for_image(width, height);
         println!("{name}: reference at {width}×{height}…");
         let reference = Reference::new(scene, ReferenceOptions::default());
-        let image = reference.render(&camera, width, height)?;
+        let image = crate::reference::render_with_progress(&reference, &camera, width, height)?;
         println!(
             "{name}: reference took {:.1} s ({} pixels not converged, {} through a point light)",
             image.stats.seconds, image.stats.not_converged, image.stats.through_light
@@ -1340,7 +1340,7 @@ pub fn run_worker(args: &BenchArgs) -> Result<()> {
         "the reference is {size:?}, the bench {:?}",
         bench_size(&scene, args)
     );
-    let camera = camera_for(&scene.camera, size.0, size.1);
+    let camera = scene.camera.for_image(size.0, size.1);
     let near_lights = near_light_mask(&scene, &camera, size.0, size.1);
     let configs = scene_configs(&scene, &camera, size, args.quick);
     let gpu = crate::render::gpu()?;
@@ -1555,7 +1555,7 @@ mod tests {
     #[test]
     fn the_near_light_mask_surrounds_the_light() {
         let (scene, _) = shafts_scene::embedded::load("light-in-view").unwrap();
-        let camera = camera_for(&scene.camera, 128, 96);
+        let camera = scene.camera.for_image(128, 96);
         let p = camera.project(scene.lights[0].light.position().unwrap()).unwrap();
         let (lx, ly) = ((f64::from(p.x) + 1.0) * 64.0, (1.0 - f64::from(p.y)) * 48.0);
         assert!((0.0..128.0).contains(&lx) && (0.0..96.0).contains(&ly), "the light is in view");

@@ -4,7 +4,7 @@ use crate::args::RenderArgs;
 use crate::images::{ImageFormat, display_pixel, write_exr, write_png};
 use crate::scenes;
 use anyhow::{Context, Result};
-use shafts_render::{FrameOptions, FrameReport, GpuContext, Renderer, camera_for};
+use shafts_render::{FrameOptions, FrameReport, GpuContext, Renderer};
 use shafts_scene::Quality;
 use std::path::PathBuf;
 
@@ -57,7 +57,7 @@ pub fn render(args: &RenderArgs) -> Result<RenderOutcome> {
     args.quality.apply(&mut options);
     options.measure = true;
     options.separate_scatter = args.scatter_only;
-    let camera = camera_for(&scene.camera, width, height);
+    let camera = scene.camera.for_image(width, height);
     let quality = match (args.auto, scene.render.quality) {
         (Some(error), _) => Quality::Auto { error },
         (None, _) if args.method.is_some() || args.quality.sets_auto_knobs() => Quality::Manual,

@@ -15,7 +15,7 @@
 //!   ([`shafts_model::closed_form::unattenuated_inverse_square`] with h' = √(h² + ε²)), which bounds the
 //!   attenuated, shadowed, windowed integral;
 //! - **convergence** (at a small size, on the cases that have a meaningful reference): the relative RMSE of I_s
-//!   against the reference ([`crate::reference`]) at three quality levels ([`QUALITY_LEVELS`]: 16, 96 and 512
+//!   against the reference ([`shafts_reference`]) at three quality levels ([`QUALITY_LEVELS`]: 16, 96 and 512
 //!   planes of 6², 16² and 32² quads, or 16, 128 and 1024 ray-march steps, with 256², 1024² and 4096² shadow
 //!   maps) must
 //!   not grow from one level to the next, and the highest level must halve the lowest level's error or reach
@@ -28,14 +28,14 @@
 use crate::args::{StressArgs, StressLevel};
 use crate::metrics::compare_excluding;
 use crate::progress::Progress;
-use crate::reference::{Reference, ReferenceOptions};
 use anyhow::Result;
-use glam::{DVec2, DVec3, Vec3};
+use glam::{DVec2, DVec3, UVec2, Vec3};
 use serde::Serialize;
 use shafts_model::closed_form::unattenuated_inverse_square;
 use shafts_model::{IlluminationMap, Light, LightGeometry, Medium, Phase, Ray};
 use shafts_planes::{Camera, DepthRange, Spacing, WeightMode};
-use shafts_render::{FrameOptions, GpuContext, Renderer, ScatterMethod, camera_for};
+use shafts_reference::{Reference, ReferenceOptions};
+use shafts_render::{FrameOptions, GpuContext, Renderer, ScatterMethod};
 use shafts_scene::LoadedScene;
 
 /// An error below which a setting counts as converged whatever its lower levels did.
@@ -73,7 +73,7 @@ pub struct StressCase {
     /// The scene.
     pub scene: LoadedScene,
     /// The camera, before its aspect is set for the image.
-    pub view: shafts_scene::CameraView,
+    pub view: Camera,
     /// Image width.
     pub width: u32,
     /// Image height.
@@ -326,10 +326,7 @@ pub fn scatter_bound(scene: &LoadedScene, camera: &Camera, width: u32, height: u
         .collect();
     for j in 0..height {
         for i in 0..width {
-            let ndc = DVec2::new(
-                (f64::from(i) + 0.5) / f64::from(width) * 2.0 - 1.0,
-                1.0 - (f64::from(j) + 0.5) / f64::from(height) * 2.0,
-            );
+            let ndc = Camera::pixel_ndc_f64(DVec2::new(f64::from(i), f64::from(j)), UVec2::new(width, height));
             let (origin, direction, _, far) = Reference::view_ray(camera, ndc);
             let ray = Ray { origin, direction, length: far };
             let mut bound = 0.0;
@@ -361,9 +358,8 @@ fn base_scene() -> Result<LoadedScene> {
     Ok(shafts_scene::embedded::load("benchmark")?.0)
 }
 
-fn look(position: Vec3, target: Vec3, near: f32, far: f32) -> shafts_scene::CameraView {
-    let c = Camera::looking_at(position, target, Vec3::Y);
-    shafts_scene::CameraView { position, orientation: c.orientation, fov_y: 45f32.to_radians(), near, far }
+fn look(position: Vec3, target: Vec3, near: f32, far: f32) -> Camera {
+    Camera { fov_y: 45f32.to_radians(), near, far, ..Camera::looking_at(position, target, Vec3::Y) }
 }
 
 fn spot_mut(scene: &mut LoadedScene) -> Option<&mut shafts_model::SpotLight> {
@@ -449,8 +445,7 @@ pub fn cases(level: StressLevel) -> Result<Vec<StressCase>> {
         look(Vec3::new(1.0, 1.5, 0.8), Vec3::new(0.0, 0.5, 0.0), 0.05, 100.0),
     ));
 
-    let near_far =
-        case("near=1e-4,far=1e5".into(), base.clone(), shafts_scene::CameraView { near: 1e-4, far: 1e5, ..view });
+    let near_far = case("near=1e-4,far=1e5".into(), base.clone(), Camera { near: 1e-4, far: 1e5, ..view });
     out.push(near_far);
 
     let angles: &[f32] = if level == StressLevel::Test { &[0.1, 89.9] } else { &[0.1, 1.0, 10.0, 45.0, 80.0, 89.9] };
@@ -559,7 +554,7 @@ fn check_render(
         max_scatter: 0.0,
         error: None,
     };
-    let camera = camera_for(&case.view, case.width, case.height);
+    let camera = case.view.for_image(case.width, case.height);
     let options = variant.options(&case.options, None, case.odd_planes);
     let result = renderer
         .render(&camera, case.width, case.height, &options)
@@ -601,7 +596,7 @@ fn convergence(
     silhouettes: &[bool],
 ) -> Result<ConvergenceCheck> {
     let (w, h) = (case.width, case.height);
-    let camera = camera_for(&case.view, w, h);
+    let camera = case.view.for_image(w, h);
     let mut errors = Vec::new();
     for q in QUALITY_LEVELS {
         let samples = if variant == Variant::Raymarch { q.steps } else { q.planes };
@@ -655,7 +650,7 @@ pub fn run_level(gpu: &GpuContext, level: StressLevel) -> Result<StressReport> {
             });
             continue;
         }
-        let camera = camera_for(&case.view, case.width, case.height);
+        let camera = case.view.for_image(case.width, case.height);
         let bound = scatter_bound(&case.scene, &camera, case.width, case.height);
         for variant in Variant::ALL {
             let (check, _) = check_render(&mut renderer, case, variant, &bound);
@@ -694,8 +689,8 @@ pub fn run_level(gpu: &GpuContext, level: StressLevel) -> Result<StressReport> {
                 (conv_size, conv_size)
             };
             let small = StressCase { width: cw, height: ch, ..case.clone() };
-            let camera = camera_for(&small.view, cw, ch);
-            let options = ReferenceOptions { progress: false, rel_tol: 1e-5, ..ReferenceOptions::default() };
+            let camera = small.view.for_image(cw, ch);
+            let options = ReferenceOptions { rel_tol: 1e-5, ..ReferenceOptions::default() };
             let truth = Reference::new(&small.scene, options);
             let reference = truth.render(&camera, cw, ch)?;
             let silhouettes = truth.silhouettes(&camera, cw, ch, 1.0 / 16.0);

@@ -1,8 +1,6 @@
 //! The `shafts` binary itself. The end-to-end tests of its commands are in the workspace's `tests/` crate, which
 //! calls the library; a test of the process needs the binary, which only this package's tests can find.
 
-use shafts_render::camera_for;
-
 /// The binary measures the sweep in worker processes; the rows they hand back make the same files.
 #[test]
 fn the_bench_binary_measures_in_worker_processes() {
@@ -17,7 +15,7 @@ fn the_bench_binary_measures_in_worker_processes() {
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(output.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&output.stderr));
     let (scene, _) = shafts_scene::embedded::load("benchmark").unwrap();
-    let camera = camera_for(&scene.camera, 12, 10);
+    let camera = scene.camera.for_image(12, 10);
     let configs = shafts_cli::bench::scene_configs(&scene, &camera, (12, 10), true);
     let autos = configs.iter().filter(|c| c.method == "auto").count();
     assert_eq!(autos, shafts_cli::bench::AUTO_TARGETS.len(), "one plan per target after the sweep");

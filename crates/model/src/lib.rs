@@ -1,5 +1,6 @@
 #![doc = include_str!("../README.md")]
 
+pub mod camera;
 pub mod closed_form;
 pub mod display;
 pub mod light;
@@ -14,6 +15,7 @@ pub mod terms;
 pub mod visibility;
 pub mod volume;
 
+pub use camera::Camera;
 pub use light::{DirectionalLight, Light, PointLight, SpotLight};
 pub use map::IlluminationMap;
 pub use medium::Medium;
@@ -31,6 +33,16 @@ pub enum ModelError {
     /// A parameter lies outside its documented range.
     #[error("{field} = {value} is out of range: expected {expected}")]
     OutOfRange {
+        /// The parameter's name.
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What the range is.
+        expected: &'static str,
+    },
+    /// A camera parameter lies outside its documented range (including `near >= far` and a zero-area viewport).
+    #[error("invalid camera: {field} = {value}: expected {expected}")]
+    InvalidCamera {
         /// The parameter's name.
         field: &'static str,
         /// The offending value.

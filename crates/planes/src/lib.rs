@@ -2,20 +2,19 @@
 // Range checks are written `!(x > 0.0)` on purpose: unlike `x <= 0.0`, they also reject NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod camera;
 pub mod cull;
 pub mod eval;
 pub mod mesh;
 pub mod settings;
 pub mod slab;
 
-pub use camera::Camera;
 pub use cull::{cutoff_radius, influence_radius};
 pub use eval::{
     Fragment, FragmentSample, FragmentStage, clip_to_cone, fragment_sample, geometry_factor, shade_fragment,
 };
 pub use mesh::{PlaneInfo, PlaneMesh, PlaneStats, PlaneVertex, VertexAttribute, generate};
 pub use settings::{DepthRange, MAX_GRID, MAX_PLANES, PlaneSettings, SlabSettings, Spacing, WeightMode};
+pub use shafts_model::Camera;
 pub use slab::slab_weight;
 
 use shafts_model::{Light, ModelError};
@@ -29,16 +28,6 @@ pub(crate) fn apex(light: &Light) -> glam::Vec3 {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum PlanesError {
-    /// A camera parameter lies outside its documented range (including `near >= far` and a zero-area viewport).
-    #[error("invalid camera: {field} = {value}: expected {expected}")]
-    InvalidCamera {
-        /// The parameter's name.
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-        /// What the range is.
-        expected: &'static str,
-    },
     /// A setting lies outside its documented range.
     #[error("invalid plane settings: {field} = {value}: expected {expected}")]
     InvalidSettings {

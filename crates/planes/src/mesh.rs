@@ -185,8 +185,8 @@ pub struct PlaneMesh {
 ///
 /// # Errors
 ///
-/// [`PlanesError::InvalidCamera`], [`PlanesError::InvalidSettings`] or [`PlanesError::Model`] when an input is out
-/// of its documented range; [`PlanesError::TooLarge`] when the mesh could not be indexed with `u32`. Degenerate
+/// [`PlanesError::InvalidSettings`], or [`PlanesError::Model`] for the camera, light, medium or phase, when an
+/// input is out of its documented range; [`PlanesError::TooLarge`] when the mesh could not be indexed with `u32`. Degenerate
 /// but valid inputs (no planes, a light out of view) give an empty mesh.
 pub fn generate(camera: &Camera, lit: &LitMedium<'_>, settings: &PlaneSettings) -> Result<PlaneMesh, PlanesError> {
     let mut mesh = PlaneMesh::default();

@@ -1,6 +1,6 @@
 //! Renders a scene file to a PNG: `cargo run -p shafts-render --example snapshot -- SCENE.ron OUT.png [SIZE]`.
 
-use shafts_render::{FrameOptions, GpuContext, Renderer, camera_for};
+use shafts_render::{FrameOptions, GpuContext, Renderer};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
@@ -24,7 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(steps) = std::env::var("SHAFTS_STEPS").ok().and_then(|s| s.parse().ok()) {
         options.raymarch_steps = steps;
     }
-    let camera = camera_for(&scene.camera, size, size);
+    let camera = scene.camera.for_image(size, size);
     // The first frame compiles shaders and fills the shadow map; report a later one.
     let frames: u32 = std::env::var("SHAFTS_FRAMES").ok().and_then(|s| s.parse().ok()).unwrap_or(3);
     for _ in 1..frames.max(1) {

@@ -24,7 +24,7 @@ use shafts_gpu::{GpuMesh, MeshVertex, PassTimer};
 use shafts_model::reference::LitMedium;
 use shafts_model::{IlluminationMap, Light, Medium, Phase, SurfaceMaterial};
 pub use shafts_planes::Camera;
-use shafts_scene::{CameraView, LoadedLight, LoadedScene};
+use shafts_scene::{LoadedLight, LoadedScene};
 use shafts_shadow::{OrientedBox, ShadowCaster, ShadowMap, ShadowPass, ShadowSettings, frustum_box_intersection};
 use std::time::Instant;
 
@@ -123,18 +123,6 @@ pub struct ReducedImage {
     pub exposed: Vec<[f32; 3]>,
     /// The reduced depth: each texel's nearest full-resolution depth.
     pub depth: Vec<f32>,
-}
-
-/// The camera of a scene view for a `width`×`height` image.
-pub fn camera_for(view: &CameraView, width: u32, height: u32) -> Camera {
-    Camera {
-        position: view.position,
-        orientation: view.orientation,
-        fov_y: view.fov_y,
-        aspect: width.max(1) as f32 / height.max(1) as f32,
-        near: view.near,
-        far: view.far,
-    }
 }
 
 struct GpuLight {
@@ -442,7 +430,7 @@ impl Renderer {
         }
         let start = Instant::now();
         self.gpu.check_texture_size(width, height)?;
-        camera.validate()?;
+        camera.validate().map_err(shafts_planes::PlanesError::from)?;
         if self.scene.is_none() {
             return Err(RenderError::NoScene);
         }

@@ -3,7 +3,7 @@
 mod common;
 
 use common::{gpu, load, options, renderer};
-use shafts_render::{LightQuality, ScatterMethod, camera_for};
+use shafts_render::{LightQuality, ScatterMethod};
 
 const SIZE: u32 = 48;
 
@@ -22,7 +22,7 @@ fn per_light_methods_add_into_one_image() {
     scene.lights.push(second);
     let gpu = gpu();
     let mut r = renderer(&gpu, &scene);
-    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let camera = scene.camera.for_image(SIZE, SIZE);
     let planes = LightQuality { method: ScatterMethod::Planes, plane_count: 24, raymarch_steps: 0 };
     let march = LightQuality { method: ScatterMethod::Raymarch, plane_count: 0, raymarch_steps: 24 };
     let mut image = |lights: [LightQuality; 2]| {
@@ -57,7 +57,7 @@ fn an_auto_plan_renders_what_it_chose() {
     let scene = load("benchmark");
     let gpu = gpu();
     let mut r = renderer(&gpu, &scene);
-    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let camera = scene.camera.for_image(SIZE, SIZE);
     let plan = shafts_render::auto::plan(&scene, &camera, SIZE, SIZE, &options(&scene), 0.02);
     assert_eq!(plan.options.lights.len(), scene.lights.len());
     assert!(plan.predicted_error > 0.0 && plan.predicted_error.is_finite(), "{}", plan.summary());
@@ -78,7 +78,7 @@ fn the_ray_march_matches_its_cpu_twin_with_a_map() {
     assert!(map.width() >= 64 && !map.is_constant());
     let gpu = gpu();
     let mut r = renderer(&gpu, &scene);
-    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let camera = scene.camera.for_image(SIZE, SIZE);
     for steps in [4u32, 16, 64] {
         let light = LightQuality { method: ScatterMethod::Raymarch, plane_count: 0, raymarch_steps: steps };
         let o = shafts_render::FrameOptions { lights: vec![light], ..options(&scene) };
@@ -107,7 +107,7 @@ fn sun_spot_and_point_in_a_fog_volume_match_the_ray_march_cpu_twin() {
     assert!(scene.medium.volumes.is_bounded() && scene.lights[0].light.is_directional());
     let gpu = gpu();
     let mut r = renderer(&gpu, &scene);
-    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let camera = scene.camera.for_image(SIZE, SIZE);
     let steps = 24;
     for (i, loaded) in scene.lights.iter().enumerate() {
         let lights = (0..scene.lights.len())

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use glam::Vec3;
 use shafts_model::{Light, PointLight};
-use shafts_render::{ScatterMethod, camera_for};
+use shafts_render::ScatterMethod;
 
 const SIZE: u32 = 48;
 
@@ -25,7 +25,7 @@ fn lights_add_up() {
     s.position = Vec3::new(1.5, 5.0, 0.0);
     s.color = Vec3::new(1.0, 0.5, 0.2);
     both.lights.push(second.clone());
-    let camera = camera_for(&both.camera, SIZE, SIZE);
+    let camera = both.camera.for_image(SIZE, SIZE);
     for method in [ScatterMethod::Planes, ScatterMethod::Raymarch] {
         let options = shafts_render::FrameOptions { method, ..options(&both) };
         let mut r = renderer(&gpu, &both);
@@ -50,7 +50,7 @@ fn point_lights_scatter_and_cast_shadow_volumes() {
     let gpu = gpu();
     let mut scene = load("benchmark");
     scene.lights[0].light = Light::Point(PointLight { position: Vec3::new(0.0, 4.0, 0.0), ..PointLight::default() });
-    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let camera = scene.camera.for_image(SIZE, SIZE);
     // The planes: a 32-step ray march of a point light overshoots next to the light by more than the shadow
     // takes away (the benchmark scene's own method, tested against the reference elsewhere).
     for method in [ScatterMethod::Planes] {
@@ -78,7 +78,7 @@ fn point_lights_scatter_and_cast_shadow_volumes() {
 fn bloom_changes_only_the_display_image() {
     let gpu = gpu();
     let scene = load("light-in-view");
-    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let camera = scene.camera.for_image(SIZE, SIZE);
     let mut r = renderer(&gpu, &scene);
     let plain = options(&scene);
     r.render(&camera, SIZE, SIZE, &shafts_render::FrameOptions { bloom: 0.0, ..plain.clone() }).unwrap();
@@ -93,7 +93,7 @@ fn bloom_changes_only_the_display_image() {
 fn timings_come_back_when_measured() {
     let gpu = gpu();
     let scene = load("benchmark");
-    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let camera = scene.camera.for_image(SIZE, SIZE);
     let mut r = renderer(&gpu, &scene);
     let report =
         r.render(&camera, SIZE, SIZE, &shafts_render::FrameOptions { measure: true, ..options(&scene) }).unwrap();

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use shafts_composite::downsample::footprint_depth;
 use shafts_composite::upsample::{ReducedImage, upsample_pixel, view_depth};
-use shafts_render::{FrameOptions, ScatterMethod, ScatterResolution, camera_for};
+use shafts_render::{FrameOptions, ScatterMethod, ScatterResolution};
 
 // Not a multiple of 4, so that the footprints are uneven.
 const WIDTH: u32 = 98;
@@ -20,7 +20,7 @@ fn render_sized(
     let scene = load("benchmark");
     let mut r = renderer(&gpu(), &scene);
     let options = FrameOptions { method, raymarch_steps: 32, scatter_resolution: resolution, ..options(&scene) };
-    r.render(&camera_for(&scene.camera, width, height), width, height, &options).unwrap();
+    r.render(&scene.camera.for_image(width, height), width, height, &options).unwrap();
     (r, options)
 }
 
@@ -42,7 +42,7 @@ fn relative_rmse(got: &[[f32; 4]], want: &[[f32; 4]]) -> f64 {
 #[test]
 fn the_gpu_upsample_matches_its_cpu_twin() {
     let scene = load("benchmark");
-    let camera = camera_for(&scene.camera, WIDTH, HEIGHT);
+    let camera = scene.camera.for_image(WIDTH, HEIGHT);
     let projection = camera.projection_matrix();
     let depth_from_ndc = [projection.z_axis.z, projection.w_axis.z];
     for method in [ScatterMethod::Raymarch, ScatterMethod::Planes] {
@@ -111,7 +111,7 @@ fn the_inline_upsample_of_the_tone_mapping_matches_the_upsample_pass() {
     // I_s kept apart goes through the upsample pass; added to the surfaces it is upsampled inside the tone mapping,
     // and read_linear upsamples it by the CPU twin. The three must agree.
     let scene = load("benchmark");
-    let camera = camera_for(&scene.camera, WIDTH, HEIGHT);
+    let camera = scene.camera.for_image(WIDTH, HEIGHT);
     let mut images = Vec::new();
     for separate_scatter in [true, false] {
         let mut r = renderer(&gpu(), &scene);

@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use glam::Vec3;
 use shafts_model::{IlluminationMap, Light};
-use shafts_render::{ScatterMethod, camera_for};
+use shafts_render::ScatterMethod;
 
 const SIZE: u32 = 64;
 
@@ -14,7 +14,7 @@ fn shadow_maps_are_drawn_once_and_reused_while_nothing_moves() {
     let gpu = gpu();
     let scene = load("benchmark");
     let mut r = renderer(&gpu, &scene);
-    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let camera = scene.camera.for_image(SIZE, SIZE);
     let options = options(&scene);
     let first = r.render(&camera, SIZE, SIZE, &options).unwrap().stats;
     assert_eq!((first.shadow_maps_rendered, first.shadow_maps_reused), (1, 0), "{first:?}");
@@ -44,7 +44,7 @@ fn no_shadow_pass_without_casters_in_the_volume() {
     };
     s.orientation = shafts_model::light::orientation_towards(Vec3::Y);
     let mut r = renderer(&gpu, &scene);
-    let stats = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &options(&scene)).unwrap().stats;
+    let stats = r.render(&scene.camera.for_image(SIZE, SIZE), SIZE, SIZE, &options(&scene)).unwrap().stats;
     assert_eq!((stats.shadow_maps_rendered, stats.shadow_maps_skipped, stats.shadow_draws), (0, 1, 0), "{stats:?}");
 }
 
@@ -52,7 +52,7 @@ fn no_shadow_pass_without_casters_in_the_volume() {
 fn no_scattering_pass_without_scattering_or_out_of_view() {
     let gpu = gpu();
     let mut scene = load("benchmark");
-    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let camera = scene.camera.for_image(SIZE, SIZE);
     for method in [ScatterMethod::Planes, ScatterMethod::PlanesFragment, ScatterMethod::Raymarch] {
         let options = shafts_render::FrameOptions { method, ..options(&scene) };
         let mut r = renderer(&gpu, &scene);
@@ -91,7 +91,7 @@ fn no_scattering_pass_without_scattering_or_out_of_view() {
 fn a_uniform_map_is_not_fetched() {
     let gpu = gpu();
     let mut scene = load("benchmark");
-    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let camera = scene.camera.for_image(SIZE, SIZE);
     scene.lights[0].map = Some(IlluminationMap::uniform(0.5));
     let mut r = renderer(&gpu, &scene);
     let uniform = r.render(&camera, SIZE, SIZE, &options(&scene)).unwrap();
@@ -113,7 +113,7 @@ fn planes_are_limited_to_the_light_volume() {
     let scene = load("benchmark");
     let mut r = renderer(&gpu, &scene);
     let planes = shafts_render::FrameOptions { method: shafts_render::ScatterMethod::Planes, ..options(&scene) };
-    let stats = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &planes).unwrap().stats;
+    let stats = r.render(&scene.camera.for_image(SIZE, SIZE), SIZE, SIZE, &planes).unwrap().stats;
     assert!(stats.planes_drawn > 0, "{stats:?}");
     assert!(stats.quads_culled > 0, "quads outside the cone should be culled: {stats:?}");
 }
@@ -123,7 +123,7 @@ fn gpu_errors_are_values() {
     let gpu = gpu();
     let scene = load("benchmark");
     let mut r = renderer(&gpu, &scene);
-    let camera = camera_for(&scene.camera, SIZE, SIZE);
+    let camera = scene.camera.for_image(SIZE, SIZE);
     let too_wide = gpu.device.limits().max_texture_dimension_2d + 1;
     assert!(r.render(&camera, too_wide, 1, &options(&scene)).is_err());
     assert!(r.render(&camera, 0, 4, &options(&scene)).is_err());
@@ -139,13 +139,13 @@ fn a_cone_blocked_by_the_floor_ends_there() {
     let (scene, _) = shafts_scene::embedded::default_scene().unwrap();
     let mut r = renderer(&gpu, &scene);
     let planes = shafts_render::FrameOptions { method: shafts_render::ScatterMethod::Planes, ..options(&scene) };
-    let stats = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &planes).unwrap().stats;
+    let stats = r.render(&scene.camera.for_image(SIZE, SIZE), SIZE, SIZE, &planes).unwrap().stats;
     let count = scene.render.plane_count;
     assert!(stats.planes_drawn * 4 >= count * 3, "{} of {count} planes drawn: {stats:?}", stats.planes_drawn);
     // Without volumetric shadows the medium below the floor is lit too, so no bound applies.
     let mut open = scene.clone();
     open.lights[0].casts_volumetric_shadows = false;
     r.set_scene(&open).unwrap();
-    let unbounded = r.render(&camera_for(&scene.camera, SIZE, SIZE), SIZE, SIZE, &planes).unwrap().stats;
+    let unbounded = r.render(&scene.camera.for_image(SIZE, SIZE), SIZE, SIZE, &planes).unwrap().stats;
     assert!(unbounded.planes_drawn < stats.planes_drawn, "{unbounded:?}");
 }

@@ -18,7 +18,7 @@ pub use error::{AssetKind, Location, Position, SceneError, Warning, WarningKind}
 pub use file::{check_source, parse, parse_unchecked, read, save, to_ron_string};
 pub use from_gltf::is_gltf_path;
 pub use loaded::{
-    CameraView, LightOrigin, LoadOptions, LoadedLight, LoadedScene, Report, load, load_scene, load_with, validate_file,
+    LightOrigin, LoadOptions, LoadedLight, LoadedScene, Report, load, load_scene, load_with, validate_file,
     validate_with,
 };
 pub use schema::{

@@ -6,7 +6,7 @@ use crate::ies::IesProfile;
 use crate::ronpath::{FieldPath, Tree};
 use crate::schema::{Camera, LightKind, LightSettings, MapRef, RenderSettings, Scene};
 use crate::source::{AssetSource, FileSystem, resolve};
-use glam::{Mat4, Quat, Vec3};
+use glam::{Quat, Vec3};
 use shafts_model::{DirectionalLight, IlluminationMap, Light, Medium, Phase, PointLight, SpotLight};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -37,45 +37,15 @@ impl Default for LoadOptions {
     }
 }
 
-/// The camera, resolved: radians and a rotation.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CameraView {
-    /// Position in world space, metres.
-    pub position: Vec3,
-    /// Rotation from the camera's local frame (looking down −Z, +Y up) to world space.
-    pub orientation: Quat,
-    /// Vertical field of view, radians.
-    pub fov_y: f32,
-    /// Near clipping distance, metres.
-    pub near: f32,
-    /// Far clipping distance, metres.
-    pub far: f32,
-}
-
-impl CameraView {
-    /// The unit direction the camera looks in.
-    pub fn forward(&self) -> Vec3 {
-        self.orientation * Vec3::NEG_Z
-    }
-
-    /// World to view space.
-    pub fn view_from_world(&self) -> Mat4 {
-        Mat4::from_rotation_translation(self.orientation, self.position).inverse()
-    }
-
-    /// View to clip space for an `aspect` (width / height), right-handed, depth 0..1 (WebGPU's convention).
-    pub fn clip_from_view(&self, aspect: f32) -> Mat4 {
-        Mat4::perspective_rh(self.fov_y, aspect, self.near, self.far)
-    }
-}
-
 impl Camera {
-    /// The camera in radians with its rotation resolved; a degenerate aim falls back to looking down −Z.
-    pub fn view(&self) -> CameraView {
-        CameraView {
+    /// The model's camera, in radians with its rotation resolved, for an image of `aspect` (width / height); a
+    /// degenerate aim falls back to looking down −Z.
+    pub fn view(&self, aspect: f32) -> shafts_model::Camera {
+        shafts_model::Camera {
             position: self.position,
             orientation: self.aim.orientation(self.position).unwrap_or(Quat::IDENTITY),
             fov_y: self.fov_y_degrees.to_radians(),
+            aspect,
             near: self.near,
             far: self.far,
         }
@@ -156,8 +126,9 @@ pub struct LoadedScene {
     pub scene: Scene,
     /// The scene file, or its name among the embedded assets.
     pub path: PathBuf,
-    /// The camera.
-    pub camera: CameraView,
+    /// The camera, with the aspect of the scene's `render.image_size`; [`shafts_model::Camera::for_image`] gives
+    /// it another image's.
+    pub camera: shafts_model::Camera,
     /// The medium, σ and σ_s.
     pub medium: Medium,
     /// The phase function.
@@ -382,7 +353,9 @@ impl<'a> Loader<'a> {
     fn assemble(&mut self, scene: Scene, locate: Option<&dyn Fn(FieldPath) -> Location>) -> LoadedScene {
         let root = FieldPath::root();
         let mut out = LoadedScene {
-            camera: scene.camera.view(),
+            camera: scene
+                .camera
+                .view(scene.render.image_size.0.max(1) as f32 / scene.render.image_size.1.max(1) as f32),
             medium: scene.medium.medium(),
             phase: scene.medium.phase.into(),
             lights: Vec::new(),

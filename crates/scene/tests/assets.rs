@@ -164,9 +164,7 @@ fn validation_scenes_are_what_they_say() {
     // The light is in view: it projects inside the image, in front of the camera.
     let s = scene("light-in-view");
     let (w, h) = s.render.image_size;
-    let clip = s.camera.clip_from_view(w as f32 / h as f32)
-        * s.camera.view_from_world()
-        * s.lights[0].light.position().unwrap().extend(1.0);
+    let clip = s.camera.for_image(w, h).view_projection() * s.lights[0].light.position().unwrap().extend(1.0);
     let ndc = clip.xyz() / clip.w;
     assert!(clip.w > 0.0 && ndc.x.abs() < 0.9 && ndc.y.abs() < 0.9 && (0.0..1.0).contains(&ndc.z), "{ndc}");
     assert!(s.lights[0].light.radius() > 0.0);

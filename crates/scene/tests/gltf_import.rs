@@ -82,7 +82,7 @@ fn stage_lights_and_camera_carry_over() {
     assert_eq!(cam.name, "view");
     assert!((cam.camera.fov_y_degrees - 45.0).abs() < 1e-4);
     assert_eq!((cam.camera.near, cam.camera.far), (0.05, 100.0));
-    let view = cam.camera.view();
+    let view = cam.camera.view(1.0);
     assert!(close(view.position, Vec3::new(0.0, 1.6, 7.0)));
     let towards = (Vec3::new(0.0, 2.0, 0.0) - view.position).normalize();
     assert!(close(view.forward(), towards), "{} vs {towards}", view.forward());
@@ -154,7 +154,7 @@ fn node_transforms_cameras_and_lights_compose() {
     assert!((cam.camera.fov_y_degrees - 0.8f32.to_degrees()).abs() < 1e-4);
     assert_eq!(cam.aspect_ratio, Some(1.5));
     assert_eq!(cam.camera.far, 50.0);
-    let view = cam.camera.view();
+    let view = cam.camera.view(1.0);
     assert!(close(view.position, Vec3::new(1.0, 2.0, 0.0)), "{}", view.position);
     assert!(close(view.forward(), Vec3::NEG_X), "{}", view.forward());
 
@@ -376,7 +376,7 @@ fn transforms_move_everything() {
     let t = glam::Mat4::from_rotation_translation(Quat::from_rotation_y(std::f32::consts::FRAC_PI_2), Vec3::X * 10.0);
     g.transform(t);
     assert!(close(g.lights[0].settings.position, Vec3::new(10.0, 5.0, 0.0)));
-    let view = g.cameras[0].camera.view();
+    let view = g.cameras[0].camera.view(1.0);
     assert!(close(view.position, Vec3::new(17.0, 1.6, 0.0)), "{}", view.position);
     assert!(view.forward().x < -0.9, "{}", view.forward());
 }

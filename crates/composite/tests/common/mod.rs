@@ -31,9 +31,9 @@ pub fn camera(position: Vec3, target: Vec3, aspect: f32) -> FrameCamera {
 /// The world-space view ray through the centre of `pixel`, ending on the far plane (depth 1), in f64.
 pub fn pixel_ray(camera: &FrameCamera, x: u32, y: u32, width: u32, height: u32) -> shafts_model::Ray {
     let inv = (camera.projection * camera.view).as_dmat4().inverse();
-    let ndc = glam::DVec2::new(
-        (f64::from(x) + 0.5) / f64::from(width) * 2.0 - 1.0,
-        1.0 - (f64::from(y) + 0.5) / f64::from(height) * 2.0,
+    let ndc = shafts_model::Camera::pixel_ndc_f64(
+        glam::DVec2::new(f64::from(x), f64::from(y)),
+        glam::UVec2::new(width, height),
     );
     let far = inv.project_point3(DVec3::new(ndc.x, ndc.y, 1.0));
     shafts_model::Ray::between(camera.position.as_dvec3(), far)

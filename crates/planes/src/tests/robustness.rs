@@ -91,7 +91,10 @@ fn degenerate_cameras_are_errors() {
         let mut mesh = generate(&ok, &lit, &PlaneSettings::default()).unwrap();
         assert!(!mesh.is_empty());
         let err = mesh.regenerate(&camera, &lit, &PlaneSettings::default());
-        assert!(matches!(err, Err(PlanesError::InvalidCamera { .. })), "{camera:?}: {err:?}");
+        assert!(
+            matches!(err, Err(PlanesError::Model(shafts_model::ModelError::InvalidCamera { .. }))),
+            "{camera:?}: {err:?}"
+        );
         assert!(mesh.is_empty() && mesh.vertices().is_empty(), "a failed regeneration leaves the mesh empty");
         assert_eq!(mesh.radiance_unshadowed(&lit, Vec2::ZERO), Vec3::ZERO);
     }

@@ -1,4 +1,4 @@
-//! The pinhole camera the planes are built for.
+//! The pinhole camera: what the planes are built for, the renderer draws with and the reference traces through.
 //!
 //! # Conventions
 //!
@@ -11,8 +11,11 @@
 //! - Pixel (i, j) of a W×H image, rows counted from the top, has its centre at NDC
 //!   ((i + ½) 2/W − 1, 1 − (j + ½) 2/H), as a rasteriser samples it ([`Camera::pixel_ndc`]).
 
-use crate::PlanesError;
-use glam::{DVec3, Mat4, Quat, UVec2, Vec2, Vec3};
+// Range checks are written `!(x > 0.0)` on purpose: unlike `x <= 0.0`, they also reject NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use crate::ModelError;
+use glam::{DVec2, DVec3, Mat4, Quat, UVec2, Vec2, Vec3};
 
 /// A perspective camera.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,7 +102,7 @@ impl Camera {
     }
 
     /// [`Camera::ndc_direction`] in f64.
-    pub fn ndc_direction_f64(&self, ndc: glam::DVec2) -> DVec3 {
+    pub fn ndc_direction_f64(&self, ndc: DVec2) -> DVec3 {
         let q = self.orientation.as_dquat();
         let ty = (0.5 * f64::from(self.fov_y)).tan();
         let tx = ty * f64::from(self.aspect);
@@ -125,8 +128,18 @@ impl Camera {
     /// The NDC position of the centre of pixel `pixel` (column, row from the top; fractional values allowed) in an
     /// image of `size` pixels.
     pub fn pixel_ndc(pixel: Vec2, size: UVec2) -> Vec2 {
-        let size = size.max(UVec2::ONE).as_vec2();
-        Vec2::new((pixel.x + 0.5) / size.x * 2.0 - 1.0, 1.0 - (pixel.y + 0.5) / size.y * 2.0)
+        Self::pixel_ndc_f64(pixel.as_dvec2(), size).as_vec2()
+    }
+
+    /// [`Camera::pixel_ndc`] in f64: what the reference and the CPU twins trace through.
+    pub fn pixel_ndc_f64(pixel: DVec2, size: UVec2) -> DVec2 {
+        let size = size.max(UVec2::ONE).as_dvec2();
+        DVec2::new((pixel.x + 0.5) / size.x * 2.0 - 1.0, 1.0 - (pixel.y + 0.5) / size.y * 2.0)
+    }
+
+    /// This camera with the aspect of a `width`×`height` image (a zero size counts as one pixel).
+    pub fn for_image(self, width: u32, height: u32) -> Self {
+        Self { aspect: width.max(1) as f32 / height.max(1) as f32, ..self }
     }
 
     /// Checks the documented ranges: a finite position, a unit orientation, 0 < fov_y < π, a finite aspect > 0,
@@ -134,11 +147,11 @@ impl Camera {
     ///
     /// # Errors
     ///
-    /// [`PlanesError::InvalidCamera`] naming the first field out of range. `near == far` and a zero-area viewport
+    /// [`ModelError::InvalidCamera`] naming the first field out of range. `near == far` and a zero-area viewport
     /// (`fov_y == 0` or `aspect == 0`) are errors.
-    pub fn validate(&self) -> Result<(), PlanesError> {
+    pub fn validate(&self) -> Result<(), ModelError> {
         let bad = |field: &'static str, value: f32, expected: &'static str| {
-            Err(PlanesError::InvalidCamera { field, value: f64::from(value), expected })
+            Err(ModelError::InvalidCamera { field, value: f64::from(value), expected })
         };
         if !self.position.is_finite() {
             return bad("position", f32::NAN, "finite coordinates");
@@ -211,6 +224,10 @@ mod tests {
         let size = UVec2::new(4, 2);
         assert_eq!(Camera::pixel_ndc(Vec2::new(0.0, 0.0), size), Vec2::new(-0.75, 0.5));
         assert_eq!(Camera::pixel_ndc(Vec2::new(3.0, 1.0), size), Vec2::new(0.75, -0.5));
+        assert_eq!(Camera::pixel_ndc_f64(DVec2::new(1.0, 0.0), size), DVec2::new(-0.25, 0.5));
+        let wide = Camera::default().for_image(1920, 1080);
+        assert!((wide.aspect - 16.0 / 9.0).abs() < 1e-6);
+        assert_eq!(Camera::default().for_image(0, 0).aspect, 1.0);
     }
 
     #[test]
@@ -231,7 +248,7 @@ mod tests {
             Camera { orientation: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0), ..ok },
         ];
         for cam in cases {
-            assert!(matches!(cam.validate(), Err(PlanesError::InvalidCamera { .. })), "{cam:?}");
+            assert!(matches!(cam.validate(), Err(ModelError::InvalidCamera { .. })), "{cam:?}");
         }
     }
 }
