@@ -1,17 +1,19 @@
-//! The editor application: panels, menus, shortcuts, files, modals. [`EditorApp::ui`] draws one frame into any
-//! [`egui::Ui`], so the same state runs in the eframe window and in `egui_kittest`'s harness.
+//! The editor application: its state, the frame's panels, menus, shortcuts, message log and modals. [`EditorApp::ui`]
+//! draws one frame into any [`egui::Ui`], so the same state runs in the eframe window and in `egui_kittest`'s
+//! harness. The file commands are in [`crate::file_commands`], the automated run in [`crate::automation`].
 
 use crate::assets::SceneAssets;
+use crate::automation::Automation;
 use crate::camera::ViewCamera;
-use crate::dialogs::{self, Dialogs, FileKind, FileRequest};
-use crate::document::{Document, Source};
+use crate::dialogs::{self, Dialogs, FileKind};
+use crate::document::Document;
+use crate::file_commands::Pending;
 use crate::maps::Brush;
 use crate::viewport::{GpuViewport, Viewport};
 use egui::{Key, KeyboardShortcut, Modifiers};
 use glam::Vec3;
-use shafts_scene::{Aim, GeometryRef, LightKind, LightSettings, MapRef, Scene};
+use shafts_scene::{Aim, LightKind, LightSettings};
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
 
 /// The most recent files remembered.
 pub const MAX_RECENT: usize = 10;
@@ -63,150 +65,13 @@ pub struct Message {
     pub text: String,
 }
 
-/// An action that waits for the unsaved-changes question.
+/// The modal dialog open over the editor.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Pending {
-    /// Close the window.
-    Quit,
-    /// Start a new scene (the embedded default).
-    New,
-    /// Open one of the embedded sample scenes, by name.
-    Sample(String),
-    /// Open a scene: this one, or ask for one.
-    OpenScene(Option<PathBuf>),
-    /// Build a new scene around a glTF file: this one, or ask for one.
-    OpenGltf(Option<PathBuf>),
-}
-
-#[derive(Clone, Debug, PartialEq)]
-enum Modal {
+pub(crate) enum Modal {
+    /// The unsaved-changes question before an action.
     Unsaved(Pending),
+    /// A failure, with what failed and why.
     Error { title: String, message: String },
-}
-
-/// Runs a fixed number of frames, takes a screenshot of the window and closes it (the `--frames` and `--screenshot`
-/// flags).
-#[derive(Clone, Debug)]
-pub struct Automation {
-    /// Frames to run before the screenshot.
-    pub frames: u64,
-    /// Where to write the screenshot (PNG); without one the window closes after the frames.
-    pub screenshot: Option<PathBuf>,
-    /// The outcome, for the binary's exit status.
-    pub result: Arc<Mutex<Option<Result<String, String>>>>,
-    /// A scripted drag of the first light, when asked for ([`Automation::with_drag`]).
-    pub drag: Option<ScriptedDrag>,
-    /// Every error reported during the run (a failed load, a failed save, no renderer): any makes the run fail.
-    pub errors: Vec<String>,
-    frame: u64,
-    requested: bool,
-    image: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
-}
-
-impl Automation {
-    /// Frames after the request within which the screenshot must arrive.
-    pub const SCREENSHOT_GRACE_FRAMES: u64 = 60;
-
-    /// Runs `frames` frames, then writes `screenshot`.
-    pub fn new(frames: u64, screenshot: Option<PathBuf>) -> Self {
-        Self {
-            frames: frames.max(1),
-            screenshot,
-            result: Arc::default(),
-            drag: None,
-            errors: Vec::new(),
-            frame: 0,
-            requested: false,
-            image: Arc::default(),
-        }
-    }
-
-    /// Also drags the first light for `frames` frames, as a handle drag would (the preview quality, one undo
-    /// step), then releases it; the run lasts long enough for the release to be rendered at full quality, and
-    /// prints every drag frame's time and the refinement's ([`ScriptedDrag::summary`]).
-    pub fn with_drag(mut self, frames: u64) -> Self {
-        let drag = ScriptedDrag::new(frames);
-        self.frames = self.frames.max(drag.end() + 3);
-        self.drag = Some(drag);
-        self
-    }
-
-    /// The run's failure, when any error was reported.
-    fn failure(&self) -> Option<String> {
-        match self.errors.as_slice() {
-            [] => None,
-            [one] => Some(one.clone()),
-            [first, ..] => Some(format!("{first} (and {} more errors)", self.errors.len() - 1)),
-        }
-    }
-}
-
-/// A drag of the first light along +X, scripted for `--frames` runs, and the times it measured.
-#[derive(Clone, Debug, Default)]
-pub struct ScriptedDrag {
-    /// Frames the drag lasts.
-    pub frames: u64,
-    /// Wall time from one drag frame to the next (the whole editor frame: UI, render, present), ms.
-    pub frame_ms: Vec<f64>,
-    /// The render calls' own wall times during the drag, ms.
-    pub render_ms: Vec<f64>,
-    /// Wall time from the release to the end of the first full-quality render, ms.
-    pub refine_ms: Option<f64>,
-    /// The viewport's size in pixels during the drag.
-    pub viewport: [u32; 2],
-    last_frame: Option<std::time::Instant>,
-    released: Option<std::time::Instant>,
-}
-
-impl ScriptedDrag {
-    /// Frames of warm-up before the drag starts (the first renders build pipelines and shadow maps).
-    pub const WARMUP: u64 = 5;
-    /// Metres the light moves per frame.
-    pub const STEP: f32 = 0.01;
-
-    fn new(frames: u64) -> Self {
-        Self { frames: frames.max(1), ..Self::default() }
-    }
-
-    fn end(&self) -> u64 {
-        Self::WARMUP + self.frames
-    }
-
-    /// Whether frame `frame` (counted from 1) is part of the drag.
-    fn dragging(&self, frame: u64) -> bool {
-        frame > Self::WARMUP && frame <= self.end()
-    }
-
-    /// The lines a `--frames` run prints: each drag frame, the median and its rate, and the refinement.
-    pub fn summary(&self) -> String {
-        use std::fmt::Write as _;
-        let mut out = String::new();
-        for (i, (frame, render)) in self.frame_ms.iter().zip(&self.render_ms).enumerate() {
-            let _ = writeln!(out, "drag frame {}: {frame:.1} ms (render {render:.1} ms, preview)", i + 1);
-        }
-        let median = |v: &[f64]| {
-            let mut v = v.to_vec();
-            v.sort_by(f64::total_cmp);
-            v.get(v.len() / 2).copied()
-        };
-        if let (Some(frame), Some(render)) = (median(&self.frame_ms), median(&self.render_ms)) {
-            let [w, h] = self.viewport;
-            let _ = writeln!(
-                out,
-                "drag: {} frames of a {w}×{h} viewport, median {frame:.1} ms per frame ({:.1} fps), render {render:.1} \
-                 ms",
-                self.frame_ms.len(),
-                1e3 / frame
-            );
-        }
-        match self.refine_ms {
-            Some(ms) => {
-                let _ = writeln!(out, "refined to full quality {ms:.1} ms after the release");
-            }
-            None => out.push_str("the release was not rendered at full quality\n"),
-        }
-        out
-    }
 }
 
 /// Everything the editor needs to start.
@@ -257,10 +122,10 @@ pub struct EditorApp {
     /// The message log, oldest first.
     pub messages: Vec<Message>,
     pub(crate) canvas: Canvas,
-    dialogs: Box<dyn Dialogs>,
-    modal: Option<Modal>,
-    automation: Option<Automation>,
-    allow_close: bool,
+    pub(crate) dialogs: Box<dyn Dialogs>,
+    pub(crate) modal: Option<Modal>,
+    pub(crate) automation: Option<Automation>,
+    pub(crate) allow_close: bool,
     show_messages: bool,
     adapter: Option<String>,
     title: Option<String>,
@@ -324,7 +189,8 @@ impl EditorApp {
         }
     }
 
-    fn error(&mut self, title: &str, message: impl Into<String>) {
+    /// Logs an error and shows it in the error dialog.
+    pub(crate) fn error(&mut self, title: &str, message: impl Into<String>) {
         let message = message.into();
         self.message(Level::Error, format!("{title}: {message}"));
         self.modal = Some(Modal::Error { title: title.to_owned(), message });
@@ -335,281 +201,6 @@ impl EditorApp {
         match &self.modal {
             Some(Modal::Error { title, message }) => Some((title, message)),
             _ => None,
-        }
-    }
-
-    // ---- Files ----------------------------------------------------------------------------------------------
-
-    /// Replaces the document with the scene at `path`, with everything it refers to (a `.gltf` or `.glb` path opens
-    /// as [`Self::open_gltf`] does); on failure the current document stays as it was and the error is shown.
-    /// Returns whether it opened.
-    pub fn open_scene(&mut self, path: &Path) -> bool {
-        if shafts_scene::is_gltf_path(path) {
-            return self.open_gltf(path);
-        }
-        match shafts_scene::load(path) {
-            Ok((loaded, warnings)) => {
-                let doc = Document::new(loaded.scene.clone(), Vec::new(), Some(path.to_path_buf()));
-                self.replace_document(doc);
-                self.assets = SceneAssets::default();
-                for w in warnings {
-                    self.message(Level::Warning, w.to_string());
-                }
-                self.prefs.add_recent(path);
-                self.message(Level::Info, format!("opened {}", path.display()));
-                true
-            }
-            Err(e) => {
-                self.error("Could not open the scene", e.to_string());
-                false
-            }
-        }
-    }
-
-    /// Replaces the document with a new scene around the glTF file at `path` ([`Scene::from_gltf`]: its meshes,
-    /// its lights or one spot light over it, its camera or one that frames it). The scene has no file until it is
-    /// saved; on failure the current document stays as it was and the error is shown.
-    pub fn open_gltf(&mut self, path: &Path) -> bool {
-        match shafts_scene::gltf::read(path) {
-            Ok((imported, mut warnings)) => {
-                let name = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-                let (scene, added) = Scene::from_gltf(path, &name, &imported);
-                warnings.extend(added);
-                let mut doc = Document::new(scene, Vec::new(), None);
-                let stem = path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
-                doc.unsaved_base = path.with_file_name(format!("{stem}.ron"));
-                doc.sync_maps();
-                self.replace_document(doc);
-                self.assets = SceneAssets::default();
-                for w in warnings {
-                    self.message(Level::Warning, w.to_string());
-                }
-                self.message(Level::Info, format!("opened {}: save to create its scene file", path.display()));
-                true
-            }
-            Err(e) => {
-                self.error("Could not open the glTF file", e.to_string());
-                false
-            }
-        }
-    }
-
-    /// Adds the glTF file at `path` to the current scene's geometry (one undo step), after checking that it loads.
-    pub fn import_gltf(&mut self, path: &Path) -> bool {
-        match shafts_scene::gltf::read(path) {
-            Ok((_, warnings)) => {
-                let relative = self.doc.reference_to(path);
-                self.doc.edit(|doc| {
-                    doc.scene.geometry.push(GeometryRef { path: relative, ..GeometryRef::default() });
-                });
-                for w in warnings {
-                    self.message(Level::Warning, w.to_string());
-                }
-                self.message(Level::Info, format!("added {}", path.display()));
-                true
-            }
-            Err(e) => {
-                self.error("Could not import the glTF file", e.to_string());
-                false
-            }
-        }
-    }
-
-    fn replace_document(&mut self, doc: Document) {
-        self.viewport.camera = ViewCamera::from_scene_camera(&doc.scene.camera);
-        self.doc = doc;
-        self.canvas = Canvas::default();
-        self.viewport.invalidate();
-    }
-
-    /// Starts a new document on the embedded default scene.
-    pub fn new_document(&mut self) {
-        self.replace_document(crate::default_scene::document());
-        self.assets = SceneAssets::default();
-    }
-
-    /// Saves to the document's file, or asks for one. Returns whether it saved.
-    pub fn save(&mut self) -> bool {
-        match self.doc.path.clone() {
-            Some(path) => self.save_to(&path),
-            None => self.save_as(),
-        }
-    }
-
-    /// Asks for a file and saves to it.
-    pub fn save_as(&mut self) -> bool {
-        let request = FileRequest {
-            kind: FileKind::SaveScene,
-            directory: Some(self.doc.base_dir()),
-            file_name: self.doc.asset_path().file_name().map(|n| n.to_string_lossy().into_owned()),
-        };
-        match self.dialogs.pick(&request) {
-            Some(path) => self.save_to(&dialogs::with_extension(path, &["ron"], "ron")),
-            None => false,
-        }
-    }
-
-    /// Saves the scene to `path`, writing its painted maps next to it first. The scene file is written atomically:
-    /// a failed save leaves the previous file as it was. Returns whether it saved.
-    pub fn save_to(&mut self, path: &Path) -> bool {
-        match crate::save::save_document(&mut self.doc, path) {
-            Ok(written) => {
-                self.assets.reload();
-                self.prefs.add_recent(path);
-                let extra = if written.is_empty() { String::new() } else { format!(" and {} map(s)", written.len()) };
-                self.message(Level::Info, format!("saved {}{extra}", path.display()));
-                true
-            }
-            Err(e) => {
-                self.error("Could not save", e);
-                false
-            }
-        }
-    }
-
-    /// Asks for a file of `kind`, starting in the scene's folder.
-    pub fn pick_file(&mut self, kind: FileKind) -> Option<PathBuf> {
-        let request = FileRequest { kind, directory: Some(self.doc.base_dir()), file_name: None };
-        self.dialogs.pick(&request)
-    }
-
-    /// Runs `action`, first asking about unsaved changes when it would lose them.
-    pub fn request(&mut self, action: Pending) {
-        if self.doc.is_dirty() && action_loses_changes(&action) {
-            self.modal = Some(Modal::Unsaved(action));
-        } else {
-            self.perform(action);
-        }
-    }
-
-    fn perform(&mut self, action: Pending) {
-        match action {
-            Pending::Quit => self.allow_close = true,
-            Pending::New => self.new_document(),
-            Pending::Sample(name) => match crate::default_scene::sample(&name) {
-                Some(doc) => {
-                    self.replace_document(doc);
-                    self.assets = SceneAssets::default();
-                }
-                None => self.error("Could not open the sample", format!("no embedded scene `{name}`")),
-            },
-            Pending::OpenScene(path) => {
-                if let Some(path) = path.or_else(|| self.pick_file(FileKind::OpenScene)) {
-                    self.open_scene(&path);
-                }
-            }
-            Pending::OpenGltf(path) => {
-                if let Some(path) = path.or_else(|| self.pick_file(FileKind::OpenGltf)) {
-                    self.open_gltf(&path);
-                }
-            }
-        }
-    }
-
-    /// Opens files dropped on the window: a scene replaces the document, a glTF file joins the scene, an image or
-    /// IES profile becomes the selected light's map.
-    pub fn open_dropped(&mut self, path: PathBuf) {
-        match dialogs::extension(&path).as_deref() {
-            Some("ron") => self.request(Pending::OpenScene(Some(path))),
-            Some("gltf" | "glb") => {
-                self.import_gltf(&path);
-            }
-            Some("png" | "jpg" | "jpeg" | "exr" | "hdr" | "ies") => self.import_map(&path),
-            _ => self.error(
-                "Cannot open the dropped file",
-                format!("{}: not a scene, glTF, image or IES file", path.display()),
-            ),
-        }
-    }
-
-    /// Makes the file at `path` (an image or an IES profile) the selected light's map, after checking it reads.
-    pub fn import_map(&mut self, path: &Path) {
-        let Some(index) = self.doc.selected else {
-            self.error("No light selected", "select a light to give it a map");
-            return;
-        };
-        let relative = self.doc.reference_to(path);
-        let map = if dialogs::extension(path).as_deref() == Some("ies") {
-            MapRef::Ies { path: relative, keep_candela: true, resolution: 256 }
-        } else {
-            MapRef::Image { path: relative }
-        };
-        let mut light = self.doc.scene.lights[index].clone();
-        light.map = map.clone();
-        // Check with the document's own resolver before changing anything.
-        let state = crate::maps::resolve(&light, &self.doc.asset_path(), Source::FileSystem.get());
-        if let Some(e) = state.error {
-            self.error("Could not import the map", e);
-            return;
-        }
-        self.doc.edit(|doc| {
-            doc.scene.lights[index].map = map;
-            doc.maps[index] = state;
-        });
-        self.message(Level::Info, format!("{} is now the map of light {}", path.display(), index + 1));
-    }
-
-    /// Saves the selected light's map as PNG or EXR (asking where, in the scene's folder) and makes the light use
-    /// the file.
-    pub fn save_map(&mut self, extension: &str) {
-        let Some(index) = self.doc.selected else { return };
-        let Some(pixels) = self.doc.maps.get(index).and_then(|m| m.pixels.clone()) else {
-            self.error("Nothing to save", "the light has no map");
-            return;
-        };
-        let name = self.doc.scene.lights[index].name.clone();
-        let stem = if name.trim().is_empty() { format!("light-{}", index + 1) } else { name.replace(['/', '\\'], "-") };
-        let request = FileRequest {
-            kind: FileKind::SaveMap,
-            directory: Some(self.doc.base_dir()),
-            file_name: Some(format!("{stem}.{extension}")),
-        };
-        let Some(path) = self.dialogs.pick(&request) else { return };
-        let path = dialogs::with_extension(path, &["png", "exr"], extension);
-        if let Err(e) = shafts_scene::maps::write_map(&pixels, &path) {
-            self.error("Could not save the map", e.to_string());
-            return;
-        }
-        let relative = self.doc.reference_to(&path);
-        let source = self.doc.source.get();
-        let asset_path = self.doc.asset_path();
-        self.doc.edit(|doc| {
-            let map = MapRef::Image { path: relative };
-            doc.scene.lights[index].map = map.clone();
-            let mut light = doc.scene.lights[index].clone();
-            light.map = map;
-            // A PNG is 8-bit: read the file back so the editor shows what a reload will give.
-            doc.maps[index] = crate::maps::resolve(&light, &asset_path, source);
-        });
-        self.message(Level::Info, format!("saved the map to {}", path.display()));
-    }
-
-    /// Renders the scene to a PNG (tone-mapped) or EXR (linear, scene-referred) file at the scene's image size.
-    pub fn render_to_file(&mut self) {
-        let Some(path) = self.pick_file(FileKind::SaveRender) else { return };
-        let path = dialogs::with_extension(path, &["png", "exr"], "png");
-        let linear = dialogs::extension(&path).as_deref() == Some("exr");
-        let camera = if self.prefs.render_scene_camera {
-            self.doc.scene.camera.clone()
-        } else {
-            self.viewport.camera.to_scene_camera()
-        };
-        let size = [self.doc.scene.render.image_size.0, self.doc.scene.render.image_size.1];
-        let Some(gpu) = self.viewport.gpu.as_mut() else {
-            self.error("Cannot render", "there is no GPU renderer");
-            return;
-        };
-        let Some(loaded) = self.assets.update(&self.doc, self.doc.source.get()) else {
-            let problems = self.assets.problems.join("; ");
-            self.error("Cannot render", problems);
-            return;
-        };
-        let result =
-            gpu.renderer_mut().set_scene(loaded).and_then(|()| gpu.renderer_mut().render_image(&camera, size, linear));
-        self.viewport.invalidate();
-        match result.and_then(|image| crate::save::write_image(&image, &path)) {
-            Ok(()) => self.message(Level::Info, format!("rendered {}", path.display())),
-            Err(e) => self.error("Could not render to file", e),
         }
     }
 
@@ -670,20 +261,6 @@ impl EditorApp {
         self.end_frame(&ctx);
     }
 
-    /// Moves the first light as a handle drag would, on the scripted drag's frames.
-    fn scripted_drag_step(&mut self) {
-        if self.scripted_drag_frame()
-            && let Some(light) = self.doc.scene.lights.first_mut()
-        {
-            light.position.x += ScriptedDrag::STEP;
-        }
-    }
-
-    /// Whether this frame is one of the scripted drag's (`--frames` with a drag).
-    fn scripted_drag_frame(&self) -> bool {
-        self.automation.as_ref().and_then(|a| a.drag.as_ref().map(|d| d.dragging(a.frame + 1))).unwrap_or(false)
-    }
-
     /// Closes the frame: records the undo step, renders if something changed, runs the automation.
     fn end_frame(&mut self, ctx: &egui::Context) {
         // A drag, or typing into a field: the changes gather into one undo step until it ends, and the viewport
@@ -712,35 +289,8 @@ impl EditorApp {
         self.automate(ctx);
     }
 
-    /// Records the scripted drag's frame times, and the time from its release to the full-quality render.
-    fn time_scripted_drag(&mut self, dragging: bool, rendered: bool) {
-        let Some(drag) = self.automation.as_mut().and_then(|a| a.drag.as_mut()) else { return };
-        let now = std::time::Instant::now();
-        if dragging {
-            drag.viewport = self.viewport.size_px();
-            if let Some(last) = drag.last_frame {
-                drag.frame_ms.push((now - last).as_secs_f64() * 1e3);
-                drag.render_ms.push(self.viewport.last_render_ms.unwrap_or(0.0));
-            }
-            drag.last_frame = Some(now);
-        } else if drag.last_frame.is_some() && drag.refine_ms.is_none() {
-            let released = *drag.released.get_or_insert(drag.last_frame.unwrap_or(now));
-            if rendered && !self.viewport.last_was_preview {
-                drag.refine_ms = Some((now - released).as_secs_f64() * 1e3);
-            }
-        }
-    }
-
     fn handle_input(&mut self, ctx: &egui::Context) {
-        // Closing the window with unsaved changes asks first.
-        if ctx.input(|i| i.viewport().close_requested())
-            && !self.allow_close
-            && self.automation.is_none()
-            && self.doc.is_dirty()
-        {
-            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
-            self.modal = Some(Modal::Unsaved(Pending::Quit));
-        }
+        self.ask_before_closing(ctx);
         let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
         for path in dropped {
             self.open_dropped(path);
@@ -983,38 +533,7 @@ impl EditorApp {
     fn modals(&mut self, ctx: &egui::Context) {
         let Some(modal) = self.modal.clone() else { return };
         match modal {
-            Modal::Unsaved(action) => {
-                let mut choice = None;
-                egui::Modal::new(egui::Id::unique("unsaved-changes")).show(ctx, |ui| {
-                    ui.heading("Unsaved changes");
-                    ui.label(format!("Save the changes to {} first?", self.doc.title().trim_end_matches(" •")));
-                    ui.horizontal(|ui| {
-                        if ui.button("Save").clicked() {
-                            choice = Some(0);
-                        }
-                        if ui.button("Discard").clicked() {
-                            choice = Some(1);
-                        }
-                        if ui.button("Cancel").clicked() {
-                            choice = Some(2);
-                        }
-                    });
-                });
-                match choice {
-                    Some(0) => {
-                        self.modal = None;
-                        if self.save() {
-                            self.finish(action, ctx);
-                        }
-                    }
-                    Some(1) => {
-                        self.modal = None;
-                        self.finish(action, ctx);
-                    }
-                    Some(_) => self.modal = None,
-                    None => {}
-                }
-            }
+            Modal::Unsaved(action) => self.unsaved_changes_modal(ctx, action),
             Modal::Error { title, message } => {
                 let mut close = false;
                 egui::Modal::new(egui::Id::unique("error")).show(ctx, |ui| {
@@ -1032,75 +551,6 @@ impl EditorApp {
             }
         }
     }
-
-    fn finish(&mut self, action: Pending, ctx: &egui::Context) {
-        let quit = action == Pending::Quit;
-        self.perform(action);
-        if quit {
-            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-        }
-    }
-
-    fn automate(&mut self, ctx: &egui::Context) {
-        let Some(auto) = self.automation.as_mut() else { return };
-        auto.frame += 1;
-        ctx.request_repaint();
-        let screenshot = auto.image.lock().unwrap_or_else(|e| e.into_inner()).take();
-        if let Some(image) = screenshot {
-            let ppp = ctx.pixels_per_point();
-            let r = self.viewport.rect().shrink(4.0);
-            let region = [r.left(), r.top(), r.right(), r.bottom()].map(|v| (v * ppp).max(0.0) as usize);
-            let outcome = match &auto.screenshot {
-                Some(path) => crate::save::write_screenshot(&image, path, Some(region)),
-                None => Ok(String::new()),
-            };
-            let drag = auto.drag.as_ref().map_or_else(String::new, |d| format!("\n{}", d.summary()));
-            let outcome = auto.failure().map_or_else(|| outcome.map(|s| s + &drag), Err);
-            *auto.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
-            self.allow_close = true;
-            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-            return;
-        }
-        // The screenshot comes back a frame or two after it is asked for; a run whose screenshot never arrives
-        // still ends.
-        if auto.requested && auto.frame >= auto.frames + Automation::SCREENSHOT_GRACE_FRAMES {
-            *auto.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(Err(format!(
-                "the screenshot did not arrive within {} frames of being asked for",
-                Automation::SCREENSHOT_GRACE_FRAMES
-            )));
-            self.allow_close = true;
-            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-            return;
-        }
-        if auto.frame >= auto.frames && !auto.requested {
-            auto.requested = true;
-            if auto.screenshot.is_some() {
-                let (slot, ctx2) = (auto.image.clone(), ctx.clone());
-                ctx.request_screenshot(move |image| {
-                    *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(image);
-                    ctx2.request_repaint();
-                });
-            } else {
-                let drag = auto.drag.as_ref().map_or_else(String::new, |d| format!("\n{}", d.summary()));
-                let outcome = match auto.failure() {
-                    Some(e) => Err(e),
-                    None => Ok(format!("{} frames{drag}", self.viewport.frames_rendered)),
-                };
-                *auto.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
-                self.allow_close = true;
-                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-            }
-        }
-    }
-
-    /// Whether the window may close now (no unsaved changes, or the user chose to discard them).
-    pub fn may_close(&self) -> bool {
-        self.allow_close || !self.doc.is_dirty()
-    }
-}
-
-fn action_loses_changes(action: &Pending) -> bool {
-    matches!(action, Pending::Quit | Pending::New | Pending::Sample(_) | Pending::OpenScene(_) | Pending::OpenGltf(_))
 }
 
 impl eframe::App for EditorApp {

@@ -2,10 +2,12 @@
 
 pub mod app;
 pub mod assets;
+pub mod automation;
 pub mod camera;
 pub mod default_scene;
 pub mod dialogs;
 pub mod document;
+pub mod file_commands;
 pub mod gizmo;
 pub mod maps;
 pub mod panels;
@@ -14,7 +16,8 @@ pub mod renderer;
 pub mod save;
 pub mod viewport;
 
-pub use app::{Automation, EditorApp, EditorOptions, Prefs};
+pub use app::{EditorApp, EditorOptions, Prefs};
+pub use automation::Automation;
 
 /// The window's wgpu setup: a new device on the best adapter (or the one `WGPU_ADAPTER_NAME` / `WGPU_BACKEND`
 /// name), with the adapter's own limits and the optional features [`shafts_gpu::GpuContext::OPTIONAL_FEATURES`]

@@ -29,17 +29,6 @@ struct Args {
     size: [f32; 2],
 }
 
-/// Under `--frames`, ends the process (status 2) if the run has not finished long after its frames should have:
-/// automation never hangs, whatever state the window is in.
-fn watchdog(frames: u64) {
-    let limit = std::time::Duration::from_secs(60 + 5 * frames);
-    std::thread::spawn(move || {
-        std::thread::sleep(limit);
-        eprintln!("shafts-editor: the automated run did not finish within {} s; exiting", limit.as_secs());
-        std::process::exit(2);
-    });
-}
-
 fn parse_size(s: &str) -> Result<[f32; 2], String> {
     let (w, h) = s.split_once(['x', 'X']).ok_or("expected WIDTHxHEIGHT, e.g. 1280x800")?;
     let parse = |v: &str| v.trim().parse::<f32>().ok().filter(|v| *v >= 200.0 && *v <= 16384.0);
@@ -65,7 +54,7 @@ fn main() -> anyhow::Result<()> {
     };
     let result = automation.as_ref().map(|a| a.result.clone());
     if let Some(a) = &automation {
-        watchdog(a.frames);
+        a.spawn_watchdog();
     }
     let mut wgpu_options =
         egui_wgpu::WgpuConfiguration { wgpu_setup: shafts_editor::wgpu_setup(), ..Default::default() };

@@ -3,7 +3,7 @@
 
 use crate::gltf::ImportedGltf;
 use crate::schema::{Aim, FogVolumeSettings, GeometryRef, LightKind, LightSettings, MediumSettings, Scene};
-use crate::{Location, Warning, WarningKind};
+use crate::{Location, SceneError, Warning, WarningKind};
 use glam::Vec3;
 use std::path::Path;
 
@@ -15,7 +15,26 @@ pub fn is_gltf_path(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
 }
 
+/// How a scene file beside the glTF file at `path` refers to it: by its file name.
+pub(crate) fn reference_beside(path: &Path) -> String {
+    path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+}
+
 impl Scene {
+    /// The scene that the glTF file at `path` opens as, read from disk: [`Scene::from_gltf`] of the file, which it
+    /// refers to by its file name, as a scene file beside it would. The warnings are the importer's, then those of
+    /// `from_gltf` (a light added).
+    ///
+    /// # Errors
+    ///
+    /// A file that cannot be read or is not valid glTF.
+    pub fn from_gltf_file(path: &Path) -> Result<(Scene, Vec<Warning>), SceneError> {
+        let (imported, mut warnings) = crate::gltf::read(path)?;
+        let (scene, added) = Scene::from_gltf(path, &reference_beside(path), &imported);
+        warnings.extend(added);
+        Ok((scene, warnings))
+    }
+
     /// A scene around one glTF file: the file as its only geometry (`reference`: the path to it from where the
     /// scene file is, as scene files store it), its spot and point lights, its first camera, and the default render
     /// settings. `file` names the glTF file in warnings.
@@ -102,5 +121,28 @@ impl Scene {
             });
         }
         (scene, warnings)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gltf_file_opens_as_the_scene_around_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("floor.glb");
+        std::fs::write(&path, crate::generate::floor().to_glb()).unwrap();
+        let (scene, warnings) = Scene::from_gltf_file(&path).unwrap();
+        assert_eq!(scene.geometry.len(), 1);
+        assert_eq!(scene.geometry[0].path, "floor.glb", "referred to from beside it");
+        let [w] = warnings.as_slice() else { panic!("one warning: {warnings:?}") };
+        assert!(matches!(w.kind, WarningKind::LightAdded { .. }), "{w}");
+        assert_eq!(scene.lights.len(), 1, "the added spot");
+        assert_eq!(scene.medium.volumes.len(), 1, "a fog volume around the floor");
+        assert!(scene.problems().is_empty(), "{:?}", scene.problems());
+        let (imported, _) = crate::gltf::read(&path).unwrap();
+        assert_eq!(scene, Scene::from_gltf(&path, "floor.glb", &imported).0);
+        assert!(Scene::from_gltf_file(&dir.path().join("missing.glb")).is_err());
     }
 }

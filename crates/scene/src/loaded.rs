@@ -346,7 +346,7 @@ impl<'a> Loader<'a> {
                 return None;
             }
         };
-        let reference = self.path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let reference = crate::from_gltf::reference_beside(self.path);
         let (scene, warnings) = Scene::from_gltf(self.path, &reference, &imported);
         self.warnings.extend(warnings);
         self.preloaded = Some((resolve(self.path, &reference), imported));
