@@ -59,7 +59,7 @@ struct AutoQuality {
 /// after the drag renders the scene's own settings again.
 pub fn preview_options(full: &FrameOptions) -> FrameOptions {
     FrameOptions {
-        method: shafts_render::ScatterMethod::Raymarch,
+        method: shafts_render::Method::Raymarch,
         raymarch_steps: full.raymarch_steps.min(PREVIEW_STEPS),
         raymarch_jitter: false,
         scatter_resolution: shafts_render::ScatterResolution::Quarter,

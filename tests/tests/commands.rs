@@ -5,12 +5,12 @@
 
 use glam::DVec3;
 use shafts_cli::args::{
-    BenchArgs, Cli, CompareArgs, MethodArg, NewArgs, QualityArgs, ReferenceArgs, RenderArgs, StressLevel, ValidateArgs,
+    BenchArgs, Cli, CompareArgs, NewArgs, QualityArgs, ReferenceArgs, RenderArgs, StressLevel, ValidateArgs,
 };
 use shafts_model::reference::{LitMedium, ReferenceSettings, in_scattering};
 use shafts_model::{SphereOccluder, Visibility};
 use shafts_reference::{Reference, ReferenceOptions, ShadowRays};
-use shafts_render::{FrameOptions, Renderer, ScatterMethod};
+use shafts_render::{FrameOptions, Method, Renderer};
 use shafts_tests::{compare, exr, gpu, ok, scene_file};
 use std::path::{Path, PathBuf};
 
@@ -108,7 +108,7 @@ fn render_takes_quality_flags_and_prints_timings() {
 fn render_writes_display_pngs_and_linear_exrs() {
     let dir = tempfile::tempdir().unwrap();
     for scene in ["benchmark", "figure6a", "light-in-view"] {
-        for method in [MethodArg::Planes, MethodArg::PlanesFragment, MethodArg::Raymarch] {
+        for method in [Method::Planes, Method::PlanesFragment, Method::Raymarch] {
             let tag = format!("{scene}-{method:?}");
             let png = dir.path().join(format!("{tag}.png"));
             let out =
@@ -334,7 +334,7 @@ fn reference_writes_the_ground_truth_and_agrees_with_the_renderer() {
     let camera = scene.camera.for_image(w, h);
     let options = FrameOptions {
         separate_scatter: true,
-        method: ScatterMethod::Raymarch,
+        method: Method::Raymarch,
         raymarch_steps: 512,
         ..FrameOptions::from_settings(&scene.render)
     };
@@ -574,7 +574,7 @@ fn command_lines_parse() {
         Cli::parse_from(["shafts", "render", "a.ron", "-o", "b.exr", "--method", "planes-fragment", "--scatter-only"]);
     match cli.command {
         shafts_cli::args::Command::Render(a) => {
-            assert_eq!(a.method, Some(MethodArg::PlanesFragment));
+            assert_eq!(a.method, Some(Method::PlanesFragment));
             assert!(a.scatter_only && a.width.is_none());
         }
         other => panic!("{other:?}"),

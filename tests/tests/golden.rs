@@ -5,7 +5,7 @@
 //! (`a_five_percent_brighter_beam_fails`). It then writes `NAME-actual.png` and `NAME-difference.png` beside the
 //! golden image in `tests/golden/`. `SHAFTS_UPDATE_GOLDEN=1` regenerates them.
 
-use shafts_render::{FrameOptions, ScatterMethod};
+use shafts_render::{FrameOptions, Method};
 use shafts_scene::LoadedScene;
 use shafts_tests::{GoldenTolerance, compare_golden, gpu, load, renderer};
 use std::path::PathBuf;
@@ -87,7 +87,7 @@ fn validation_scenes_are_finite_by_every_method() {
         let scene = load(name);
         let mut r = renderer(&gpu, &scene);
         let camera = scene.camera.for_image(48, 48);
-        for method in [ScatterMethod::Planes, ScatterMethod::PlanesFragment, ScatterMethod::Raymarch] {
+        for method in [Method::Planes, Method::PlanesFragment, Method::Raymarch] {
             let options = FrameOptions { method, ..options(&scene) };
             r.render(&camera, 48, 48, &options).unwrap();
             let linear = r.read_linear().unwrap();

@@ -2,6 +2,7 @@
 //! programs can build them directly and call the command's function.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use shafts_scene::Method;
 use std::path::PathBuf;
 
 /// Real-time volumetric light shafts (Dobashi et al.'s sampling planes): render, ground truth, benchmarks and
@@ -37,27 +38,6 @@ pub enum Command {
     Memory,
 }
 
-/// The in-scattering method, as named on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum MethodArg {
-    /// The paper's sampling planes, ξ per vertex (point or slab weights as the scene asks).
-    Planes,
-    /// Sampling planes with ξ evaluated per fragment.
-    PlanesFragment,
-    /// The per-pixel ray march.
-    Raymarch,
-}
-
-impl From<MethodArg> for shafts_render::ScatterMethod {
-    fn from(m: MethodArg) -> Self {
-        match m {
-            MethodArg::Planes => Self::Planes,
-            MethodArg::PlanesFragment => Self::PlanesFragment,
-            MethodArg::Raymarch => Self::Raymarch,
-        }
-    }
-}
-
 /// `shafts render`.
 #[derive(Clone, Debug, Args)]
 pub struct RenderArgs {
@@ -75,7 +55,7 @@ pub struct RenderArgs {
     pub height: Option<u32>,
     /// The in-scattering method (default: the scene's).
     #[arg(long, value_enum)]
-    pub method: Option<MethodArg>,
+    pub method: Option<Method>,
     /// Write the in-scattered radiance I_s alone (PNG: exposed and tone-mapped like the display image).
     #[arg(long)]
     pub scatter_only: bool,

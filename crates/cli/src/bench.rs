@@ -29,7 +29,7 @@ use serde::Serialize;
 use shafts_planes::{Spacing, WeightMode};
 use shafts_reference::{Reference, ReferenceOptions, ReferenceStats};
 use shafts_render::auto::quality_name;
-use shafts_render::{FrameOptions, GpuContext, QualityPlan, Renderer, ScatterMethod, ScatterResolution};
+use shafts_render::{FrameOptions, GpuContext, Method, QualityPlan, Renderer, ScatterResolution};
 use shafts_scene::LoadedScene;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -113,8 +113,8 @@ impl Config {
         let method = options.method.name();
         let planes = options.plane_settings();
         let interpolation = match (options.method, planes.inverse_square_per_fragment) {
-            (ScatterMethod::Planes, false) => Some("xi"),
-            (ScatterMethod::Planes, true) => Some("g/fragment"),
+            (Method::Planes, false) => Some("xi"),
+            (Method::Planes, true) => Some("g/fragment"),
             _ => None,
         };
         let depth = match planes.depth_range {
@@ -123,7 +123,7 @@ impl Config {
             shafts_planes::DepthRange::Light => String::new(),
         };
         let (mut config, label) = match options.method {
-            ScatterMethod::Raymarch => (
+            Method::Raymarch => (
                 Self {
                     method,
                     label: String::new(),
@@ -143,7 +143,7 @@ impl Config {
                 },
                 format!("{} steps{}", options.raymarch_steps, if options.raymarch_jitter { " jittered" } else { "" }),
             ),
-            ScatterMethod::Planes | ScatterMethod::PlanesFragment => {
+            Method::Planes | Method::PlanesFragment => {
                 let (count, spacing) = spacing_name(planes.spacing);
                 let spacing = format!("{spacing}{depth}");
                 let label = format!(
@@ -272,7 +272,7 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
                 for &grid in grids {
                     for weights in [WeightMode::Point, WeightMode::Slab] {
                         let mut o = base.clone();
-                        o.method = ScatterMethod::Planes;
+                        o.method = Method::Planes;
                         o.planes.spacing = if near_light {
                             Spacing::NearLight { count, core: 1.0 }
                         } else {
@@ -294,7 +294,7 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
     }
     for &count in fragment_counts {
         let mut o = base.clone();
-        o.method = ScatterMethod::PlanesFragment;
+        o.method = Method::PlanesFragment;
         o.planes.spacing = Spacing::Uniform { count };
         o.planes.weights = WeightMode::Fragment;
         configs.push(Config::new(o, false));
@@ -302,7 +302,7 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
     for jitter in [false, true] {
         for &s in steps {
             let mut o = base.clone();
-            o.method = ScatterMethod::Raymarch;
+            o.method = Method::Raymarch;
             o.raymarch_steps = s;
             o.raymarch_jitter = jitter;
             configs.push(Config::new(o, false));
@@ -312,8 +312,7 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
         for near_light in [false, true] {
             for (&count, &grid) in counts.iter().flat_map(|c| grids.iter().map(move |g| (c, g))) {
                 for weights in [WeightMode::Point, WeightMode::Slab] {
-                    let mut o =
-                        FrameOptions { scatter_resolution: resolution, method: ScatterMethod::Planes, ..base.clone() };
+                    let mut o = FrameOptions { scatter_resolution: resolution, method: Method::Planes, ..base.clone() };
                     o.planes.spacing =
                         if near_light { Spacing::NearLight { count, core: 1.0 } } else { Spacing::Uniform { count } };
                     o.planes.depth_range = shafts_planes::DepthRange::Light;
@@ -328,7 +327,7 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
         for &s in steps {
             let o = FrameOptions {
                 scatter_resolution: resolution,
-                method: ScatterMethod::Raymarch,
+                method: Method::Raymarch,
                 raymarch_steps: s,
                 raymarch_jitter: false,
                 ..base.clone()
@@ -604,7 +603,7 @@ pub fn measure_memory(gpu: &GpuContext) -> Result<MemoryReport> {
     for (hdr, separate_scatter) in configurations {
         let texel = u64::from(hdr.block_copy_size(None).unwrap_or(8));
         let pixels = u64::from(width) * u64::from(height);
-        for method in [ScatterMethod::Planes, ScatterMethod::PlanesFragment, ScatterMethod::Raymarch] {
+        for method in [Method::Planes, Method::PlanesFragment, Method::Raymarch] {
             let mut renderer = Renderer::with_hdr_format(gpu.clone(), wgpu::TextureFormat::Rgba8UnormSrgb, hdr);
             renderer.set_scene(&scene)?;
             let options = FrameOptions {

@@ -52,7 +52,7 @@ pub fn render(args: &RenderArgs) -> Result<RenderOutcome> {
     let adapter = gpu.adapter_summary();
     let mut options = FrameOptions::from_settings(&scene.render);
     if let Some(method) = args.method {
-        options.method = method.into();
+        options.method = method;
     }
     args.quality.apply(&mut options);
     options.measure = true;

@@ -35,7 +35,7 @@ use shafts_model::closed_form::unattenuated_inverse_square;
 use shafts_model::{IlluminationMap, Light, LightGeometry, Medium, Phase, Ray};
 use shafts_planes::{Camera, DepthRange, Spacing, WeightMode};
 use shafts_reference::{Reference, ReferenceOptions};
-use shafts_render::{FrameOptions, GpuContext, Renderer, ScatterMethod};
+use shafts_render::{FrameOptions, GpuContext, Method, Renderer};
 use shafts_scene::LoadedScene;
 
 /// An error below which a setting counts as converged whatever its lower levels did.
@@ -123,17 +123,13 @@ impl Variant {
         let count = |n: u32| if odd_planes { n | 1 } else { n };
         match self {
             Variant::Raymarch => {
-                o.method = ScatterMethod::Raymarch;
+                o.method = Method::Raymarch;
                 if let Some(q) = quality {
                     o.raymarch_steps = q;
                 }
             }
             planes => {
-                o.method = if planes == Variant::PlanesFragment {
-                    ScatterMethod::PlanesFragment
-                } else {
-                    ScatterMethod::Planes
-                };
+                o.method = if planes == Variant::PlanesFragment { Method::PlanesFragment } else { Method::Planes };
                 o.planes.weights = match planes {
                     Variant::PlanesPoint => WeightMode::Point,
                     Variant::PlanesSlab => WeightMode::Slab,

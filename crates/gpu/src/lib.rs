@@ -6,7 +6,9 @@ mod timer;
 mod wgsl;
 
 pub use mesh::{GpuMesh, MeshVertex};
-pub use readback::{read_buffer, read_depth32, read_rg32f, read_rgba8, read_rgba32f, read_rgba32f_or_16f};
+pub use readback::{
+    read_buffer, read_depth32, read_depth32_layer, read_rg32f, read_rgba8, read_rgba32f, read_rgba32f_or_16f,
+};
 pub use timer::{PassTimer, PassTiming};
 pub use wgsl::{compose_wgsl, validate_wgsl};
 

@@ -8,7 +8,7 @@ pub fn read_rgba32f(
     queue: &wgpu::Queue,
     texture: &wgpu::Texture,
 ) -> Result<Vec<[f32; 4]>, GpuError> {
-    let bytes = read_texture(device, queue, texture, 0, 16, wgpu::TextureAspect::All)?;
+    let bytes = read_texture(device, queue, texture, TextureRegion::default(), 16, wgpu::TextureAspect::All)?;
     Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&bytes).to_vec())
 }
 
@@ -20,7 +20,7 @@ pub fn read_rgba32f_or_16f(
 ) -> Result<Vec<[f32; 4]>, GpuError> {
     match texture.format() {
         wgpu::TextureFormat::Rgba16Float => {
-            let bytes = read_texture(device, queue, texture, 0, 8, wgpu::TextureAspect::All)?;
+            let bytes = read_texture(device, queue, texture, TextureRegion::default(), 8, wgpu::TextureAspect::All)?;
             Ok(bytemuck::cast_slice::<u8, [half::f16; 4]>(&bytes).iter().map(|p| p.map(half::f16::to_f32)).collect())
         }
         _ => read_rgba32f(device, queue, texture),
@@ -33,13 +33,24 @@ pub fn read_rgba8(
     queue: &wgpu::Queue,
     texture: &wgpu::Texture,
 ) -> Result<Vec<[u8; 4]>, GpuError> {
-    let bytes = read_texture(device, queue, texture, 0, 4, wgpu::TextureAspect::All)?;
+    let bytes = read_texture(device, queue, texture, TextureRegion::default(), 4, wgpu::TextureAspect::All)?;
     Ok(bytemuck::cast_slice::<u8, [u8; 4]>(&bytes).to_vec())
 }
 
 /// Reads a `Depth32Float` texture (layer 0).
 pub fn read_depth32(device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::Texture) -> Result<Vec<f32>, GpuError> {
-    let bytes = read_texture(device, queue, texture, 0, 4, wgpu::TextureAspect::DepthOnly)?;
+    read_depth32_layer(device, queue, texture, 0)
+}
+
+/// Reads one layer of a `Depth32Float` texture array, row by row from the top.
+pub fn read_depth32_layer(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    layer: u32,
+) -> Result<Vec<f32>, GpuError> {
+    let bytes =
+        read_texture(device, queue, texture, TextureRegion { mip_level: 0, layer }, 4, wgpu::TextureAspect::DepthOnly)?;
     Ok(bytemuck::cast_slice::<u8, f32>(&bytes).to_vec())
 }
 
@@ -50,15 +61,23 @@ pub fn read_rg32f(
     texture: &wgpu::Texture,
     mip_level: u32,
 ) -> Result<Vec<[f32; 2]>, GpuError> {
-    let bytes = read_texture(device, queue, texture, mip_level, 8, wgpu::TextureAspect::All)?;
+    let bytes =
+        read_texture(device, queue, texture, TextureRegion { mip_level, layer: 0 }, 8, wgpu::TextureAspect::All)?;
     Ok(bytemuck::cast_slice::<u8, [f32; 2]>(&bytes).to_vec())
+}
+
+/// One mip level of one array layer.
+#[derive(Clone, Copy, Debug, Default)]
+struct TextureRegion {
+    mip_level: u32,
+    layer: u32,
 }
 
 fn read_texture(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     texture: &wgpu::Texture,
-    mip_level: u32,
+    TextureRegion { mip_level, layer }: TextureRegion,
     texel_bytes: u32,
     aspect: wgpu::TextureAspect,
 ) -> Result<Vec<u8>, GpuError> {
@@ -76,7 +95,7 @@ fn read_texture(
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
     crate::capture(device, "copying a texture for readback", || {
         encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo { texture, mip_level, origin: wgpu::Origin3d::ZERO, aspect },
+            wgpu::TexelCopyTextureInfo { texture, mip_level, origin: wgpu::Origin3d { x: 0, y: 0, z: layer }, aspect },
             wgpu::TexelCopyBufferInfo {
                 buffer: &buffer,
                 layout: wgpu::TexelCopyBufferLayout {

@@ -17,8 +17,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     renderer.set_scene(&scene)?;
     let mut options = FrameOptions { measure: true, ..FrameOptions::from_settings(&scene.render) };
     match std::env::var("SHAFTS_METHOD").as_deref() {
-        Ok("raymarch") => options.method = shafts_render::ScatterMethod::Raymarch,
-        Ok("planes-fragment") => options.method = shafts_render::ScatterMethod::PlanesFragment,
+        Ok("raymarch") => options.method = shafts_render::Method::Raymarch,
+        Ok("planes-fragment") => options.method = shafts_render::Method::PlanesFragment,
         _ => {}
     }
     if let Some(steps) = std::env::var("SHAFTS_STEPS").ok().and_then(|s| s.parse().ok()) {

@@ -38,7 +38,7 @@
 //! the target a fixed cost for each ray-marched light, per covered pixel a cost per step or per plane, per quad a
 //! set-up cost, plus the planes' generation on the CPU and the down- and upsampling of a reduced resolution.
 
-use crate::options::{FrameOptions, LightQuality, ScatterMethod, ScatterResolution};
+use crate::options::{FrameOptions, LightQuality, Method, ScatterResolution};
 use glam::{DVec3, Mat4, Vec2, Vec3};
 use shafts_composite::raymarch::{EDGE_BISECTIONS, STRETCH_TAPS};
 use shafts_model::reference::in_scattering;
@@ -135,7 +135,7 @@ impl QualityPlan {
 /// `raymarch 32 steps` or `planes 64`.
 pub fn quality_name(quality: &LightQuality) -> String {
     match quality.method {
-        ScatterMethod::Raymarch => format!("raymarch {} steps", quality.raymarch_steps),
+        Method::Raymarch => format!("raymarch {} steps", quality.raymarch_steps),
         m => format!("{} {}", m.name(), quality.plane_count),
     }
 }
@@ -302,13 +302,10 @@ fn evaluate_lights(
 }
 
 fn candidates() -> Vec<LightQuality> {
-    let marches = MARCH_STEPS.iter().map(|&s| LightQuality {
-        method: ScatterMethod::Raymarch,
-        plane_count: 0,
-        raymarch_steps: s,
-    });
+    let marches =
+        MARCH_STEPS.iter().map(|&s| LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: s });
     let planes =
-        PLANE_COUNTS.iter().map(|&n| LightQuality { method: ScatterMethod::Planes, plane_count: n, raymarch_steps: 0 });
+        PLANE_COUNTS.iter().map(|&n| LightQuality { method: Method::Planes, plane_count: n, raymarch_steps: 0 });
     marches.chain(planes).collect()
 }
 
@@ -626,7 +623,7 @@ impl LightPilot {
         let meshes: Vec<Option<PlaneMesh>> = candidates
             .iter()
             .map(|q| {
-                (q.method != ScatterMethod::Raymarch)
+                (q.method != Method::Raymarch)
                     .then(|| shafts_planes::generate(camera, lit, &base.plane_settings_for(q)).unwrap_or_default())
             })
             .collect();
@@ -707,7 +704,7 @@ impl LightPilot {
         let pixels = f64::from(width) * f64::from(height) / (d * d);
         let covered = pixels * self.coverage;
         let ns = match quality.method {
-            ScatterMethod::Raymarch => {
+            Method::Raymarch => {
                 pixels * MARCH_PIXEL_NS
                     + covered * (MARCH_COVERED_NS + MARCH_STEP_NS * f64::from(quality.raymarch_steps))
             }

@@ -4,7 +4,7 @@ pub mod auto;
 mod options;
 
 pub use auto::{QualityPlan, scene_options};
-pub use options::{FrameOptions, LightQuality, ScatterMethod, ScatterResolution};
+pub use options::{FrameOptions, LightQuality, Method, ScatterResolution};
 pub use shafts_composite::targets::hdr_format;
 pub use shafts_gpu::{GpuContext, GpuError, PassTiming};
 
@@ -570,7 +570,7 @@ impl Renderer {
                 continue;
             }
             match quality.method {
-                ScatterMethod::Planes | ScatterMethod::PlanesFragment => {
+                Method::Planes | Method::PlanesFragment => {
                     let mesh = shafts_planes::generate(camera, &lit, &light_settings)?;
                     let s = mesh.stats();
                     stats.planes_drawn += s.planes;
@@ -585,7 +585,7 @@ impl Renderer {
                     }
                     active[i] = !mesh.is_empty() && light.stage.is_some();
                 }
-                ScatterMethod::Raymarch => {
+                Method::Raymarch => {
                     marched[i] = true;
                     active[i] = light_in_view(&light.light, bound, camera);
                 }

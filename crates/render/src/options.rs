@@ -1,36 +1,14 @@
 //! What one frame is rendered with: the method and its quality knobs.
 
 use shafts_planes::{DepthRange, PlaneSettings, Spacing, WeightMode};
-pub use shafts_scene::ScatterResolution;
-use shafts_scene::{Method, PlaneSpacing, RenderSettings, SlabWeights};
-
-/// How the in-scattering term is evaluated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ScatterMethod {
-    /// The paper's sampling planes with per-vertex weights (point or slab, per [`PlaneSettings::weights`]).
-    Planes,
-    /// Sampling planes with ξ evaluated per fragment.
-    PlanesFragment,
-    /// The per-pixel ray march.
-    Raymarch,
-}
-
-impl ScatterMethod {
-    /// The name used on the command line and in tables.
-    pub fn name(self) -> &'static str {
-        match self {
-            ScatterMethod::Planes => "planes",
-            ScatterMethod::PlanesFragment => "planes-fragment",
-            ScatterMethod::Raymarch => "raymarch",
-        }
-    }
-}
+pub use shafts_scene::{Method, ScatterResolution};
+use shafts_scene::{PlaneSpacing, RenderSettings, SlabWeights};
 
 /// How one light's in-scattering is drawn: the method and the knob it has per light.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct LightQuality {
     /// The method.
-    pub method: ScatterMethod,
+    pub method: Method,
     /// Sampling planes, for the plane methods (the count of an evenly or near-light spaced set; a fixed spacing
     /// keeps its own).
     pub plane_count: u32,
@@ -42,7 +20,7 @@ pub struct LightQuality {
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrameOptions {
     /// The in-scattering method of every light that [`FrameOptions::lights`] does not name.
-    pub method: ScatterMethod,
+    pub method: Method,
     /// Per-light method and knob, by the scene's light index; lights past its end use `method`, `planes` and
     /// `raymarch_steps`. Empty by default; [`crate::auto`] fills it.
     pub lights: Vec<LightQuality>,
@@ -106,11 +84,7 @@ impl FrameOptions {
             ..PlaneSettings::default()
         };
         Self {
-            method: match settings.method {
-                Method::Planes => ScatterMethod::Planes,
-                Method::PlanesFragment => ScatterMethod::PlanesFragment,
-                Method::Raymarch => ScatterMethod::Raymarch,
-            },
+            method: settings.method,
             lights: Vec::new(),
             planes,
             raymarch_steps: settings.raymarch_steps,
@@ -146,7 +120,7 @@ impl FrameOptions {
             Spacing::NearLight { core, .. } => Spacing::NearLight { count: quality.plane_count, core },
             fixed @ Spacing::Fixed { .. } => fixed,
         };
-        if quality.method == ScatterMethod::PlanesFragment {
+        if quality.method == Method::PlanesFragment {
             planes.weights = WeightMode::Fragment;
         } else if planes.weights == WeightMode::Fragment {
             planes.weights = WeightMode::Slab;
@@ -157,7 +131,7 @@ impl FrameOptions {
     /// The plane settings as the frame's method uses them.
     pub fn plane_settings(&self) -> PlaneSettings {
         let mut planes = self.planes;
-        if self.method == ScatterMethod::PlanesFragment {
+        if self.method == Method::PlanesFragment {
             planes.weights = WeightMode::Fragment;
         } else if planes.weights == WeightMode::Fragment {
             planes.weights = WeightMode::Slab;

@@ -3,7 +3,7 @@
 mod common;
 
 use common::{gpu, load, options, renderer};
-use shafts_render::{LightQuality, ScatterMethod};
+use shafts_render::{LightQuality, Method};
 
 const SIZE: u32 = 48;
 
@@ -23,12 +23,12 @@ fn per_light_methods_add_into_one_image() {
     let gpu = gpu();
     let mut r = renderer(&gpu, &scene);
     let camera = scene.camera.for_image(SIZE, SIZE);
-    let planes = LightQuality { method: ScatterMethod::Planes, plane_count: 24, raymarch_steps: 0 };
-    let march = LightQuality { method: ScatterMethod::Raymarch, plane_count: 0, raymarch_steps: 24 };
+    let planes = LightQuality { method: Method::Planes, plane_count: 24, raymarch_steps: 0 };
+    let march = LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: 24 };
     let mut image = |lights: [LightQuality; 2]| {
         let o = shafts_render::FrameOptions { lights: lights.to_vec(), ..options(&scene) };
         let report = r.render(&camera, SIZE, SIZE, &o).unwrap();
-        let drawn_planes = lights.iter().filter(|l| l.method == ScatterMethod::Planes).count();
+        let drawn_planes = lights.iter().filter(|l| l.method == Method::Planes).count();
         assert_eq!(report.stats.planes_drawn > 0, drawn_planes > 0, "{lights:?}: {:?}", report.stats);
         r.read_scatter().unwrap()
     };
@@ -62,7 +62,7 @@ fn an_auto_plan_renders_what_it_chose() {
     assert_eq!(plan.options.lights.len(), scene.lights.len());
     assert!(plan.predicted_error > 0.0 && plan.predicted_error.is_finite(), "{}", plan.summary());
     let report = r.render(&camera, SIZE, SIZE, &plan.options).unwrap();
-    let marched = plan.lights.iter().all(|l| l.quality.method == ScatterMethod::Raymarch);
+    let marched = plan.lights.iter().all(|l| l.quality.method == Method::Raymarch);
     assert_eq!(report.stats.planes_drawn == 0, marched, "{}: {:?}", plan.summary(), report.stats);
     assert!(r.read_scatter().unwrap().iter().flatten().all(|v| v.is_finite()));
 }
@@ -80,7 +80,7 @@ fn the_ray_march_matches_its_cpu_twin_with_a_map() {
     let mut r = renderer(&gpu, &scene);
     let camera = scene.camera.for_image(SIZE, SIZE);
     for steps in [4u32, 16, 64] {
-        let light = LightQuality { method: ScatterMethod::Raymarch, plane_count: 0, raymarch_steps: steps };
+        let light = LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: steps };
         let o = shafts_render::FrameOptions { lights: vec![light], ..options(&scene) };
         r.render(&camera, SIZE, SIZE, &o).unwrap();
         let got = r.read_scatter().unwrap();
@@ -112,7 +112,7 @@ fn sun_spot_and_point_in_a_fog_volume_match_the_ray_march_cpu_twin() {
     for (i, loaded) in scene.lights.iter().enumerate() {
         let lights = (0..scene.lights.len())
             .map(|k| LightQuality {
-                method: ScatterMethod::Raymarch,
+                method: Method::Raymarch,
                 plane_count: 16,
                 raymarch_steps: if k == i { steps } else { 1 },
             })

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use glam::Vec3;
 use shafts_model::{Light, PointLight};
-use shafts_render::ScatterMethod;
+use shafts_render::Method;
 
 const SIZE: u32 = 48;
 
@@ -26,7 +26,7 @@ fn lights_add_up() {
     s.color = Vec3::new(1.0, 0.5, 0.2);
     both.lights.push(second.clone());
     let camera = both.camera.for_image(SIZE, SIZE);
-    for method in [ScatterMethod::Planes, ScatterMethod::Raymarch] {
+    for method in [Method::Planes, Method::Raymarch] {
         let options = shafts_render::FrameOptions { method, ..options(&both) };
         let mut r = renderer(&gpu, &both);
         r.render(&camera, SIZE, SIZE, &options).unwrap();
@@ -53,7 +53,7 @@ fn point_lights_scatter_and_cast_shadow_volumes() {
     let camera = scene.camera.for_image(SIZE, SIZE);
     // The planes: a 32-step ray march of a point light overshoots next to the light by more than the shadow
     // takes away (the benchmark scene's own method, tested against the reference elsewhere).
-    for method in [ScatterMethod::Planes] {
+    for method in [Method::Planes] {
         for resolution in [shafts_render::ScatterResolution::Full, shafts_render::ScatterResolution::Quarter] {
             let mut scene = scene.clone();
             let mut r = renderer(&gpu, &scene);

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use shafts_composite::downsample::footprint_depth;
 use shafts_composite::upsample::{ReducedImage, upsample_pixel, view_depth};
-use shafts_render::{FrameOptions, ScatterMethod, ScatterResolution};
+use shafts_render::{FrameOptions, Method, ScatterResolution};
 
 // Not a multiple of 4, so that the footprints are uneven.
 const WIDTH: u32 = 98;
@@ -14,7 +14,7 @@ const HEIGHT: u32 = 75;
 
 fn render_sized(
     resolution: ScatterResolution,
-    method: ScatterMethod,
+    method: Method,
     (width, height): (u32, u32),
 ) -> (shafts_render::Renderer, FrameOptions) {
     let scene = load("benchmark");
@@ -24,7 +24,7 @@ fn render_sized(
     (r, options)
 }
 
-fn render(resolution: ScatterResolution, method: ScatterMethod) -> (shafts_render::Renderer, FrameOptions) {
+fn render(resolution: ScatterResolution, method: Method) -> (shafts_render::Renderer, FrameOptions) {
     render_sized(resolution, method, (WIDTH, HEIGHT))
 }
 
@@ -45,7 +45,7 @@ fn the_gpu_upsample_matches_its_cpu_twin() {
     let camera = scene.camera.for_image(WIDTH, HEIGHT);
     let projection = camera.projection_matrix();
     let depth_from_ndc = [projection.z_axis.z, projection.w_axis.z];
-    for method in [ScatterMethod::Raymarch, ScatterMethod::Planes] {
+    for method in [Method::Raymarch, Method::Planes] {
         for resolution in [ScatterResolution::Half, ScatterResolution::Quarter] {
             let (r, options) = render(resolution, method);
             let what = format!("{} at {}", method.name(), resolution.name());
@@ -96,9 +96,9 @@ fn the_gpu_upsample_matches_its_cpu_twin() {
 fn reduced_resolutions_stay_close_to_full_resolution() {
     // The error of a reduced resolution shrinks with the image's size; at 192×144 a quarter is 48×36 texels.
     let size = (192, 144);
-    let full = render_sized(ScatterResolution::Full, ScatterMethod::Raymarch, size).0.read_scatter().unwrap();
+    let full = render_sized(ScatterResolution::Full, Method::Raymarch, size).0.read_scatter().unwrap();
     for (resolution, bound) in [(ScatterResolution::Half, 0.02), (ScatterResolution::Quarter, 0.04)] {
-        let (r, _) = render_sized(resolution, ScatterMethod::Raymarch, size);
+        let (r, _) = render_sized(resolution, Method::Raymarch, size);
         let error = relative_rmse(&r.read_scatter().unwrap(), &full);
         eprintln!("{}: relative RMSE against full resolution {error:.4}", resolution.name());
         assert!(error <= bound, "{}: {error:.4} > {bound}", resolution.name());
@@ -116,7 +116,7 @@ fn the_inline_upsample_of_the_tone_mapping_matches_the_upsample_pass() {
     for separate_scatter in [true, false] {
         let mut r = renderer(&gpu(), &scene);
         let options = FrameOptions {
-            method: ScatterMethod::Raymarch,
+            method: Method::Raymarch,
             raymarch_steps: 16,
             scatter_resolution: ScatterResolution::Quarter,
             separate_scatter,

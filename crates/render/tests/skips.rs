@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use glam::Vec3;
 use shafts_model::{IlluminationMap, Light};
-use shafts_render::ScatterMethod;
+use shafts_render::Method;
 
 const SIZE: u32 = 64;
 
@@ -53,7 +53,7 @@ fn no_scattering_pass_without_scattering_or_out_of_view() {
     let gpu = gpu();
     let mut scene = load("benchmark");
     let camera = scene.camera.for_image(SIZE, SIZE);
-    for method in [ScatterMethod::Planes, ScatterMethod::PlanesFragment, ScatterMethod::Raymarch] {
+    for method in [Method::Planes, Method::PlanesFragment, Method::Raymarch] {
         let options = shafts_render::FrameOptions { method, ..options(&scene) };
         let mut r = renderer(&gpu, &scene);
         let lit = r.render(&camera, SIZE, SIZE, &options).unwrap().stats;
@@ -112,7 +112,7 @@ fn planes_are_limited_to_the_light_volume() {
     let gpu = gpu();
     let scene = load("benchmark");
     let mut r = renderer(&gpu, &scene);
-    let planes = shafts_render::FrameOptions { method: shafts_render::ScatterMethod::Planes, ..options(&scene) };
+    let planes = shafts_render::FrameOptions { method: shafts_render::Method::Planes, ..options(&scene) };
     let stats = r.render(&scene.camera.for_image(SIZE, SIZE), SIZE, SIZE, &planes).unwrap().stats;
     assert!(stats.planes_drawn > 0, "{stats:?}");
     assert!(stats.quads_culled > 0, "quads outside the cone should be culled: {stats:?}");
@@ -138,7 +138,7 @@ fn a_cone_blocked_by_the_floor_ends_there() {
     let gpu = gpu();
     let (scene, _) = shafts_scene::embedded::default_scene().unwrap();
     let mut r = renderer(&gpu, &scene);
-    let planes = shafts_render::FrameOptions { method: shafts_render::ScatterMethod::Planes, ..options(&scene) };
+    let planes = shafts_render::FrameOptions { method: shafts_render::Method::Planes, ..options(&scene) };
     let stats = r.render(&scene.camera.for_image(SIZE, SIZE), SIZE, SIZE, &planes).unwrap().stats;
     let count = scene.render.plane_count;
     assert!(stats.planes_drawn * 4 >= count * 3, "{} of {count} planes drawn: {stats:?}", stats.planes_drawn);

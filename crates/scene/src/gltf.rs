@@ -776,6 +776,11 @@ impl Importer<'_> {
     }
 
     /// The raw bytes of an accessor's elements, packed, with sparse substitution applied.
+    ///
+    /// This is written here rather than taken from `gltf`'s `Reader` because that one trusts the file: gltf 1.4's
+    /// `accessor::util::Iter::new` computes `stride * (count - 1)` unchecked, asserts the element size only in debug
+    /// builds, and its sparse iterator unwraps when the values run short, so a fuzzed file panics or reads the
+    /// wrong bytes. Every size here is checked, and the file's limits apply ([`MAX_ACCESSOR_ELEMENTS`]).
     fn elements(&self, a: &Accessor<'_>, element_size: usize) -> Result<Vec<u8>, String> {
         let count = a.count();
         if count == 0 {

@@ -430,8 +430,10 @@ impl Transform {
     }
 }
 
-/// How the in-scattering is computed.
+/// How the in-scattering is computed: in scene files, by the renderer and on the command line (`--method`, with
+/// the `clap` feature).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Method {
     /// The paper's method: sampling planes, ξ per quad-grid vertex, interpolated across quads.
     #[default]
@@ -440,6 +442,26 @@ pub enum Method {
     PlanesFragment,
     /// Per-pixel ray marching, the baseline engines use.
     Raymarch,
+}
+
+impl Method {
+    /// Every method.
+    pub const ALL: [Method; 3] = [Method::Planes, Method::PlanesFragment, Method::Raymarch];
+
+    /// The name used on the command line and in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Planes => "planes",
+            Method::PlanesFragment => "planes-fragment",
+            Method::Raymarch => "raymarch",
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// How the sampling planes are spaced along the view direction.

@@ -96,67 +96,27 @@ pub(crate) fn normalize(path: &Path) -> String {
     parts.join("/")
 }
 
-/// Decodes standard or URL-safe base64, with or without padding. `None` on any other character.
+/// Decodes standard or URL-safe base64, with or without padding. `None` when it is neither.
 pub(crate) fn base64_decode(text: &str) -> Option<Vec<u8>> {
-    let text = text.trim_end_matches('=');
-    let mut out = Vec::with_capacity(text.len() * 3 / 4);
-    let mut acc = 0u32;
-    let mut bits = 0;
-    for c in text.bytes() {
-        let v = match c {
-            b'A'..=b'Z' => c - b'A',
-            b'a'..=b'z' => c - b'a' + 26,
-            b'0'..=b'9' => c - b'0' + 52,
-            b'+' | b'-' => 62,
-            b'/' | b'_' => 63,
-            _ => return None,
-        };
-        acc = (acc << 6) | u32::from(v);
-        bits += 6;
-        if bits >= 8 {
-            bits -= 8;
-            out.push((acc >> bits) as u8);
-            acc &= (1 << bits) - 1;
-        }
-    }
-    // A single leftover character (6 bits) cannot come from any byte string.
-    (bits < 6).then_some(out)
+    use base64::Engine as _;
+    use base64::engine::{DecodePaddingMode, GeneralPurpose, GeneralPurposeConfig};
+    const CONFIG: GeneralPurposeConfig =
+        GeneralPurposeConfig::new().with_decode_padding_mode(DecodePaddingMode::Indifferent);
+    const STANDARD: GeneralPurpose = GeneralPurpose::new(&base64::alphabet::STANDARD, CONFIG);
+    const URL_SAFE: GeneralPurpose = GeneralPurpose::new(&base64::alphabet::URL_SAFE, CONFIG);
+    STANDARD.decode(text).or_else(|_| URL_SAFE.decode(text)).ok()
 }
 
 /// Encodes standard base64 with padding.
 pub(crate) fn base64_encode(bytes: &[u8]) -> String {
-    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        for i in 0..4 {
-            if i <= chunk.len() {
-                out.push(char::from(ALPHABET[((n >> (18 - 6 * i)) & 63) as usize]));
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
+    use base64::Engine as _;
+    base64::engine::general_purpose::STANDARD.encode(bytes)
 }
 
-/// Decodes `%XX` escapes in a URI; `None` when an escape is malformed or the result is not UTF-8.
+/// Decodes `%XX` escapes in a URI (a `%` without two hex digits stays as written); `None` when the result is not
+/// UTF-8.
 pub(crate) fn percent_decode(uri: &str) -> Option<String> {
-    let b = uri.as_bytes();
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%' {
-            let hex = std::str::from_utf8(b.get(i + 1..i + 3)?).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            out.push(b[i]);
-            i += 1;
-        }
-    }
-    String::from_utf8(out).ok()
+    percent_encoding::percent_decode_str(uri).decode_utf8().ok().map(std::borrow::Cow::into_owned)
 }
 
 #[cfg(test)]
@@ -183,6 +143,7 @@ mod tests {
         assert_eq!(base64_encode(b"Man"), "TWFu");
         assert_eq!(base64_decode("TWE=").unwrap(), b"Ma");
         assert!(base64_decode("TW!u").is_none());
+        assert_eq!(base64_decode("-_-_").unwrap(), base64_decode("+/+/").unwrap());
         assert!(base64_decode("T").is_none());
     }
 
@@ -191,8 +152,8 @@ mod tests {
         assert_eq!(normalize(Path::new("scenes/../gltf/./stage.gltf")), "gltf/stage.gltf");
         assert_eq!(normalize(&resolve(Path::new("scenes/a.ron"), "../maps/m.png")), "maps/m.png");
         assert_eq!(percent_decode("my%20file.bin").unwrap(), "my file.bin");
-        assert!(percent_decode("bad%zz").is_none());
-        assert!(percent_decode("cut%2").is_none());
+        assert_eq!(percent_decode("bad%zz").unwrap(), "bad%zz");
+        assert_eq!(percent_decode("cut%2").unwrap(), "cut%2");
         assert!(percent_decode("%FF").is_none());
     }
 

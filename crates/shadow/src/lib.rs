@@ -6,6 +6,7 @@ use shafts_model::Light;
 use std::hash::{Hash, Hasher};
 
 mod fit;
+pub mod lookup;
 pub mod range;
 pub use fit::{OrientedBox, directional_view_projection, frustum_box_intersection};
 pub use range::{DepthRange, DepthRangePass, depth_range_pyramid};

@@ -1,5 +1,6 @@
 //! Shadow-map visibility on a real adapter (lavapipe in CI) against exact visibility from a sphere, for a spot and
-//! a point light; and the skip/reuse decisions.
+//! a point light; the WGSL lookups against their CPU twins (`shafts_shadow::lookup`, `shafts_shadow::range`); and
+//! the skip/reuse decisions.
 
 use glam::{Mat4, Vec3};
 use shafts_gpu::{GpuContext, GpuMesh, MeshVertex};
@@ -346,4 +347,100 @@ fn the_depth_range_pyramid_and_its_segment_test_match_their_cpu_twins() {
     }
     assert!(changing > 50 && still > 50, "both answers should occur: {changing} {still}");
     assert!(agree as f64 >= 0.995 * compared as f64, "{agree} of {compared} agree");
+}
+
+/// Each point's `shadow_lookup` (uv, depth, layer; layer −1 outside the map) and `shadow_visibility_tap`.
+const LOOKUP_PROBE: &str = r#"
+@group(0) @binding(0) var<storage, read> points: array<vec4<f32>>;
+@group(0) @binding(1) var<storage, read_write> results: array<f32>;
+
+@compute @workgroup_size(64)
+fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x < arrayLength(&points) {
+        let world = points[id.x].xyz;
+        let at = shadow_lookup(world);
+        results[5u * id.x] = at.x;
+        results[5u * id.x + 1u] = at.y;
+        results[5u * id.x + 2u] = at.z;
+        results[5u * id.x + 3u] = at.w;
+        results[5u * id.x + 4u] = shadow_visibility_tap(world);
+    }
+}
+"#;
+
+#[test]
+fn six_layer_lookups_and_taps_match_their_cpu_twins() {
+    use shafts_shadow::lookup::{filtered_tap, lookup};
+    let gpu = gpu();
+    let pass = ShadowPass::new(&gpu.device);
+    let position = Vec3::new(0.3, 2.0, -0.2);
+    let light = Light::Point(PointLight { position, ..PointLight::default() });
+    let sphere = uv_sphere(&gpu.device, &gpu.queue, 0.35);
+    // One caster on each side of the light, a little off the axes, so that every cube face holds a shadow.
+    let tilt = Vec3::new(0.13, 0.07, -0.11);
+    let centers = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z].map(|d| position + d * 1.1 + tilt);
+    let casters: Vec<ShadowCaster<'_>> = centers
+        .iter()
+        .enumerate()
+        .map(|(i, c)| ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(*c), id: i as u64 })
+        .collect();
+    let settings = ShadowSettings { resolution: 128, ..Default::default() };
+    let mut map = pass.create_map(&gpu.device, &gpu.queue, &light, settings);
+    let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters, &[]);
+    assert!(plan.render && plan.draws >= 6, "{plan:?}");
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    pass.record(&mut encoder, &map, &casters, &plan, None);
+    gpu.queue.submit([encoder.finish()]);
+
+    // Points on a Fibonacci sphere of directions around the light, at four distances (in front of, among and
+    // behind the casters).
+    let directions = 1500;
+    let golden = std::f32::consts::PI * (3.0 - 5f32.sqrt());
+    let mut points = Vec::new();
+    for k in 0..directions {
+        let y = 1.0 - 2.0 * (k as f32 + 0.5) / directions as f32;
+        let r = (1.0 - y * y).sqrt();
+        let d = Vec3::new(r * (golden * k as f32).cos(), y, r * (golden * k as f32).sin());
+        points.extend([0.6f32, 1.6, 2.5, 3.5].map(|t| position + d * t));
+    }
+    let got = run_probe(&gpu, &pass, &map, LOOKUP_PROBE, &points, 5 * points.len());
+    let layers: Vec<Vec<f32>> = (0..6)
+        .map(|l| shafts_gpu::read_depth32_layer(&gpu.device, &gpu.queue, map.texture(), l).expect("the map reads back"))
+        .collect();
+    let resolution = map.settings().resolution;
+
+    let (mut compared, mut far_off, mut total_difference) = (0usize, 0usize, 0.0f64);
+    let mut lit_per_layer = [[0usize; 2]; 6];
+    for (p, g) in points.iter().zip(got.chunks_exact(5)) {
+        // Directions on a face's edge may go to either face in f32: leave them out.
+        let mut a = (*p - position).abs().to_array();
+        a.sort_by(f32::total_cmp);
+        if a[2] - a[1] < 1e-4 * a[2] {
+            continue;
+        }
+        let cpu = lookup(map.view_projections(), Some(position), *p);
+        let Some(at) = cpu else {
+            assert!(g[3] < 0.0, "{p}: outside the map on the CPU, inside on the GPU ({g:?})");
+            assert_eq!(g[4], 1.0, "{p}: outside the map is lit");
+            continue;
+        };
+        assert_eq!(g[3], at.layer as f32, "{p}: the layer");
+        assert!((g[0] - at.uv.x).abs() < 2e-5 && (g[1] - at.uv.y).abs() < 2e-5, "{p}: uv {g:?} against {at:?}");
+        assert!((g[2] - at.depth).abs() < 2e-6, "{p}: depth {} against {}", g[2], at.depth);
+        let tap = filtered_tap(&layers[at.layer as usize], resolution, &at);
+        let difference = f64::from((g[4] - tap).abs());
+        compared += 1;
+        total_difference += difference;
+        far_off += usize::from(difference > 1.0 / 16.0);
+        lit_per_layer[at.layer as usize][usize::from(tap > 0.5)] += 1;
+    }
+    assert!(compared > 4000, "{compared} points compared");
+    // lavapipe agrees to 1e-11 on average. Other hardware quantises its filter weights (Vulkan asks for 4 bits of
+    // sub-texel precision at least), and a depth within an ulp of a texel's may compare either way.
+    let mean = total_difference / compared as f64;
+    assert!(mean < 1e-4, "mean |GPU − CPU| of the filtered tap {mean}");
+    assert!(far_off * 500 <= compared, "{far_off} of {compared} taps differ by more than 1/16");
+    for (layer, [shadowed, lit]) in lit_per_layer.iter().enumerate() {
+        assert!(*shadowed >= 30 && *lit >= 30, "layer {layer}: {shadowed} shadowed and {lit} lit points");
+    }
 }
