@@ -3,6 +3,7 @@
 pub mod args;
 pub mod bench;
 pub mod images;
+pub mod memory;
 pub mod metrics;
 pub mod plot;
 mod progress;
@@ -33,7 +34,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Compare(a) => metrics::compare_files(&a).map(|_| ExitCode::SUCCESS),
         Command::Memory => {
             let gpu = render::gpu()?;
-            let memory = bench::measure_memory(&gpu)?;
+            let memory = memory::measure_memory(&gpu)?;
             println!("{} on {}", memory.line(), memory.adapter);
             Ok(ExitCode::SUCCESS)
         }

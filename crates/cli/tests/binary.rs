@@ -21,10 +21,16 @@ fn the_bench_binary_measures_in_worker_processes() {
     let configs = shafts_cli::bench::scene_configs(&scene, &camera, (12, 10), true);
     let autos = configs.iter().filter(|c| c.method == "auto").count();
     assert_eq!(autos, shafts_cli::bench::AUTO_TARGETS.len(), "one plan per target after the sweep");
-    let csv = std::fs::read_to_string(out.join("bench.csv")).unwrap();
-    assert_eq!(csv.lines().count(), configs.len() + 1);
-    for (line, config) in csv.lines().skip(1).zip(&configs) {
-        assert!(line.starts_with(&format!("benchmark,{},\"{}\",", config.method, config.label)), "{line}");
+    let mut csv = csv::Reader::from_path(out.join("bench.csv")).unwrap();
+    assert_eq!(&csv.headers().unwrap().iter().take(3).collect::<Vec<_>>(), &["scene", "method", "setting"]);
+    let records: Vec<csv::StringRecord> = csv.records().map(Result::unwrap).collect();
+    assert_eq!(records.len(), configs.len());
+    for (record, config) in records.iter().zip(&configs) {
+        assert_eq!(
+            &record.iter().take(3).collect::<Vec<_>>(),
+            &["benchmark", config.method, &config.label],
+            "{record:?}"
+        );
     }
     assert!(
         stdout.contains("benchmark: fastest at I_s <= 1%") && stdout.contains("renderer GPU memory at 1920×1080"),

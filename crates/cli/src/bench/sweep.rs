@@ -1,0 +1,358 @@
+//! The configurations the bench measures on a scene: the scene's own settings, the sweep of every method's
+//! quality knobs, the default render settings and the `quality: Auto` plans.
+
+use super::report::pct;
+use serde::Serialize;
+use shafts_planes::{Spacing, WeightMode};
+use shafts_render::auto::quality_name;
+use shafts_render::{FrameOptions, QualityPlan, ScatterMethod, ScatterResolution};
+use shafts_scene::LoadedScene;
+
+/// One configuration of the sweep.
+#[derive(Clone, Debug, Serialize)]
+pub struct Config {
+    /// `planes`, `planes-fragment` or `raymarch`.
+    pub method: &'static str,
+    /// A short description of the knobs.
+    pub label: String,
+    /// Whether these are the scene's own settings (the paper's, for the Figure 6 scenes).
+    pub paper: bool,
+    /// Whether these are `RenderSettings::default()`.
+    pub defaults: bool,
+    /// Plane count (for a fixed spacing, the planes drawn are counted in [`BenchRow::planes_drawn`](super::BenchRow::planes_drawn)).
+    pub planes: Option<u32>,
+    /// `uniform` (n planes over the light's depth range), `near-light` (n planes, denser near the light) or
+    /// `fixed Δz=…` (the paper's fixed spacing).
+    pub spacing: Option<String>,
+    /// Quads per plane, across and up.
+    pub grid: Option<[u32; 2]>,
+    /// `point`, `slab` or `fragment`.
+    pub weights: Option<&'static str>,
+    /// How ξ is interpolated across a quad: `xi` (the paper's Gouraud-interpolated ξ) or `g/fragment` (the
+    /// inverse-square factor divided out of the vertex weights and restored per fragment, with a vertex at the
+    /// light's projection: `PlaneSettings::inverse_square_per_fragment` and `vertex_at_light`).
+    pub interpolation: Option<&'static str>,
+    /// Ray-march steps.
+    pub steps: Option<u32>,
+    /// Whether the ray march jitters.
+    pub jitter: Option<bool>,
+    /// The resolution the in-scattering is drawn at: `full`, `half` or `quarter`.
+    pub resolution: &'static str,
+    /// For `auto`: the error target the plan was made for.
+    pub target: Option<f64>,
+    /// For `auto`: the plan's predicted I_s relative RMSE.
+    pub predicted: Option<f64>,
+    /// The frame options it renders with.
+    #[serde(skip)]
+    pub options: FrameOptions,
+}
+
+fn weight_name(w: WeightMode) -> &'static str {
+    match w {
+        WeightMode::Point => "point",
+        WeightMode::Slab => "slab",
+        WeightMode::Fragment => "fragment",
+    }
+}
+
+fn spacing_name(s: Spacing) -> (Option<u32>, String) {
+    match s {
+        Spacing::Uniform { count } => (Some(count), "uniform".to_owned()),
+        Spacing::NearLight { count, core } => (Some(count), format!("near-light w={core:.2}")),
+        Spacing::Fixed { spacing } => (None, format!("fixed dz={spacing}")),
+    }
+}
+
+impl Config {
+    /// The configuration that renders with `options`.
+    pub fn new(options: FrameOptions, paper: bool) -> Self {
+        let method = options.method.name();
+        let planes = options.plane_settings();
+        let interpolation = match (options.method, planes.inverse_square_per_fragment) {
+            (ScatterMethod::Planes, false) => Some("xi"),
+            (ScatterMethod::Planes, true) => Some("g/fragment"),
+            _ => None,
+        };
+        let depth = match planes.depth_range {
+            shafts_planes::DepthRange::Explicit { near, far } => format!(" z={near:.2}..{far:.2}"),
+            shafts_planes::DepthRange::Frustum => " z=frustum".to_owned(),
+            shafts_planes::DepthRange::Light => String::new(),
+        };
+        let (mut config, label) = match options.method {
+            ScatterMethod::Raymarch => (
+                Self {
+                    method,
+                    label: String::new(),
+                    paper,
+                    defaults: false,
+                    planes: None,
+                    spacing: None,
+                    grid: None,
+                    weights: None,
+                    interpolation: None,
+                    steps: Some(options.raymarch_steps),
+                    jitter: Some(options.raymarch_jitter),
+                    resolution: options.scatter_resolution.name(),
+                    target: None,
+                    predicted: None,
+                    options: options.clone(),
+                },
+                format!("{} steps{}", options.raymarch_steps, if options.raymarch_jitter { " jittered" } else { "" }),
+            ),
+            ScatterMethod::Planes | ScatterMethod::PlanesFragment => {
+                let (count, spacing) = spacing_name(planes.spacing);
+                let spacing = format!("{spacing}{depth}");
+                let label = format!(
+                    "{} {} {}x{} {}{}",
+                    count.map_or_else(String::new, |n| format!("n={n}")),
+                    spacing,
+                    planes.grid[0],
+                    planes.grid[1],
+                    weight_name(planes.weights),
+                    if interpolation == Some("g/fragment") { " g/fragment" } else { "" }
+                );
+                (
+                    Self {
+                        method,
+                        label: String::new(),
+                        paper,
+                        defaults: false,
+                        planes: count,
+                        spacing: Some(spacing),
+                        grid: Some(planes.grid),
+                        weights: Some(weight_name(planes.weights)),
+                        interpolation,
+                        steps: None,
+                        jitter: None,
+                        resolution: options.scatter_resolution.name(),
+                        target: None,
+                        predicted: None,
+                        options: options.clone(),
+                    },
+                    label.trim().to_owned(),
+                )
+            }
+        };
+        let label = match options.scatter_resolution {
+            ScatterResolution::Full => label,
+            r => format!("{label} @{}", r.name()),
+        };
+        config.label = if paper { format!("{label} (scene's)") } else { label };
+        config
+    }
+}
+
+impl Config {
+    /// A configuration that renders a [`QualityPlan`] (`quality: Auto`).
+    pub fn auto(plan: &QualityPlan) -> Self {
+        let lights: Vec<String> = plan.lights.iter().map(|l| quality_name(&l.quality)).collect();
+        let resolution = match plan.options.scatter_resolution {
+            ScatterResolution::Full => String::new(),
+            r => format!(" @{}", r.name()),
+        };
+        Self {
+            method: "auto",
+            label: format!("target {}: {}{resolution}", pct(plan.target), lights.join(", ")),
+            paper: false,
+            defaults: false,
+            planes: None,
+            spacing: None,
+            grid: None,
+            weights: None,
+            interpolation: None,
+            steps: None,
+            jitter: None,
+            resolution: plan.options.scatter_resolution.name(),
+            target: Some(plan.target),
+            predicted: Some(plan.predicted_error),
+            options: plan.options.clone(),
+        }
+    }
+}
+
+/// The error targets the bench plans `quality: Auto` for on every scene, to check that the prediction holds.
+pub const AUTO_TARGETS: [f64; 3] = [0.003, 0.01, 0.03];
+
+/// Every configuration the bench measures on `scene` at `width`×`height`: the [`sweep`] (whose first, the scene's
+/// own setting, is its plan when the scene asks for `quality: Auto`), the default render settings, then one
+/// [`Config::auto`] per [`AUTO_TARGETS`].
+pub fn scene_configs(
+    scene: &LoadedScene,
+    camera: &shafts_planes::Camera,
+    (width, height): (u32, u32),
+    quick: bool,
+) -> Vec<Config> {
+    let base = FrameOptions::from_settings(&scene.render);
+    let mut configs = sweep(&base, quick, scene_depth(scene, camera));
+    if let (_, Some(plan)) = shafts_render::scene_options(scene, camera, width, height) {
+        let own = Config::auto(&plan);
+        configs[0] = Config { paper: true, label: format!("{} (scene's)", own.label), ..own };
+    }
+    let defaults = Config::new(FrameOptions::from_settings(&shafts_scene::RenderSettings::default()), false);
+    configs.push(Config { defaults: true, label: format!("{} (defaults)", defaults.label), ..defaults });
+    for target in AUTO_TARGETS {
+        configs.push(Config::auto(&shafts_render::auto::plan(scene, camera, width, height, &base, target)));
+    }
+    configs
+}
+
+/// The sweep for a scene whose own options are `base`: the scene's settings first, then
+///
+/// - planes: n × grid × point or slab weights × ξ interpolated (the paper) or the inverse square restored per
+///   fragment with a vertex at the light × three spacings: uniform over the depth range the planes crate chooses
+///   (where the light's volume meets the frustum), denser near the light over that range, and uniform over
+///   `scene_depth` when given (the view depths of the scene's bounding box: where the light can meet visible
+///   geometry; the full sweep only);
+/// - planes-fragment: n, uniform spacing, the scene's grid;
+/// - raymarch: steps × jitter off or on;
+/// - at half and quarter resolution ([`ScatterResolution`]): the ray march's steps (not jittered) and the planes
+///   with the inverse square restored per fragment, over n × grid × point or slab weights × uniform or
+///   near-light spacing.
+///
+/// Every configuration but the scene's own draws the in-scattering at the resolution it names.
+pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) -> Vec<Config> {
+    let (counts, grids, fragment_counts, steps): (&[u32], &[u32], &[u32], &[u32]) = if quick {
+        (&[20, 60], &[10, 30], &[20, 60], &[8, 16, 32, 64])
+    } else {
+        (&[10, 20, 40, 80, 160], &[10, 30], &[10, 20, 40, 80, 160], &[8, 16, 32, 64, 128, 256])
+    };
+    let mut configs = vec![Config::new(base.clone(), true)];
+    let base = &FrameOptions { scatter_resolution: ScatterResolution::Full, ..base.clone() };
+    // The scene's depth range is a third spacing in the full sweep only.
+    let scene_depth = scene_depth.filter(|_| !quick);
+    let ranges: Vec<(bool, Option<(f32, f32)>)> =
+        [(false, None), (true, None)].into_iter().chain(scene_depth.map(|d| (false, Some(d)))).collect();
+    for (near_light, depth) in ranges {
+        for per_fragment in [false, true] {
+            for &count in counts {
+                for &grid in grids {
+                    for weights in [WeightMode::Point, WeightMode::Slab] {
+                        let mut o = base.clone();
+                        o.method = ScatterMethod::Planes;
+                        o.planes.spacing = if near_light {
+                            Spacing::NearLight { count, core: 1.0 }
+                        } else {
+                            Spacing::Uniform { count }
+                        };
+                        o.planes.depth_range = match depth {
+                            Some((near, far)) => shafts_planes::DepthRange::Explicit { near, far },
+                            None => shafts_planes::DepthRange::Light,
+                        };
+                        o.planes.grid = [grid, grid];
+                        o.planes.weights = weights;
+                        o.planes.inverse_square_per_fragment = per_fragment;
+                        o.planes.vertex_at_light = per_fragment;
+                        configs.push(Config::new(o, false));
+                    }
+                }
+            }
+        }
+    }
+    for &count in fragment_counts {
+        let mut o = base.clone();
+        o.method = ScatterMethod::PlanesFragment;
+        o.planes.spacing = Spacing::Uniform { count };
+        o.planes.weights = WeightMode::Fragment;
+        configs.push(Config::new(o, false));
+    }
+    for jitter in [false, true] {
+        for &s in steps {
+            let mut o = base.clone();
+            o.method = ScatterMethod::Raymarch;
+            o.raymarch_steps = s;
+            o.raymarch_jitter = jitter;
+            configs.push(Config::new(o, false));
+        }
+    }
+    for resolution in [ScatterResolution::Half, ScatterResolution::Quarter] {
+        for near_light in [false, true] {
+            for (&count, &grid) in counts.iter().flat_map(|c| grids.iter().map(move |g| (c, g))) {
+                for weights in [WeightMode::Point, WeightMode::Slab] {
+                    let mut o =
+                        FrameOptions { scatter_resolution: resolution, method: ScatterMethod::Planes, ..base.clone() };
+                    o.planes.spacing =
+                        if near_light { Spacing::NearLight { count, core: 1.0 } } else { Spacing::Uniform { count } };
+                    o.planes.depth_range = shafts_planes::DepthRange::Light;
+                    o.planes.grid = [grid, grid];
+                    o.planes.weights = weights;
+                    o.planes.inverse_square_per_fragment = true;
+                    o.planes.vertex_at_light = true;
+                    configs.push(Config::new(o, false));
+                }
+            }
+        }
+        for &s in steps {
+            let o = FrameOptions {
+                scatter_resolution: resolution,
+                method: ScatterMethod::Raymarch,
+                raymarch_steps: s,
+                raymarch_jitter: false,
+                ..base.clone()
+            };
+            configs.push(Config::new(o, false));
+        }
+    }
+    configs
+}
+
+/// The view depths of `scene`'s bounding box seen by `camera`, clamped to [near, far]: the depth range in which
+/// the light's volume can meet visible geometry. `None` without geometry or with the box behind the camera.
+pub fn scene_depth(scene: &LoadedScene, camera: &shafts_planes::Camera) -> Option<(f32, f32)> {
+    let (lo, hi) = scene.bounds()?;
+    let (mut z0, mut z1) = (f32::INFINITY, f32::NEG_INFINITY);
+    for i in 0..8 {
+        let corner = glam::Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        );
+        let z = camera.view_depth(corner);
+        z0 = z0.min(z);
+        z1 = z1.max(z);
+    }
+    let (near, far) = (z0.max(camera.near), z1.min(camera.far));
+    (near < far).then_some((near, far))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sweep_covers_every_knob() {
+        let base = FrameOptions::default();
+        for quick in [true, false] {
+            let configs = sweep(&base, quick, Some((1.0, 9.0)));
+            assert!(configs[0].paper && configs.iter().filter(|c| c.paper).count() == 1);
+            for method in ["planes", "planes-fragment", "raymarch"] {
+                assert!(configs.iter().any(|c| c.method == method && !c.paper), "{method}");
+            }
+            let planes: Vec<&Config> = configs.iter().filter(|c| c.method == "planes" && !c.paper).collect();
+            for w in ["point", "slab"] {
+                assert!(planes.iter().any(|c| c.weights == Some(w)));
+            }
+            assert!(planes.iter().any(|c| c.spacing.as_deref() == Some("uniform")));
+            assert!(planes.iter().any(|c| c.spacing.as_deref().is_some_and(|s| s.starts_with("near-light"))));
+            if quick {
+                assert_eq!(sweep(&base, quick, None).len(), configs.len());
+            } else {
+                assert!(planes.iter().any(|c| c.spacing.as_deref() == Some("uniform z=1.00..9.00")));
+                let full: Vec<&&Config> = planes.iter().filter(|c| c.resolution == "full").collect();
+                assert_eq!(sweep(&base, quick, None).len() + full.len() / 3, configs.len());
+            }
+            for i in ["xi", "g/fragment"] {
+                assert!(planes.iter().any(|c| c.interpolation == Some(i)));
+            }
+            let grids: std::collections::BTreeSet<_> = planes.iter().map(|c| c.grid).collect();
+            let counts: std::collections::BTreeSet<_> = planes.iter().map(|c| c.planes).collect();
+            assert!(grids.len() >= 2 && counts.len() >= 2);
+            let raymarch: Vec<&Config> = configs.iter().filter(|c| c.method == "raymarch").collect();
+            assert!(
+                raymarch.iter().any(|c| c.jitter == Some(true)) && raymarch.iter().any(|c| c.jitter == Some(false))
+            );
+            for c in &configs {
+                assert_eq!(c.options.method.name(), c.method);
+            }
+        }
+    }
+}
