@@ -116,36 +116,13 @@ fn copy_embedded(source: Source, embedded: &Path, dir: &Path) -> Result<String, 
 
 /// Writes a rendered image: PNG for display images, OpenEXR (32-bit float) for linear ones; atomically.
 pub fn write_image(image: &RenderedImage, path: &Path) -> Result<(), String> {
-    let encoded = match image {
-        RenderedImage::Display { width, height, rgba } => encode_png(rgba, *width, *height)?,
-        RenderedImage::Linear { width, height, rgb } => {
-            let mut out = std::io::Cursor::new(Vec::new());
-            let data: Vec<u8> = rgb.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
-            image::ImageEncoder::write_image(
-                image::codecs::openexr::OpenExrEncoder::new(&mut out),
-                &data,
-                *width,
-                *height,
-                image::ExtendedColorType::Rgb32F,
-            )
-            .map_err(|e| format!("{}: cannot encode: {e}", path.display()))?;
-            out.into_inner()
+    let written = match image {
+        RenderedImage::Display { width, height, rgba } => {
+            shafts_scene::image_file::write_png(path, *width, *height, rgba.as_chunks::<4>().0)
         }
+        RenderedImage::Linear { width, height, rgb } => shafts_scene::image_file::write_exr(path, *width, *height, rgb),
     };
-    shafts_scene::file::atomic_write(path, |f| std::io::Write::write_all(f, &encoded)).map_err(|e| e.to_string())
-}
-
-fn encode_png(rgba: &[u8], width: u32, height: u32) -> Result<Vec<u8>, String> {
-    let mut out = Vec::new();
-    image::ImageEncoder::write_image(
-        image::codecs::png::PngEncoder::new(&mut out),
-        rgba,
-        width,
-        height,
-        image::ExtendedColorType::Rgba8,
-    )
-    .map_err(|e| format!("cannot encode the PNG: {e}"))?;
-    Ok(out)
+    written.map_err(|e| e.to_string())
 }
 
 /// How much an image varies: the standard deviation of its luminance, 0..255, over `region` (pixels) or all of it.
@@ -183,8 +160,8 @@ pub fn write_screenshot(image: &egui::ColorImage, path: &Path, viewport: Option<
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    let png = encode_png(&rgba, width as u32, height as u32)?;
-    shafts_scene::file::atomic_write(path, |f| std::io::Write::write_all(f, &png)).map_err(|e| e.to_string())?;
+    shafts_scene::image_file::write_png(path, width as u32, height as u32, rgba.as_chunks::<4>().0)
+        .map_err(|e| e.to_string())?;
     Ok(format!(
         "{}: {width}×{height}, luminance spread {whole:.1} (viewport {})",
         path.display(),

@@ -40,30 +40,26 @@ pub fn display_pixel(linear: [f32; 3], exposure: f32) -> [u8; 4] {
     [q(linear[0]), q(linear[1]), q(linear[2]), 255]
 }
 
-/// Writes RGBA8 pixels, row by row from the top, as a PNG.
+/// Writes RGBA8 pixels, row by row from the top, as a PNG ([`shafts_scene::image_file::write_png`]: atomically),
+/// creating its folder.
 ///
 /// # Errors
 ///
 /// A size that does not match, or an I/O or encoding error.
 pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[[u8; 4]]) -> Result<()> {
-    let image = image::RgbaImage::from_raw(width, height, pixels.concat())
-        .with_context(|| format!("{}: {} pixels for a {width}×{height} image", path.display(), pixels.len()))?;
     create_parent(path)?;
-    image.save_with_format(path, image::ImageFormat::Png).with_context(|| format!("writing {}", path.display()))
+    Ok(shafts_scene::image_file::write_png(path, width, height, pixels)?)
 }
 
-/// Writes linear RGB radiance, row by row from the top, as a 32-bit float OpenEXR.
+/// Writes linear RGB radiance, row by row from the top, as a 32-bit float OpenEXR
+/// ([`shafts_scene::image_file::write_exr`]: atomically), creating its folder.
 ///
 /// # Errors
 ///
 /// A size that does not match, or an I/O or encoding error.
 pub fn write_exr(path: &Path, width: u32, height: u32, pixels: &[[f32; 3]]) -> Result<()> {
-    let image = image::Rgb32FImage::from_raw(width, height, pixels.concat())
-        .with_context(|| format!("{}: {} pixels for a {width}×{height} image", path.display(), pixels.len()))?;
     create_parent(path)?;
-    image::DynamicImage::ImageRgb32F(image)
-        .save_with_format(path, image::ImageFormat::OpenExr)
-        .with_context(|| format!("writing {}", path.display()))
+    Ok(shafts_scene::image_file::write_exr(path, width, height, pixels)?)
 }
 
 /// Writes linear radiance to `path`: as an EXR, or as a PNG through [`display_pixel`] with `exposure`.

@@ -6,7 +6,6 @@
 use crate::schema::MapPreset;
 use crate::source::base64_encode;
 use glam::{Quat, Vec2, Vec3};
-use image::ImageEncoder;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -598,10 +597,8 @@ pub fn checker_png(cells: u32, cell: u32) -> Vec<u8> {
             data.extend([v, v, v]);
         }
     }
-    let mut png = Vec::new();
     // Encoding an in-memory RGB8 image of the stated size cannot fail.
-    let _ = image::codecs::png::PngEncoder::new(&mut png).write_image(&data, n, n, image::ExtendedColorType::Rgb8);
-    png
+    crate::image_file::encode_png(&data, n, n, image::ExtendedColorType::Rgb8).unwrap_or_default()
 }
 
 /// Where the stage's key light is, and its cone: the occluder sits in this beam.

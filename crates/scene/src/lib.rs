@@ -7,6 +7,7 @@ pub mod from_gltf;
 pub mod generate;
 pub mod gltf;
 pub mod ies;
+pub mod image_file;
 mod loaded;
 pub mod maps;
 mod ronpath;

@@ -19,7 +19,7 @@
 use crate::error::{AssetKind, Location, SceneError, Warning, WarningKind};
 use crate::schema::MapPreset;
 use glam::Vec2;
-use image::{DynamicImage, ImageEncoder, ImageFormat};
+use image::{DynamicImage, ImageFormat};
 use shafts_model::IlluminationMap;
 use std::io::Cursor;
 use std::path::Path;
@@ -180,30 +180,19 @@ fn linear_map_from_image(image: &DynamicImage) -> Result<IlluminationMap, String
 
 /// The map as an 8-bit sRGB PNG (greyscale when monochrome); values above 1 are clipped.
 pub fn encode_png(map: &IlluminationMap) -> Result<Vec<u8>, image::ImageError> {
-    let mut out = Vec::new();
-    let encoder = image::codecs::png::PngEncoder::new(&mut out);
     let to_u8 = |v: f32| (linear_to_srgb(v) * 255.0 + 0.5) as u8;
     if map.is_monochrome() {
         let data: Vec<u8> = map.texels().iter().map(|t| to_u8(t[0])).collect();
-        encoder.write_image(&data, map.width(), map.height(), image::ExtendedColorType::L8)?;
+        crate::image_file::encode_png(&data, map.width(), map.height(), image::ExtendedColorType::L8)
     } else {
         let data: Vec<u8> = map.texels().iter().flat_map(|t| t.map(to_u8)).collect();
-        encoder.write_image(&data, map.width(), map.height(), image::ExtendedColorType::Rgb8)?;
+        crate::image_file::encode_png(&data, map.width(), map.height(), image::ExtendedColorType::Rgb8)
     }
-    Ok(out)
 }
 
 /// The map as a linear 32-bit float RGB OpenEXR file.
 pub fn encode_exr(map: &IlluminationMap) -> Result<Vec<u8>, image::ImageError> {
-    let mut out = Cursor::new(Vec::new());
-    let data: Vec<u8> = map.texels().iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
-    image::codecs::openexr::OpenExrEncoder::new(&mut out).write_image(
-        &data,
-        map.width(),
-        map.height(),
-        image::ExtendedColorType::Rgb32F,
-    )?;
-    Ok(out.into_inner())
+    crate::image_file::encode_exr(map.texels(), map.width(), map.height())
 }
 
 /// Writes a map atomically as PNG or EXR, chosen by the extension (`.png`, `.exr`).
@@ -463,10 +452,7 @@ mod tests {
 
     #[test]
     fn eight_bit_maps_are_srgb_decoded() {
-        let mut png = Vec::new();
-        image::codecs::png::PngEncoder::new(&mut png)
-            .write_image(&[0, 128, 255, 188], 2, 2, image::ExtendedColorType::L8)
-            .unwrap();
+        let png = crate::image_file::encode_png(&[0, 128, 255, 188], 2, 2, image::ExtendedColorType::L8).unwrap();
         let (map, _) = decode_map(&png, Path::new("grey.png"), 16).unwrap();
         assert_eq!(map.texel(0, 0)[0], 0.0);
         assert!((map.texel(1, 0)[0] - 0.2158).abs() < 1e-3);
@@ -491,10 +477,7 @@ mod tests {
 
     #[test]
     fn alpha_is_reported() {
-        let mut png = Vec::new();
-        image::codecs::png::PngEncoder::new(&mut png)
-            .write_image(&[255, 255, 255, 10], 1, 1, image::ExtendedColorType::Rgba8)
-            .unwrap();
+        let png = crate::image_file::encode_png(&[255, 255, 255, 10], 1, 1, image::ExtendedColorType::Rgba8).unwrap();
         let (_, warnings) = decode_map(&png, Path::new("a.png"), 4).unwrap();
         assert_eq!(warnings.len(), 1);
         assert_eq!(warnings[0].kind, WarningKind::AlphaIgnored);

@@ -202,7 +202,8 @@ fn maps_are_skipped_without_casters_and_reused_while_still() {
     let gpu = gpu();
     let pass = ShadowPass::new(&gpu.device);
     let sphere = uv_sphere(&gpu.device, &gpu.queue, 0.5);
-    let light = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 0.3));
+    let spot = SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 0.3);
+    let light = Light::Spot(spot);
     let mut map =
         pass.create_map(&gpu.device, &gpu.queue, &light, ShadowSettings { resolution: 64, ..Default::default() });
     let outside = [ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(Vec3::new(6.0, 1.0, 0.0)), id: 1 }];
@@ -214,10 +215,10 @@ fn maps_are_skipped_without_casters_and_reused_while_still() {
     assert!(again.reused && !again.render);
     let moved = [ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(Vec3::new(0.1, 2.0, 0.0)), id: 1 }];
     assert!(pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &moved, &[]).render);
-    let mut turned = light;
-    if let Light::Spot(s) = &mut turned {
-        s.orientation = shafts_model::light::orientation_towards(Vec3::new(0.1, -1.0, 0.0));
-    }
+    let turned = Light::Spot(SpotLight {
+        orientation: shafts_model::light::orientation_towards(Vec3::new(0.1, -1.0, 0.0)),
+        ..spot
+    });
     assert!(pass.prepare(&gpu.device, &gpu.queue, &mut map, &turned, &moved, &[]).render);
 }
 

@@ -196,6 +196,33 @@ pub fn scene_configs(
     configs
 }
 
+/// One planes setting of the sweep.
+struct SweptPlanes {
+    near_light: bool,
+    count: u32,
+    depth_range: shafts_planes::DepthRange,
+    grid: u32,
+    weights: WeightMode,
+    /// The inverse square restored per fragment, with a vertex at the light.
+    per_fragment: bool,
+}
+
+impl SweptPlanes {
+    /// `base` drawn by these planes.
+    fn options(&self, base: FrameOptions) -> FrameOptions {
+        let mut o = FrameOptions { method: Method::Planes, ..base };
+        let count = self.count;
+        o.planes.spacing =
+            if self.near_light { Spacing::NearLight { count, core: 1.0 } } else { Spacing::Uniform { count } };
+        o.planes.depth_range = self.depth_range;
+        o.planes.grid = [self.grid, self.grid];
+        o.planes.weights = self.weights;
+        o.planes.inverse_square_per_fragment = self.per_fragment;
+        o.planes.vertex_at_light = self.per_fragment;
+        o
+    }
+}
+
 /// The sweep for a scene whose own options are `base`: the scene's settings first, then
 ///
 /// - planes: n × grid × point or slab weights × ξ interpolated (the paper) or the inverse square restored per
@@ -227,21 +254,12 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
             for &count in counts {
                 for &grid in grids {
                     for weights in [WeightMode::Point, WeightMode::Slab] {
-                        let mut o = base.clone();
-                        o.method = Method::Planes;
-                        o.planes.spacing = if near_light {
-                            Spacing::NearLight { count, core: 1.0 }
-                        } else {
-                            Spacing::Uniform { count }
-                        };
-                        o.planes.depth_range = match depth {
+                        let depth_range = match depth {
                             Some((near, far)) => shafts_planes::DepthRange::Explicit { near, far },
                             None => shafts_planes::DepthRange::Light,
                         };
-                        o.planes.grid = [grid, grid];
-                        o.planes.weights = weights;
-                        o.planes.inverse_square_per_fragment = per_fragment;
-                        o.planes.vertex_at_light = per_fragment;
+                        let planes = SweptPlanes { near_light, count, depth_range, grid, weights, per_fragment };
+                        let o = planes.options(base.clone());
                         configs.push(Config::new(o, false));
                     }
                 }
@@ -268,14 +286,9 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
         for near_light in [false, true] {
             for (&count, &grid) in counts.iter().flat_map(|c| grids.iter().map(move |g| (c, g))) {
                 for weights in [WeightMode::Point, WeightMode::Slab] {
-                    let mut o = FrameOptions { scatter_resolution: resolution, method: Method::Planes, ..base.clone() };
-                    o.planes.spacing =
-                        if near_light { Spacing::NearLight { count, core: 1.0 } } else { Spacing::Uniform { count } };
-                    o.planes.depth_range = shafts_planes::DepthRange::Light;
-                    o.planes.grid = [grid, grid];
-                    o.planes.weights = weights;
-                    o.planes.inverse_square_per_fragment = true;
-                    o.planes.vertex_at_light = true;
+                    let depth_range = shafts_planes::DepthRange::Light;
+                    let planes = SweptPlanes { near_light, count, depth_range, grid, weights, per_fragment: true };
+                    let o = planes.options(FrameOptions { scatter_resolution: resolution, ..base.clone() });
                     configs.push(Config::new(o, false));
                 }
             }
