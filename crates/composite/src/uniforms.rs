@@ -4,7 +4,7 @@
 use glam::{Mat4, Vec3};
 use shafts_model::{Light, Medium, Phase};
 
-/// The camera of one frame, as the passes see it.
+/// The camera of one frame, as the passes see it: a [`shafts_model::Camera`]'s matrices (`From`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrameCamera {
     /// World-to-view transform (right-handed, looking down −Z).
@@ -17,6 +17,18 @@ pub struct FrameCamera {
     pub near: f32,
     /// Far plane distance.
     pub far: f32,
+}
+
+impl From<&shafts_model::Camera> for FrameCamera {
+    fn from(camera: &shafts_model::Camera) -> Self {
+        Self {
+            view: camera.view_matrix(),
+            projection: camera.projection_matrix(),
+            position: camera.position,
+            near: camera.near,
+            far: camera.far,
+        }
+    }
 }
 
 /// Per-frame values that are not the camera.

@@ -466,13 +466,7 @@ impl Renderer {
         let stats = &mut report.stats;
         stats.lights = scene.lights.len() as u32;
 
-        let frame_camera = FrameCamera {
-            view: camera.view_matrix(),
-            projection: camera.projection_matrix(),
-            position: camera.position,
-            near: camera.near,
-            far: camera.far,
-        };
+        let frame_camera = FrameCamera::from(camera);
         let params = FrameParams {
             medium: scene.medium,
             phase: scene.phase,

@@ -85,13 +85,7 @@ pub fn relative_rmse(got: &[f64], want: &[f64]) -> f64 {
 
 /// Converts a planes camera into the passes' camera.
 pub fn frame_camera(camera: &shafts_planes::Camera) -> FrameCamera {
-    FrameCamera {
-        view: camera.view_matrix(),
-        projection: camera.projection_matrix(),
-        position: camera.position,
-        near: camera.near,
-        far: camera.far,
-    }
+    FrameCamera::from(camera)
 }
 
 /// Draws `mesh`'s planes for `light` in an empty scene and returns the scatter target over the exposure.
