@@ -319,6 +319,8 @@ fn fog_volume_list(medium: &mut shafts_scene::MediumSettings, ui: &mut Ui) {
             vec3_row(ui, "Size", &mut volume.size, 0.01);
             volume.size = volume.size.max(Vec3::splat(1e-3));
             value_row(ui, "Yaw", DragValue::new(&mut volume.yaw_degrees).speed(0.5).suffix("°").max_decimals(1));
+            value_row(ui, "Pitch", DragValue::new(&mut volume.pitch_degrees).speed(0.5).suffix("°").max_decimals(1));
+            value_row(ui, "Roll", DragValue::new(&mut volume.roll_degrees).speed(0.5).suffix("°").max_decimals(1));
             value_row(ui, "Density", DragValue::new(&mut volume.density).speed(0.01).range(0.0..=100.0));
             if ui.button("Remove").clicked() {
                 remove = Some(i);

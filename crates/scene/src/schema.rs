@@ -169,22 +169,40 @@ pub struct FogVolumeSettings {
     pub size: Vec3,
     /// Rotation about world +Y, degrees, finite. Default 0.
     pub yaw_degrees: f32,
+    /// Then about the box's own X (tilting its −Z face up for a positive angle), degrees, finite. Default 0.
+    pub pitch_degrees: f32,
+    /// Then about the box's own Z, degrees, finite. Default 0.
+    pub roll_degrees: f32,
     /// Factor on the medium's coefficients inside the box, finite and ≥ 0. Default 1.
     pub density: f32,
 }
 
 impl Default for FogVolumeSettings {
     fn default() -> Self {
-        Self { name: String::new(), center: Vec3::ZERO, size: Vec3::splat(10.0), yaw_degrees: 0.0, density: 1.0 }
+        Self {
+            name: String::new(),
+            center: Vec3::ZERO,
+            size: Vec3::splat(10.0),
+            yaw_degrees: 0.0,
+            pitch_degrees: 0.0,
+            roll_degrees: 0.0,
+            density: 1.0,
+        }
     }
 }
 
 impl FogVolumeSettings {
+    /// The box's rotation: yaw about world +Y, then pitch about its own X, then roll about its own Z.
+    pub fn orientation(&self) -> glam::Quat {
+        let [yaw, pitch, roll] = [self.yaw_degrees, self.pitch_degrees, self.roll_degrees].map(f32::to_radians);
+        glam::Quat::from_euler(glam::EulerRot::YXZ, yaw, pitch, roll)
+    }
+
     /// The model's volume.
     pub fn model_volume(&self) -> shafts_model::FogVolume {
         shafts_model::FogVolume {
             center: self.center,
-            orientation: glam::Quat::from_rotation_y(self.yaw_degrees.to_radians()),
+            orientation: self.orientation(),
             half_extents: 0.5 * self.size,
             density: self.density,
         }

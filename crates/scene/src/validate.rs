@@ -152,6 +152,8 @@ impl Scene {
                 c.push(vp.f("size"), format!("{} is out of range: expected sizes > 0 metres", v.size));
             }
             c.finite(vp.f("yaw_degrees"), v.yaw_degrees);
+            c.finite(vp.f("pitch_degrees"), v.pitch_degrees);
+            c.finite(vp.f("roll_degrees"), v.roll_degrees);
             c.non_negative(vp.f("density"), v.density);
         }
 

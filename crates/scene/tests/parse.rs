@@ -278,3 +278,28 @@ fn invalid_utf8_is_an_error() {
     let e = shafts_scene::read(&dir.path().join("missing.ron")).unwrap_err();
     assert!(matches!(e, SceneError::Read { .. }));
 }
+
+#[test]
+fn fog_volumes_turn_by_yaw_pitch_and_roll() {
+    let text = r#"(
+    version: 1,
+    medium: (volumes: [
+        (name: "tilted", center: (1.0, 2.0, 3.0), size: (4.0, 1.0, 2.0), pitch_degrees: 90.0),
+        (name: "turned", yaw_degrees: 90.0, roll_degrees: 90.0),
+    ]),
+)"#;
+    let s = parse(text, file()).unwrap();
+    let close = |a: Vec3, b: Vec3| (a - b).length() < 1e-5;
+    // Pitch about the box's X turns its −Z face up.
+    let tilted = s.medium.volumes[0].model_volume();
+    assert!(close(tilted.orientation * Vec3::NEG_Z, Vec3::Y), "{}", tilted.orientation * Vec3::NEG_Z);
+    assert!(close(tilted.orientation * Vec3::X, Vec3::X));
+    assert_eq!(tilted.half_extents, Vec3::new(2.0, 0.5, 1.0));
+    // Yaw about world +Y first, then roll about the box's own (turned) Z.
+    let turned = s.medium.volumes[1].model_volume();
+    assert!(close(turned.orientation * Vec3::Z, Vec3::X), "{}", turned.orientation * Vec3::Z);
+    assert!(close(turned.orientation * Vec3::X, Vec3::Y), "{}", turned.orientation * Vec3::X);
+    // A file that names none of the three keeps the box upright.
+    let upright = parse("(version: 1, medium: (volumes: [(size: (1.0, 1.0, 1.0))]))", file()).unwrap();
+    assert_eq!(upright.medium.volumes[0].model_volume().orientation, glam::Quat::IDENTITY);
+}

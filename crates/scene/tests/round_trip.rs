@@ -134,9 +134,17 @@ fn scene() -> impl Strategy<Value = Scene> {
         Just(PhaseSettings::Isotropic),
         float().prop_map(|g| PhaseSettings::HenyeyGreenstein { g }),
     ];
-    let volume = (text(), vec3(), vec3(), float(), float()).prop_map(|(name, center, size, yaw_degrees, density)| {
-        FogVolumeSettings { name, center, size, yaw_degrees, density }
-    });
+    let volume = (text(), vec3(), vec3(), [float(), float(), float()], float()).prop_map(
+        |(name, center, size, [yaw_degrees, pitch_degrees, roll_degrees], density)| FogVolumeSettings {
+            name,
+            center,
+            size,
+            yaw_degrees,
+            pitch_degrees,
+            roll_degrees,
+            density,
+        },
+    );
     let medium = (float(), float(), phase, prop::collection::vec(volume, 0..3))
         .prop_map(|(extinction, scattering, phase, volumes)| MediumSettings { extinction, scattering, phase, volumes });
     let geometry = (text(), vec3(), quat(), vec3(), any::<bool>()).prop_map(
