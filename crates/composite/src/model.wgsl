@@ -317,10 +317,8 @@ fn fog_is_bounded() -> bool {
 // [t_in, t_out] where origin + t dir is inside volume i (the slab method in the unit box); x > y when it misses
 // (shafts_model::FogVolume::line_interval).
 fn fog_interval(i: u32, origin: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
-    let v = frame.volumes[i];
-    let rel = origin - v.center.xyz;
-    let o = vec3<f32>(dot(v.to_unit_x.xyz, rel), dot(v.to_unit_y.xyz, rel), dot(v.to_unit_z.xyz, rel));
-    let d = vec3<f32>(dot(v.to_unit_x.xyz, dir), dot(v.to_unit_y.xyz, dir), dot(v.to_unit_z.xyz, dir));
+    let o = fog_to_unit(i, origin - frame.volumes[i].center.xyz);
+    let d = fog_to_unit(i, dir);
     var t_in = -3.4e38;
     var t_out = 3.4e38;
     for (var k = 0; k < 3; k++) {
@@ -336,6 +334,32 @@ fn fog_interval(i: u32, origin: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
         }
     }
     return vec2<f32>(t_in, t_out);
+}
+
+// An offset or direction in volume i's unit box (its rotation and half-extents undone).
+fn fog_to_unit(i: u32, v: vec3<f32>) -> vec3<f32> {
+    let f = frame.volumes[i];
+    return vec3<f32>(dot(f.to_unit_x.xyz, v), dot(f.to_unit_y.xyz, v), dot(f.to_unit_z.xyz, v));
+}
+
+// The fraction of the segment from o to o + d (in a volume's unit box) that lies inside the box [−1, 1]³, by the
+// slab method (shafts_model::FogVolume::segment_fraction, which holds fog_to_unit to its twin too).
+fn fog_segment_fraction(o: vec3<f32>, d: vec3<f32>) -> f32 {
+    var entry = 0.0;
+    var exit = 1.0;
+    for (var j = 0; j < 3; j++) {
+        if d[j] == 0.0 {
+            if abs(o[j]) > 1.0 {
+                exit = -1.0;
+            }
+        } else {
+            let a = (-1.0 - o[j]) / d[j];
+            let b = (1.0 - o[j]) / d[j];
+            entry = max(entry, min(a, b));
+            exit = min(exit, max(a, b));
+        }
+    }
+    return max(exit - entry, 0.0);
 }
 
 // The density factor at p: 1 without volumes, else the summed density of the volumes holding it

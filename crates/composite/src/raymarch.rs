@@ -31,13 +31,15 @@ pub fn source() -> String {
 /// Adds each light's ray-marched in-scattering into a [`ScatterOutput`]: the scatter target, or a reduced one.
 #[derive(Debug)]
 pub struct RaymarchPass {
-    /// Without and with a map: spot and point lights, then directional ones.
-    pipelines: [[wgpu::RenderPipeline; 2]; 2],
+    /// Without and with a map: spot and point lights in a medium that fills space, the same in a medium bounded by
+    /// fog volumes, then directional lights.
+    pipelines: [[wgpu::RenderPipeline; 2]; 3],
     depth_layout: wgpu::BindGroupLayout,
 }
 
 impl RaymarchPass {
-    /// The pipelines (spot and point lights, directional lights; each with and without a map) for `hdr` targets.
+    /// The pipelines (spot and point lights without and with fog volumes, directional lights; each with and without
+    /// a map) for `hdr` targets.
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, shadow: &ShadowPass, hdr: wgpu::TextureFormat) -> Self {
         let depth_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("scene depth"),
@@ -54,12 +56,14 @@ impl RaymarchPass {
             ],
             immediate_size: 0,
         });
-        let pipelines = ["fs_raymarch", "fs_raymarch_directional"].map(|fragment| {
+        let kinds = [("fs_raymarch", false), ("fs_raymarch", true), ("fs_raymarch_directional", false)];
+        let pipelines = kinds.map(|(fragment, bounded)| {
             [false, true].map(|use_map| {
                 let constants = [
                     ("USE_MAP", f64::from(u8::from(use_map))),
                     ("EDGE_BISECTIONS", f64::from(EDGE_BISECTIONS)),
                     ("STRETCH_TAPS", f64::from(STRETCH_TAPS)),
+                    ("BOUNDED_MEDIUM", f64::from(u8::from(bounded))),
                 ];
                 crate::pipeline::render_pipeline(
                     device,
@@ -115,8 +119,10 @@ impl RaymarchPass {
         });
         pass.set_bind_group(0, &frame.bind_group, &[]);
         pass.set_bind_group(3, depth, &[]);
+        let positional = usize::from(frame.is_bounded());
         for (light, shadow) in lights {
-            pass.set_pipeline(&self.pipelines[usize::from(light.is_directional())][usize::from(light.has_map())]);
+            let kind = if light.is_directional() { 2 } else { positional };
+            pass.set_pipeline(&self.pipelines[kind][usize::from(light.has_map())]);
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);
             pass.draw(0..3, 0..1);

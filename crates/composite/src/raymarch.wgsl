@@ -20,6 +20,9 @@ override EDGE_BISECTIONS: f32 = 4.0;
 // Taps across a stretch between two steps that agree but whose footprint in a one-layer map holds an edge
 // (raymarch::STRETCH_TAPS).
 override STRETCH_TAPS: f32 = 8.0;
+// A spot or point light's march in a medium bounded by fog volumes: the pipeline that sets the volumes up once per
+// pixel. fs_raymarch's other pipeline, for a medium that fills space, carries none of it.
+override BOUNDED_MEDIUM: bool = false;
 
 
 // H at ray parameter t in the directional light's map, from the clip coordinates stepped along the ray.
@@ -145,7 +148,24 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     let clip_origin = shadow.view_proj[0] * vec4<f32>(camera, 1.0);
     let clip_step = shadow.view_proj[0] * vec4<f32>(dir, 0.0);
     let sigma_t = frame.medium.x;
-    let bounded = fog_is_bounded();
+    // With fog volumes, per volume and once per pixel: the view ray's interval in it (its density and τ along the
+    // view ray at any t), and the ray and the light in its unit box (τ from the light by the slab method). The
+    // per-step sums are fog_density, fog_optical_length and fog_transmittance_between on these.
+    var count = 0u;
+    var view_in: array<vec2<f32>, 8>;
+    var unit_origin: array<vec3<f32>, 8>;
+    var unit_step: array<vec3<f32>, 8>;
+    var unit_light: array<vec3<f32>, 8>;
+    if BOUNDED_MEDIUM {
+        count = u32(frame.fog.x);
+        for (var k = 0u; k < count; k++) {
+            let v = frame.volumes[k];
+            view_in[k] = fog_interval(k, camera, dir);
+            unit_origin[k] = fog_to_unit(k, camera - v.center.xyz);
+            unit_step[k] = fog_to_unit(k, dir);
+            unit_light[k] = fog_to_unit(k, light.position.xyz - v.center.xyz);
+        }
+    }
     var sum = vec3<f32>(0.0);
     for (var i = 0.0; i < steps; i += 1.0) {
         let t = t0 + (i + offset) * dt;
@@ -165,10 +185,20 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
             cos_alpha = -along / r;
         }
         var attenuation = exp(-sigma_t * (t + r));
-        if bounded {
-            let p = camera + dir * t;
-            attenuation = fog_density(p) * exp(-sigma_t * fog_optical_length(camera, dir, 0.0, t))
-                * fog_transmittance_between(light.position.xyz, p);
+        if BOUNDED_MEDIUM {
+            var density = 0.0;
+            var tau = 0.0;
+            for (var k = 0u; k < count; k++) {
+                let weight = frame.volumes[k].center.w;
+                let span = view_in[k];
+                if t >= span.x && t <= span.y {
+                    density += weight;
+                }
+                tau += weight * max(min(span.y, t) - max(span.x, 0.0), 0.0);
+                let o = unit_origin[k] + t * unit_step[k];
+                tau += weight * r * fog_segment_fraction(o, unit_light[k] - o);
+            }
+            attenuation = density * exp(-sigma_t * tau);
         }
         let density = frame.medium.y * phase(cos_alpha) * attenuation * range_window(r)
             / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED);
@@ -216,12 +246,10 @@ fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f3
     var unit_step: array<vec3<f32>, 8>;
     var unit_sun: array<vec3<f32>, 8>;
     for (var k = 0u; k < count; k++) {
-        let v = frame.volumes[k];
         view_in[k] = fog_interval(k, camera, dir);
-        let rel = camera - v.center.xyz;
-        unit_origin[k] = vec3<f32>(dot(v.to_unit_x.xyz, rel), dot(v.to_unit_y.xyz, rel), dot(v.to_unit_z.xyz, rel));
-        unit_step[k] = vec3<f32>(dot(v.to_unit_x.xyz, dir), dot(v.to_unit_y.xyz, dir), dot(v.to_unit_z.xyz, dir));
-        unit_sun[k] = -vec3<f32>(dot(v.to_unit_x.xyz, travel), dot(v.to_unit_y.xyz, travel), dot(v.to_unit_z.xyz, travel));
+        unit_origin[k] = fog_to_unit(k, camera - frame.volumes[k].center.xyz);
+        unit_step[k] = fog_to_unit(k, dir);
+        unit_sun[k] = -fog_to_unit(k, travel);
     }
     var sum = 0.0;
     var previous = vec3<f32>(0.0); // t, H, integrand of the step before

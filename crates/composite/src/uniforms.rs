@@ -286,6 +286,8 @@ impl SharedLayouts {
 #[derive(Debug)]
 pub struct FrameBinding {
     buffer: wgpu::Buffer,
+    /// Whether the last frame written has fog volumes.
+    bounded: std::sync::atomic::AtomicBool,
     /// Group 0.
     pub bind_group: wgpu::BindGroup,
 }
@@ -304,12 +306,18 @@ impl FrameBinding {
             layout: &layouts.frame,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
         });
-        Self { buffer, bind_group }
+        Self { buffer, bounded: std::sync::atomic::AtomicBool::new(false), bind_group }
     }
 
     /// Uploads this frame's values.
     pub fn write(&self, queue: &wgpu::Queue, uniform: &FrameUniform) {
+        self.bounded.store(uniform.fog[0] > 0.0, std::sync::atomic::Ordering::Relaxed);
         queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(uniform));
+    }
+
+    /// Whether the frame last written has its medium bounded by fog volumes.
+    pub fn is_bounded(&self) -> bool {
+        self.bounded.load(std::sync::atomic::Ordering::Relaxed)
     }
 }
 

@@ -41,7 +41,8 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     outputs[o + 7u] = vec4<f32>(fog_density(p.point.xyz), fog_optical_length(p.point.xyz, d, 0.0, p.point.w),
         fog_transmittance_from_infinity(p.point.xyz, d), fog_transmittance_between(p.point.xyz, p.point.xyz + d * p.point.w));
     let span = fog_span(p.point.xyz, d, 0.0, p.point.w);
-    outputs[o + 8u] = vec4<f32>(span, f32(span.y >= span.x), 0.0);
+    let unit = fog_to_unit(2u, p.point.xyz - frame.volumes[2u].center.xyz);
+    outputs[o + 8u] = vec4<f32>(span, f32(span.y >= span.x), fog_segment_fraction(unit, fog_to_unit(2u, d * p.point.w)));
 }
 "#;
 
@@ -358,8 +359,9 @@ fn every_model_function_matches_its_rust_twin() {
 }
 
 /// The fog-volume functions (`fog_density`, `fog_optical_length`, `fog_transmittance_from_infinity`,
-/// `fog_transmittance_between`, `fog_span`) against `shafts_model::volume` and `Medium`, with three boxes (one
-/// rotated, two overlapping), and a directional light's I and falloff.
+/// `fog_transmittance_between`, `fog_span`, and `fog_segment_fraction` with `fog_to_unit` in the rotated box)
+/// against `shafts_model::volume` and `Medium`, with three boxes (one rotated, two overlapping), and a directional
+/// light's I and falloff.
 #[test]
 fn the_fog_volume_functions_match_their_rust_twins() {
     use shafts_model::{DirectionalLight, FogVolume, FogVolumes};
@@ -386,6 +388,8 @@ fn the_fog_volume_functions_match_their_rust_twins() {
     let names = ["fog_density", "fog_optical_length", "fog_transmittance_from_infinity", "fog_transmittance_between"];
     let mut checks: Vec<Check> = names.map(Check::new).into_iter().collect();
     let mut span = Check::new("fog_span");
+    let mut fraction = Check::new("fog_segment_fraction");
+    let (mut inside, mut partly, mut outside) = (0, 0, 0);
     let mut intensity = Check::new("intensity_towards (directional)");
     let (mut hits, mut misses) = (0, 0);
     for (k, input) in inputs.iter().enumerate() {
@@ -409,9 +413,19 @@ fn the_fog_volume_functions_match_their_rust_twins() {
                 misses += 1;
             }
         }
+        let share = volumes.as_slice()[2].segment_fraction(p, p + dd * r);
+        fraction.add(o[8][3], share as f32);
+        inside += usize::from(share == 1.0);
+        partly += usize::from(share > 0.0 && share < 1.0);
+        outside += usize::from(share == 0.0);
         intensity.add3(o[2], sun.intensity_towards(d, None));
     }
     assert!(hits > 50 && misses > 50, "the inputs cover both cases: {hits} hits, {misses} misses");
+    assert!(
+        inside > 0 && partly > 10 && outside > 10,
+        "segments wholly ({inside}), partly ({partly}) and not ({outside}) in the rotated box"
+    );
+    fraction.assert_within(2e-5);
     for check in &checks {
         check.assert_within(2e-5);
     }

@@ -72,6 +72,15 @@ impl FogVolume {
         (t_in <= t_out).then_some([t_in, t_out])
     }
 
+    /// The fraction of the segment from `a` to `b` that lies inside the box, in [0, 1]; 0 for an empty segment
+    /// (`fog_segment_fraction` in `model.wgsl`, in the box's unit frame).
+    pub fn segment_fraction(&self, a: DVec3, b: DVec3) -> f64 {
+        match self.line_interval(a, b - a) {
+            Some([t_in, t_out]) => (t_out.min(1.0) - t_in.max(0.0)).max(0.0),
+            None => 0.0,
+        }
+    }
+
     /// The eight corners, world space.
     pub fn corners(&self) -> [Vec3; 8] {
         std::array::from_fn(|i| {
