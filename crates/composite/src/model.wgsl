@@ -342,11 +342,12 @@ fn fog_to_unit(i: u32, v: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(dot(f.to_unit_x.xyz, v), dot(f.to_unit_y.xyz, v), dot(f.to_unit_z.xyz, v));
 }
 
-// The fraction of the segment from o to o + d (in a volume's unit box) that lies inside the box [−1, 1]³, by the
-// slab method (shafts_model::FogVolume::segment_fraction, which holds fog_to_unit to its twin too).
-fn fog_segment_fraction(o: vec3<f32>, d: vec3<f32>) -> f32 {
+// How much of o + s d, s in [0, limit], lies inside the unit box [−1, 1]³, in units of s (the slab method; with
+// limit 1, the fraction of the segment from o to o + d). Its twin is shafts_model::FogVolume::ray_extent, which
+// holds fog_to_unit to its twin too.
+fn fog_unit_extent(o: vec3<f32>, d: vec3<f32>, limit: f32) -> f32 {
     var entry = 0.0;
-    var exit = 1.0;
+    var exit = limit;
     for (var j = 0; j < 3; j++) {
         if d[j] == 0.0 {
             if abs(o[j]) > 1.0 {

@@ -196,7 +196,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
                 }
                 tau += weight * max(min(span.y, t) - max(span.x, 0.0), 0.0);
                 let o = unit_origin[k] + t * unit_step[k];
-                tau += weight * r * fog_segment_fraction(o, unit_light[k] - o);
+                tau += weight * r * fog_unit_extent(o, unit_light[k] - o, 1.0);
             }
             attenuation = density * exp(-sigma_t * tau);
         }
@@ -273,23 +273,7 @@ fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f3
                 density += weight;
             }
             tau += weight * max(min(span.y, t) - max(span.x, 0.0), 0.0);
-            let o = unit_origin[k] + t * unit_step[k];
-            let d = unit_sun[k];
-            var exit = 3.4e38;
-            var entry = 0.0;
-            for (var j = 0; j < 3; j++) {
-                if d[j] == 0.0 {
-                    if abs(o[j]) > 1.0 {
-                        exit = -1.0;
-                    }
-                } else {
-                    let a = (-1.0 - o[j]) / d[j];
-                    let b = (1.0 - o[j]) / d[j];
-                    entry = max(entry, min(a, b));
-                    exit = min(exit, max(a, b));
-                }
-            }
-            tau += weight * max(exit - entry, 0.0);
+            tau += weight * fog_unit_extent(unit_origin[k] + t * unit_step[k], unit_sun[k], 3.4e38);
         }
         var f = density * exp(-sigma_t * tau);
         if !fog_is_bounded() {

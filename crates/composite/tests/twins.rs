@@ -42,7 +42,7 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
         fog_transmittance_from_infinity(p.point.xyz, d), fog_transmittance_between(p.point.xyz, p.point.xyz + d * p.point.w));
     let span = fog_span(p.point.xyz, d, 0.0, p.point.w);
     let unit = fog_to_unit(2u, p.point.xyz - frame.volumes[2u].center.xyz);
-    outputs[o + 8u] = vec4<f32>(span, f32(span.y >= span.x), fog_segment_fraction(unit, fog_to_unit(2u, d * p.point.w)));
+    outputs[o + 8u] = vec4<f32>(span, f32(span.y >= span.x), fog_unit_extent(unit, fog_to_unit(2u, d * p.point.w), 1.0));
 }
 "#;
 
@@ -359,7 +359,7 @@ fn every_model_function_matches_its_rust_twin() {
 }
 
 /// The fog-volume functions (`fog_density`, `fog_optical_length`, `fog_transmittance_from_infinity`,
-/// `fog_transmittance_between`, `fog_span`, and `fog_segment_fraction` with `fog_to_unit` in the rotated box)
+/// `fog_transmittance_between`, `fog_span`, and `fog_unit_extent` with `fog_to_unit` in the rotated box)
 /// against `shafts_model::volume` and `Medium`, with three boxes (one rotated, two overlapping), and a directional
 /// light's I and falloff.
 #[test]
@@ -388,7 +388,7 @@ fn the_fog_volume_functions_match_their_rust_twins() {
     let names = ["fog_density", "fog_optical_length", "fog_transmittance_from_infinity", "fog_transmittance_between"];
     let mut checks: Vec<Check> = names.map(Check::new).into_iter().collect();
     let mut span = Check::new("fog_span");
-    let mut fraction = Check::new("fog_segment_fraction");
+    let mut fraction = Check::new("fog_unit_extent");
     let (mut inside, mut partly, mut outside) = (0, 0, 0);
     let mut intensity = Check::new("intensity_towards (directional)");
     let (mut hits, mut misses) = (0, 0);
@@ -413,7 +413,7 @@ fn the_fog_volume_functions_match_their_rust_twins() {
                 misses += 1;
             }
         }
-        let share = volumes.as_slice()[2].segment_fraction(p, p + dd * r);
+        let share = volumes.as_slice()[2].ray_extent(p, dd * r, 1.0);
         fraction.add(o[8][3], share as f32);
         inside += usize::from(share == 1.0);
         partly += usize::from(share > 0.0 && share < 1.0);

@@ -72,11 +72,12 @@ impl FogVolume {
         (t_in <= t_out).then_some([t_in, t_out])
     }
 
-    /// The fraction of the segment from `a` to `b` that lies inside the box, in [0, 1]; 0 for an empty segment
-    /// (`fog_segment_fraction` in `model.wgsl`, in the box's unit frame).
-    pub fn segment_fraction(&self, a: DVec3, b: DVec3) -> f64 {
-        match self.line_interval(a, b - a) {
-            Some([t_in, t_out]) => (t_out.min(1.0) - t_in.max(0.0)).max(0.0),
+    /// How much of `origin + s direction`, s in [0, `limit`], lies inside the box, in units of s (`fog_unit_extent`
+    /// in `model.wgsl`, in the box's unit frame); with `direction` = b − a and `limit` 1, the fraction of the segment
+    /// from a to b inside it.
+    pub fn ray_extent(&self, origin: DVec3, direction: DVec3, limit: f64) -> f64 {
+        match self.line_interval(origin, direction) {
+            Some([t_in, t_out]) => (t_out.min(limit) - t_in.max(0.0)).max(0.0),
             None => 0.0,
         }
     }
