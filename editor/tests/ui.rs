@@ -158,6 +158,8 @@ fn write_scene(path: &Path, sigma: f32) {
     let scene = shafts_scene::Scene {
         medium: shafts_scene::MediumSettings { extinction: sigma, scattering: sigma, ..Default::default() },
         lights: vec![shafts_scene::LightSettings { name: "only".into(), ..Default::default() }],
+        // The knobs as they are, so that the quality panel's manual figures show.
+        render: shafts_scene::RenderSettings { quality: shafts_scene::Quality::Manual, ..Default::default() },
         ..Default::default()
     };
     shafts_scene::save(&scene, path).unwrap();

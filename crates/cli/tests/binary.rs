@@ -17,8 +17,13 @@ fn the_bench_binary_measures_in_worker_processes() {
     let (scene, _) = shafts_scene::embedded::load("benchmark").unwrap();
     let camera = scene.camera.for_image(12, 10);
     let configs = shafts_cli::bench::scene_configs(&scene, &camera, (12, 10), true);
-    let autos = configs.iter().filter(|c| c.method == "auto").count();
+    let autos = configs.iter().filter(|c| c.method == "auto" && !c.defaults).count();
     assert_eq!(autos, shafts_cli::bench::AUTO_TARGETS.len(), "one plan per target after the sweep");
+    // The default render settings are a plan too, for the default error target.
+    let defaults: Vec<_> = configs.iter().filter(|c| c.defaults).collect();
+    assert_eq!(defaults.len(), 1);
+    assert_eq!(defaults[0].method, "auto");
+    assert_eq!(defaults[0].target, Some(f64::from(shafts_scene::Quality::DEFAULT_ERROR)));
     let mut csv = csv::Reader::from_path(out.join("bench.csv")).unwrap();
     assert_eq!(&csv.headers().unwrap().iter().take(3).collect::<Vec<_>>(), &["scene", "method", "setting"]);
     let records: Vec<csv::StringRecord> = csv.records().map(Result::unwrap).collect();

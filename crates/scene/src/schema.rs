@@ -550,11 +550,11 @@ impl ScatterResolution {
     }
 }
 
-/// How a scene's quality knobs are chosen.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+/// How a scene's quality knobs are chosen. The default is `Auto { error: 0.01 }`
+/// ([`Quality::DEFAULT_ERROR`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Quality {
-    /// As `method`, `plane_count`, `raymarch_steps` and `scatter_resolution` say. The default.
-    #[default]
+    /// As `method`, `plane_count`, `raymarch_steps` and `scatter_resolution` say.
     Manual,
     /// The renderer picks, per light, the method and its knob (plane count or ray-march steps), and the
     /// scattering resolution, that it predicts reach a relative RMSE of I_s of at most `error` at the least cost
@@ -568,6 +568,14 @@ pub enum Quality {
 impl Quality {
     /// The smallest and largest error target `Auto` accepts.
     pub const ERROR_RANGE: (f32, f32) = (0.001, 0.5);
+    /// The error target of the default quality: a relative RMSE of I_s of 1%.
+    pub const DEFAULT_ERROR: f32 = 0.01;
+}
+
+impl Default for Quality {
+    fn default() -> Self {
+        Self::Auto { error: Self::DEFAULT_ERROR }
+    }
 }
 
 /// Render settings.
@@ -596,7 +604,8 @@ pub struct RenderSettings {
     pub raymarch_steps: u32,
     /// The resolution the in-scattering is drawn at. Default `Full`.
     pub scatter_resolution: ScatterResolution,
-    /// Whether the knobs above are taken as they are or chosen for an error target. Default `Manual`.
+    /// Whether the knobs above are taken as they are (`Manual`) or chosen for an error target. Default
+    /// `Auto(error: 0.01)`: the knobs above apply when it is `Manual`, and to what `Auto` does not choose.
     pub quality: Quality,
 }
 
@@ -614,7 +623,7 @@ impl Default for RenderSettings {
             bloom: false,
             raymarch_steps: 64,
             scatter_resolution: ScatterResolution::Full,
-            quality: Quality::Manual,
+            quality: Quality::default(),
         }
     }
 }

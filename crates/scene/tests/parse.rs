@@ -2,8 +2,8 @@
 
 use glam::Vec3;
 use shafts_scene::{
-    Aim, LightKind, MapPreset, MapRef, Method, PhaseSettings, PlaneSpacing, Position, Scene, SceneError, SlabWeights,
-    check_source, parse,
+    Aim, LightKind, MapPreset, MapRef, Method, PhaseSettings, PlaneSpacing, Position, Quality, Scene, SceneError,
+    SlabWeights, check_source, parse,
 };
 use std::path::Path;
 
@@ -25,6 +25,18 @@ fn a_file_with_only_a_version_takes_every_default() {
     assert_eq!(scene.camera.fov_y_degrees, 45.0);
     assert_eq!(scene.render.plane_count, 40);
     assert!(scene.lights.is_empty());
+}
+
+#[test]
+fn quality_is_an_error_target_unless_a_scene_says_manual() {
+    let auto = Quality::Auto { error: Quality::DEFAULT_ERROR };
+    assert_eq!(parse("(version: 1)", file()).unwrap().render.quality, auto);
+    assert_eq!(parse("(version: 1, render: (raymarch_steps: 16))", file()).unwrap().render.quality, auto);
+    let manual = parse("(version: 1, render: (raymarch_steps: 16, quality: Manual))", file()).unwrap();
+    assert_eq!(manual.render.quality, Quality::Manual);
+    assert_eq!(manual.render.raymarch_steps, 16);
+    let tighter = parse("(version: 1, render: (quality: Auto(error: 0.003)))", file()).unwrap();
+    assert_eq!(tighter.render.quality, Quality::Auto { error: 0.003 });
 }
 
 #[test]

@@ -298,6 +298,10 @@ pub struct AutoCheck {
     pub measured: f64,
     /// Its time, ms ([`BenchRow::time_ms`]).
     pub time_ms: f64,
+    /// The measured GPU time of its scattering passes, ms.
+    pub scatter_ms: Option<f64>,
+    /// The plan's prediction of that time, ms.
+    pub predicted_scatter_ms: Option<f64>,
     /// The fastest swept configuration at or under the target, and its time; `None` where none reaches it.
     pub fastest: Option<(String, f64)>,
 }
@@ -316,8 +320,12 @@ impl AutoCheck {
             }
             None => "no swept setting reaches the target".to_owned(),
         };
+        let scattering = match (self.scatter_ms, self.predicted_scatter_ms) {
+            (Some(ms), Some(p)) => format!(" (scattering {ms:.2} ms, predicted {p:.2})"),
+            _ => String::new(),
+        };
         format!(
-            "{}: auto {} predicted {:.2}%, measured {:.2}% ({}), {:.2} ms, {cost}",
+            "{}: auto {} predicted {:.2}%, measured {:.2}% ({}), {:.2} ms{scattering}, {cost}",
             self.scene,
             self.label,
             100.0 * self.predicted,
@@ -328,10 +336,10 @@ impl AutoCheck {
     }
 }
 
-/// An [`AutoCheck`] per `auto` row of `scene`.
+/// An [`AutoCheck`] per `auto` row of `scene` planned for one of [`super::AUTO_TARGETS`].
 pub fn auto_checks(rows: &[BenchRow], scene: &str) -> Vec<AutoCheck> {
     rows.iter()
-        .filter(|r| r.scene == scene && !r.config.paper)
+        .filter(|r| r.scene == scene && !r.config.paper && !r.config.defaults)
         .filter_map(|r| {
             let (target, predicted) = (r.config.target?, r.config.predicted?);
             let fastest = rows
@@ -346,6 +354,8 @@ pub fn auto_checks(rows: &[BenchRow], scene: &str) -> Vec<AutoCheck> {
                 predicted,
                 measured: r.scatter.rel_rmse,
                 time_ms: r.time_ms(),
+                scatter_ms: r.scatter_ms,
+                predicted_scatter_ms: r.config.predicted_ms,
                 fastest,
             })
         })

@@ -6,7 +6,7 @@ use serde::Serialize;
 use shafts_planes::{Spacing, WeightMode};
 use shafts_render::auto::quality_name;
 use shafts_render::{FrameOptions, Method, QualityPlan, ScatterResolution};
-use shafts_scene::LoadedScene;
+use shafts_scene::{LoadedScene, Quality};
 
 /// One configuration of the sweep.
 #[derive(Clone, Debug, Serialize)]
@@ -42,6 +42,8 @@ pub struct Config {
     pub target: Option<f64>,
     /// For `auto`: the plan's predicted I_s relative RMSE.
     pub predicted: Option<f64>,
+    /// For `auto`: the plan's predicted GPU time of the scattering passes, ms on lavapipe.
+    pub predicted_ms: Option<f64>,
     /// The frame options it renders with.
     #[serde(skip)]
     pub options: FrameOptions,
@@ -95,6 +97,7 @@ impl Config {
                     resolution: options.scatter_resolution.name(),
                     target: None,
                     predicted: None,
+                    predicted_ms: None,
                     options: options.clone(),
                 },
                 format!("{} steps{}", options.raymarch_steps, if options.raymarch_jitter { " jittered" } else { "" }),
@@ -127,6 +130,7 @@ impl Config {
                         resolution: options.scatter_resolution.name(),
                         target: None,
                         predicted: None,
+                        predicted_ms: None,
                         options: options.clone(),
                     },
                     label.trim().to_owned(),
@@ -165,6 +169,7 @@ impl Config {
             resolution: plan.options.scatter_resolution.name(),
             target: Some(plan.target),
             predicted: Some(plan.predicted_error),
+            predicted_ms: Some(plan.predicted_cost_ms),
             options: plan.options.clone(),
         }
     }
@@ -188,12 +193,24 @@ pub fn scene_configs(
         let own = Config::auto(&plan);
         configs[0] = Config { paper: true, label: format!("{} (scene's)", own.label), ..own };
     }
-    let defaults = Config::new(FrameOptions::from_settings(&shafts_scene::RenderSettings::default()), false);
-    configs.push(Config { defaults: true, label: format!("{} (defaults)", defaults.label), ..defaults });
+    configs.push(default_settings(scene, camera, (width, height)));
     for target in AUTO_TARGETS {
         configs.push(Config::auto(&shafts_render::auto::plan(scene, camera, width, height, &base, target)));
     }
     configs
+}
+
+/// `RenderSettings::default()` on `scene`: its knobs as they are, or with `quality: Auto` (the default) its plan.
+fn default_settings(scene: &LoadedScene, camera: &shafts_planes::Camera, (width, height): (u32, u32)) -> Config {
+    let settings = shafts_scene::RenderSettings::default();
+    let options = FrameOptions::from_settings(&settings);
+    let config = match settings.quality {
+        Quality::Manual => Config::new(options, false),
+        Quality::Auto { error } => {
+            Config::auto(&shafts_render::auto::plan(scene, camera, width, height, &options, f64::from(error)))
+        }
+    };
+    Config { defaults: true, label: format!("{} (defaults)", config.label), ..config }
 }
 
 /// One planes setting of the sweep.
