@@ -171,11 +171,14 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         let t = t0 + (i + offset) * dt;
         var h = 1.0;
         if shadows {
+            // One tap from either lookup: both branches run where a SIMD batch takes both (lavapipe).
+            var at: vec4<f32>;
             if spot_map {
-                h = shadow_visibility_tap_clip(clip_origin + t * clip_step);
+                at = shadow_lookup_clip(clip_origin + t * clip_step, 0u);
             } else {
-                h = shadow_visibility_tap(camera + dir * t);
+                at = shadow_lookup(camera + dir * t);
             }
+            h = shadow_tap_at(at);
         }
         let along = t + b;
         let r2 = along * along + h2;
@@ -219,9 +222,57 @@ fn fs_raymarch_directional(in: FullscreenOut) -> @location(0) vec4<f32> {
     return vec4<f32>(march_directional(in.clip.xy, frame.camera.xyz, view.dir, view.t0, view.t1), 1.0);
 }
 
+// A directional light's march set up once per pixel, per fog volume: the view ray's interval in it (its density
+// and τ_view at any t), and the ray and the way to the sun in its unit box (τ_sun from the point at t by the slab
+// method). sun_step's sums are fog_density, fog_optical_length and fog_transmittance_from_infinity on these.
+var<private> sun_view_in: array<vec2<f32>, 8>;
+var<private> sun_unit_origin: array<vec3<f32>, 8>;
+var<private> sun_unit_step: array<vec3<f32>, 8>;
+var<private> sun_unit_sun: array<vec3<f32>, 8>;
+
+// One step of a directional light's march at ray parameter t: the map lookup, H and the integrand
+// density · e^{−σ_t (τ_view + τ_sun)}.
+struct SunStep {
+    at: vec4<f32>,
+    h: f32,
+    f: f32,
+}
+
+fn sun_step(t: f32, clip_origin: vec4<f32>, clip_step: vec4<f32>, shadows: bool) -> SunStep {
+    var out = SunStep(vec4<f32>(0.0, 0.0, 0.0, -1.0), 1.0, 0.0);
+    if shadows {
+        out.at = shadow_lookup_clip(clip_origin + t * clip_step, 0u);
+        out.h = shadow_tap_at(out.at);
+    }
+    let count = u32(frame.fog.x);
+    var density = 0.0;
+    var tau = 0.0;
+    for (var k = 0u; k < count; k++) {
+        let weight = frame.volumes[k].center.w;
+        let span = sun_view_in[k];
+        if t >= span.x && t <= span.y {
+            density += weight;
+        }
+        tau += weight * max(min(span.y, t) - max(span.x, 0.0), 0.0);
+        tau += weight * fog_unit_extent(sun_unit_origin[k] + t * sun_unit_step[k], sun_unit_sun[k], 3.4e38);
+    }
+    out.f = density * exp(-frame.medium.x * tau);
+    if count == 0u {
+        // A medium that fills space: no light arrives from the sun through it unless it does not attenuate
+        // (fog_transmittance_from_infinity).
+        out.f = select(0.0, 1.0, frame.medium.x == 0.0);
+    }
+    return out;
+}
+
 // A directional light's march over [t0, t1] (already clipped to the fog volumes): σ_s F(α) E Σ density H
 // e^{−σ_t τ_view} e^{−σ_t τ_sun} Δt, with α fixed by the ray and the light's direction. The map is orthographic
 // and the same one-layer lookup as a spot's.
+//
+// The steps go in chunks of 32. Each step notes in the chunk's bit mask whether its stretch from the step before
+// needs an edge or a stretch correction, and a loop over the set bits makes them, computing those two steps
+// again. A branch costs its whole body on every invocation where the fragments of a SIMD batch execute both sides
+// (lavapipe), and a loop runs only as often as its busiest lane needs: the corrections cost where they are made.
 fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) -> vec3<f32> {
     if !(t1 > t0) {
         return vec3<f32>(0.0);
@@ -236,77 +287,59 @@ fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f3
     let shadows = light_casts_volumetric_shadows() && shadow.light.w != 0.0;
     let clip_origin = shadow.view_proj[0] * vec4<f32>(camera, 1.0);
     let clip_step = shadow.view_proj[0] * vec4<f32>(dir, 0.0);
-    let sigma_t = frame.medium.x;
-    // Per volume, set up once per pixel: the view ray's interval in it (its density and τ_view at any t), and the
-    // ray and the way to the sun in its unit box (τ_sun from the point at t by the slab method). The per-step sums
-    // below are fog_density, fog_optical_length and fog_transmittance_from_infinity on these.
-    let count = u32(frame.fog.x);
-    var view_in: array<vec2<f32>, 8>;
-    var unit_origin: array<vec3<f32>, 8>;
-    var unit_step: array<vec3<f32>, 8>;
-    var unit_sun: array<vec3<f32>, 8>;
-    for (var k = 0u; k < count; k++) {
-        view_in[k] = fog_interval(k, camera, dir);
-        unit_origin[k] = fog_to_unit(k, camera - frame.volumes[k].center.xyz);
-        unit_step[k] = fog_to_unit(k, dir);
-        unit_sun[k] = -fog_to_unit(k, travel);
+    for (var k = 0u; k < u32(frame.fog.x); k++) {
+        sun_view_in[k] = fog_interval(k, camera, dir);
+        sun_unit_origin[k] = fog_to_unit(k, camera - frame.volumes[k].center.xyz);
+        sun_unit_step[k] = fog_to_unit(k, dir);
+        sun_unit_sun[k] = -fog_to_unit(k, travel);
     }
     var sum = 0.0;
-    var previous = vec3<f32>(0.0); // t, H, integrand of the step before
-    var first = vec3<f32>(0.0); // and of the first
-    var previous_at = vec4<f32>(0.0); // the map lookups of the step before and of the first
-    var first_at = vec4<f32>(0.0);
-    for (var i = 0.0; i < steps; i += 1.0) {
-        let t = t0 + (i + offset) * dt;
-        var h = 1.0;
-        var at = vec4<f32>(0.0, 0.0, 0.0, -1.0);
-        if shadows {
-            at = shadow_lookup_clip(clip_origin + t * clip_step, 0u);
-            h = shadow_tap_at(at);
-        }
-        var density = 0.0;
-        var tau = 0.0;
-        for (var k = 0u; k < count; k++) {
-            let weight = frame.volumes[k].center.w;
-            let span = view_in[k];
-            if t >= span.x && t <= span.y {
-                density += weight;
+    var first = SunStep(vec4<f32>(0.0), 0.0, 0.0);
+    var previous = first;
+    var previous_t = t0;
+    for (var chunk = 0.0; chunk < steps; chunk += 32.0) {
+        let end = min(chunk + 32.0, steps);
+        var corrections = 0u;
+        for (var i = chunk; i < end; i += 1.0) {
+            let t = t0 + (i + offset) * dt;
+            let step = sun_step(t, clip_origin, clip_step, shadows);
+            sum += step.h * step.f;
+            let edge = abs(step.h - previous.h) > 0.5;
+            if i > 0.0 && shadows && (edge || shadow_lookups_may_change(previous.at, step.at)) {
+                corrections |= 1u << u32(i - chunk);
             }
-            tau += weight * max(min(span.y, t) - max(span.x, 0.0), 0.0);
-            tau += weight * fog_unit_extent(unit_origin[k] + t * unit_step[k], unit_sun[k], 3.4e38);
+            if i == 0.0 {
+                first = step;
+            }
+            previous = step;
+            previous_t = t;
         }
-        var f = density * exp(-sigma_t * tau);
-        if !fog_is_bounded() {
-            let p = camera + dir * t;
-            f = fog_transmittance_from_infinity(p, travel) * exp(-sigma_t * t);
-        }
-        sum += h * f;
-        if i > 0.0 && shadows {
-            if abs(h - previous.y) > 0.5 {
-                let edge = march_edge(clip_origin, clip_step, previous.x, t, previous.y, h);
-                sum += 0.5 * (previous.z + f) * edge_correction(edge, t0 + i * dt, dt, previous.y, h);
-            } else if shadow_lookups_may_change(previous_at, at) {
-                let fraction = stretch_visibility(clip_origin, clip_step, previous.x, t);
-                sum += 0.5 * (previous.z + f)
-                    * stretch_correction(fraction, previous.x, t, t0 + i * dt, dt, previous.y, h);
+        for (var bits = corrections; bits != 0u; bits &= bits - 1u) {
+            let i = chunk + f32(firstTrailingBit(bits));
+            let ta = t0 + (i - 1.0 + offset) * dt;
+            let tb = t0 + (i + offset) * dt;
+            let a = sun_step(ta, clip_origin, clip_step, shadows);
+            let b = sun_step(tb, clip_origin, clip_step, shadows);
+            let mean = 0.5 * (a.f + b.f);
+            if abs(b.h - a.h) > 0.5 {
+                let edge = march_edge(clip_origin, clip_step, ta, tb, a.h, b.h);
+                sum += mean * edge_correction(edge, t0 + i * dt, dt, a.h, b.h);
+            } else {
+                let fraction = stretch_visibility(clip_origin, clip_step, ta, tb);
+                sum += mean * stretch_correction(fraction, ta, tb, t0 + i * dt, dt, a.h, b.h);
             }
         }
-        if i == 0.0 {
-            first = vec3<f32>(t, h, f);
-            first_at = at;
-        }
-        previous = vec3<f32>(t, h, f);
-        previous_at = at;
     }
     if shadows {
         // The half-steps before the first step and after the last, each one step's share.
-        if shadow_lookups_may_change(shadow_lookup_clip(clip_origin + t0 * clip_step, 0u), first_at) {
-            let fraction = stretch_visibility(clip_origin, clip_step, t0, first.x);
-            sum += first.z * stretch_correction(fraction, t0, first.x, t0, dt, 0.0, first.y);
+        let first_t = t0 + offset * dt;
+        if shadow_lookups_may_change(shadow_lookup_clip(clip_origin + t0 * clip_step, 0u), first.at) {
+            let fraction = stretch_visibility(clip_origin, clip_step, t0, first_t);
+            sum += first.f * stretch_correction(fraction, t0, first_t, t0, dt, 0.0, first.h);
         }
-        if shadow_lookups_may_change(previous_at, shadow_lookup_clip(clip_origin + t1 * clip_step, 0u)) {
-            let fraction = stretch_visibility(clip_origin, clip_step, previous.x, t1);
-            sum += previous.z * stretch_correction(fraction, previous.x, t1, t1, dt, previous.y, 0.0);
+        if shadow_lookups_may_change(previous.at, shadow_lookup_clip(clip_origin + t1 * clip_step, 0u)) {
+            let fraction = stretch_visibility(clip_origin, clip_step, previous_t, t1);
+            sum += previous.f * stretch_correction(fraction, previous_t, t1, t1, dt, previous.h, 0.0);
         }
     }
     let scale = frame.medium.y * phase(dot(travel, -dir)) * dt * light_volumetric_multiplier() * frame_exposure();

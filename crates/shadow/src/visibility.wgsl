@@ -72,12 +72,12 @@ fn shadow_visibility_tap_clip(clip: vec4<f32>) -> f32 {
     return shadow_tap_at(shadow_lookup_clip(clip, 0u));
 }
 
-// The one-layer tap from a lookup already made (shadow_lookup_clip).
+// The tap from a lookup already made (shadow_lookup or shadow_lookup_clip), in the lookup's layer.
 fn shadow_tap_at(at: vec4<f32>) -> f32 {
     if at.w < 0.0 {
         return 1.0;
     }
-    return textureSampleCompareLevel(shadow_map, shadow_sampler, at.xy, 0u, at.z);
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, at.xy, u32(at.w), at.z);
 }
 
 // (2r + 1)² filtered comparisons, r = params.y: what surfaces use.

@@ -350,7 +350,8 @@ fn the_depth_range_pyramid_and_its_segment_test_match_their_cpu_twins() {
     assert!(agree as f64 >= 0.995 * compared as f64, "{agree} of {compared} agree");
 }
 
-/// Each point's `shadow_lookup` (uv, depth, layer; layer −1 outside the map) and `shadow_visibility_tap`.
+/// Each point's `shadow_lookup` (uv, depth, layer; layer −1 outside the map), `shadow_visibility_tap`, and
+/// `shadow_tap_at` of the lookup (the ray march's tap).
 const LOOKUP_PROBE: &str = r#"
 @group(0) @binding(0) var<storage, read> points: array<vec4<f32>>;
 @group(0) @binding(1) var<storage, read_write> results: array<f32>;
@@ -360,11 +361,12 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x < arrayLength(&points) {
         let world = points[id.x].xyz;
         let at = shadow_lookup(world);
-        results[5u * id.x] = at.x;
-        results[5u * id.x + 1u] = at.y;
-        results[5u * id.x + 2u] = at.z;
-        results[5u * id.x + 3u] = at.w;
-        results[5u * id.x + 4u] = shadow_visibility_tap(world);
+        results[6u * id.x] = at.x;
+        results[6u * id.x + 1u] = at.y;
+        results[6u * id.x + 2u] = at.z;
+        results[6u * id.x + 3u] = at.w;
+        results[6u * id.x + 4u] = shadow_visibility_tap(world);
+        results[6u * id.x + 5u] = shadow_tap_at(at);
     }
 }
 "#;
@@ -404,7 +406,7 @@ fn six_layer_lookups_and_taps_match_their_cpu_twins() {
         let d = Vec3::new(r * (golden * k as f32).cos(), y, r * (golden * k as f32).sin());
         points.extend([0.6f32, 1.6, 2.5, 3.5].map(|t| position + d * t));
     }
-    let got = run_probe(&gpu, &pass, &map, LOOKUP_PROBE, &points, 5 * points.len());
+    let got = run_probe(&gpu, &pass, &map, LOOKUP_PROBE, &points, 6 * points.len());
     let layers: Vec<Vec<f32>> = (0..6)
         .map(|l| shafts_gpu::read_depth32_layer(&gpu.device, &gpu.queue, map.texture(), l).expect("the map reads back"))
         .collect();
@@ -412,7 +414,8 @@ fn six_layer_lookups_and_taps_match_their_cpu_twins() {
 
     let (mut compared, mut far_off, mut total_difference) = (0usize, 0usize, 0.0f64);
     let mut lit_per_layer = [[0usize; 2]; 6];
-    for (p, g) in points.iter().zip(got.chunks_exact(5)) {
+    for (p, g) in points.iter().zip(got.chunks_exact(6)) {
+        assert_eq!(g[5], g[4], "{p}: shadow_tap_at of the lookup is shadow_visibility_tap");
         // Directions on a face's edge may go to either face in f32: leave them out.
         let mut a = (*p - position).abs().to_array();
         a.sort_by(f32::total_cmp);
