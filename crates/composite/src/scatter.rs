@@ -26,14 +26,19 @@ pub struct PlaneBuffers {
     vertices: Option<wgpu::Buffer>,
     indices: Option<wgpu::Buffer>,
     index_count: u32,
+    /// How many of the indices, from the first, are quads inside a spot's inner cone ([`PlaneMesh::cone_split`]).
+    inner_index_count: u32,
 }
 
 impl PlaneBuffers {
-    /// Uploads `mesh`, reallocating only when it outgrows the buffers.
+    /// Uploads `mesh`, reallocating only when it outgrows the buffers. Its indices go in the order of
+    /// [`PlaneMesh::cone_split`].
     pub fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, mesh: &PlaneMesh) {
         let vertices: &[u8] = bytemuck::cast_slice(mesh.vertices());
-        let indices: &[u8] = bytemuck::cast_slice(mesh.indices());
+        let (inner, edge) = mesh.cone_split();
+        let (inner, edge): (&[u8], &[u8]) = (bytemuck::cast_slice(inner), bytemuck::cast_slice(edge));
         self.index_count = mesh.indices().len() as u32;
+        self.inner_index_count = (inner.len() / 4) as u32;
         if self.index_count == 0 {
             return;
         }
@@ -48,10 +53,13 @@ impl PlaneBuffers {
             }
         };
         ensure(&mut self.vertices, vertices.len(), wgpu::BufferUsages::VERTEX, "plane vertices");
-        ensure(&mut self.indices, indices.len(), wgpu::BufferUsages::INDEX, "plane indices");
+        ensure(&mut self.indices, inner.len() + edge.len(), wgpu::BufferUsages::INDEX, "plane indices");
         if let (Some(v), Some(i)) = (&self.vertices, &self.indices) {
             queue.write_buffer(v, 0, vertices);
-            queue.write_buffer(i, 0, indices);
+            queue.write_buffer(i, 0, inner);
+            if !edge.is_empty() {
+                queue.write_buffer(i, inner.len() as u64, edge);
+            }
         }
     }
 
@@ -96,14 +104,15 @@ fn pipeline_index(fragment_weights: bool, geometry: u32, use_map: bool) -> usize
 }
 
 /// The shader variants: indexed by [`pipeline_index`], the first eight without the fog-volume and directional
-/// terms (`GENERIC_LIGHT`), the next eight with them.
-const VARIANTS: usize = 16;
+/// terms (`GENERIC_LIGHT`), the next eight with them; then the same sixteen for quads inside a spot's inner cone,
+/// without the cone-edge integration (`CONE_EDGES` false).
+const VARIANTS: usize = 32;
 
 /// Draws sampling planes into a [`ScatterOutput`]: the scatter target, or a reduced one.
 #[derive(Debug)]
 pub struct ScatterPass {
-    /// Indexed by [`pipeline_index`] (+ 8 for `GENERIC_LIGHT`): (geometry 0, 1, 2) × (map or not) for vertex
-    /// weights, then the two fragment-weight variants; each compiled on first use.
+    /// Indexed by [`pipeline_index`] (+ 8 for `GENERIC_LIGHT`, + 16 without cone edges): (geometry 0, 1, 2) ×
+    /// (map or not) for vertex weights, then the two fragment-weight variants; each compiled on first use.
     pipelines: Vec<std::sync::OnceLock<wgpu::RenderPipeline>>,
     device: wgpu::Device,
     module: wgpu::ShaderModule,
@@ -112,9 +121,9 @@ pub struct ScatterPass {
 }
 
 impl ScatterPass {
-    /// The pass for `hdr` targets. Its sixteen shader variants (vertex weights with each geometry mode, or
-    /// fragment weights; with or without a map; with or without the fog-volume and directional terms) are compiled
-    /// when a draw first needs them.
+    /// The pass for `hdr` targets. Its shader variants (vertex weights with each geometry mode, or fragment
+    /// weights; with or without a map; with or without the fog-volume and directional terms; with or without the
+    /// cone-edge integration) are compiled when a draw first needs them.
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, shadow: &ShadowPass, hdr: wgpu::TextureFormat) -> Self {
         let module = crate::pipeline::module(device, "scatter", source());
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -129,7 +138,8 @@ impl ScatterPass {
     /// The pipeline of variant `index` ([`VARIANTS`]), compiled on first use.
     fn pipeline(&self, index: usize) -> &wgpu::RenderPipeline {
         self.pipelines[index].get_or_init(|| {
-            let generic = index >= 8;
+            let cone_edges = index < 16;
+            let generic = index % 16 >= 8;
             let base = index % 8;
             let (fragment, geometry) = if base >= 6 { (true, 0) } else { (false, (base / 2) as u32) };
             let use_map = base % 2 == 1;
@@ -138,6 +148,7 @@ impl ScatterPass {
                 ("GEOMETRY", f64::from(geometry)),
                 ("USE_MAP", f64::from(u8::from(use_map))),
                 ("GENERIC_LIGHT", f64::from(u8::from(generic))),
+                ("CONE_EDGES", f64::from(u8::from(cone_edges))),
             ];
             crate::pipeline::render_pipeline(
                 &self.device,
@@ -199,12 +210,22 @@ impl ScatterPass {
             }
             let (fragment, geometry) = variant(&draw.stage);
             let generic = if draw.stage.needs_volumes() { 8 } else { 0 };
-            pass.set_pipeline(self.pipeline(generic + pipeline_index(fragment, geometry, draw.light.has_map())));
+            let index = generic + pipeline_index(fragment, geometry, draw.light.has_map());
             pass.set_bind_group(1, &draw.light.bind_group, &[]);
             pass.set_bind_group(2, draw.shadow.bind_group(), &[]);
             pass.set_vertex_buffer(0, vertices.slice(..));
             pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..draw.planes.index_count, 0, 0..1);
+            // Slab weights restored per fragment: the quads inside the inner cone without the cone-edge code,
+            // which a fragment there would skip but a SIMD batch runs wherever any fragment needs it.
+            let inner = if geometry == 2 { draw.planes.inner_index_count } else { 0 };
+            if inner > 0 {
+                pass.set_pipeline(self.pipeline(16 + index));
+                pass.draw_indexed(0..inner, 0, 0..1);
+            }
+            if draw.planes.index_count > inner {
+                pass.set_pipeline(self.pipeline(index));
+                pass.draw_indexed(inner..draw.planes.index_count, 0, 0..1);
+            }
             count += 1;
         }
         count

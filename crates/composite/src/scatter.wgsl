@@ -7,6 +7,9 @@ override FRAGMENT_WEIGHTS: bool = false;
 // How the vertex weights were stored (shafts_planes::FragmentStage): 0 as is; 1 (point) or 2 (slab) divided by
 // the geometry factor G, which each fragment restores (shafts_planes::geometry_factor).
 override GEOMETRY: u32 = 0u;
+// Whether slab fragments under a spot may need the cone-edge integration. The quads inside the inner cone
+// (shafts_planes::PlaneMesh::cone_split) are drawn without it: their fragments all take the plain path.
+override CONE_EDGES: bool = true;
 
 struct PlaneIn {
     @location(0) position: vec3<f32>,
@@ -60,6 +63,11 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
         return out;
     }
     // Wholly inside the inner cone, where I(θ,Φ) has no falloff, the plane's point stands for the stretch.
+    if !CONE_EDGES {
+        out.g = fog_slab_geometry(d, t0, t1);
+        out.intensity = stretch_intensity(world, d, t0, t1);
+        return out;
+    }
     let one_minus_cos = light_one_minus_cos_inner();
     let sin2 = one_minus_cos * (2.0 - one_minus_cos);
     let axis = -light.to_local_z.xyz;

@@ -152,6 +152,8 @@ struct Scratch {
     columns: Columns,
     rows: Vec<(Vec3, f32)>,
     weights: Vec<f32>,
+    /// Per vertex: whether its ray's stretch ends are inside the spot's inner cone ([`PlaneMesh::cone_split`]).
+    inside: Vec<bool>,
 }
 
 /// The sampling planes for one frame: vertex and index buffers ready to upload, with what the CPU evaluator needs.
@@ -178,6 +180,9 @@ pub struct PlaneMesh {
     stats: PlaneStats,
     camera: Option<Camera>,
     stage: Option<FragmentStage>,
+    /// [`PlaneMesh::cone_split`]: the indices again, the first `inner` of them the quads inside the inner cone;
+    /// `None` when every quad takes the plain path.
+    cone_split: Option<(Vec<u32>, usize)>,
     scratch: Scratch,
 }
 
@@ -230,6 +235,22 @@ impl PlaneMesh {
         self.stage
     }
 
+    /// The quads of [`Self::indices`] in two parts, for a fragment shader that takes `fragment_sample`'s plain
+    /// path without testing for it: first the quads whose every fragment's stretch of view ray lies inside the
+    /// spot's inner cone, then the others, which may need its cone-edge integration. Only slab weights with the
+    /// inverse square per fragment under a spot have such fragments; for every other mesh the first part is every
+    /// quad and the second is empty.
+    ///
+    /// A quad is in the first part when the stretch ends of the rays through its four corners are all inside the
+    /// inner cone, with a margin: the stretches of the rays through the quad then lie in the convex hull of those
+    /// eight points, and the cone is convex.
+    pub fn cone_split(&self) -> (&[u32], &[u32]) {
+        match &self.cone_split {
+            None => (&self.indices, &[]),
+            Some((indices, inner)) => indices.split_at(*inner),
+        }
+    }
+
     /// The grid's NDC lines (x from −1 to 1, then y from −1 to 1), shared by every plane.
     pub fn grid_lines(&self) -> (&[f32], &[f32]) {
         (&self.xs, &self.ys)
@@ -265,6 +286,10 @@ impl PlaneMesh {
         self.stats = PlaneStats::default();
         self.camera = None;
         self.stage = None;
+        if let Some((indices, _)) = &mut self.cone_split {
+            indices.clear();
+        }
+        let spare_split = self.cone_split.take();
         camera.validate()?;
         settings.validate()?;
         lit.light.validate()?;
@@ -347,7 +372,52 @@ impl PlaneMesh {
         self.stats.quads_culled = (u64::from(self.stats.lattice_planes) * cells - u64::from(self.stats.quads)) as u32;
         self.stats.vertices = self.vertices.len() as u32;
         self.stats.indices = self.indices.len() as u32;
+        self.split_at_inner_cone(camera, lit.light, spare_split.map(|(v, _)| v).unwrap_or_default());
         Ok(())
+    }
+
+    /// Fills [`Self::cone_split`] for a spot under slab weights with the inverse square per fragment, reusing
+    /// `indices`' memory.
+    fn split_at_inner_cone(&mut self, camera: &Camera, light: &Light, mut indices: Vec<u32>) {
+        let (Some(stage), Light::Spot(spot)) = (self.stage, light) else {
+            return;
+        };
+        if !(stage.weights == WeightMode::Slab && stage.inverse_square_per_fragment) {
+            return;
+        }
+        indices.clear();
+        indices.reserve(self.indices.len());
+        let mut inside = std::mem::take(&mut self.scratch.inside);
+        inside.clear();
+        if spot.inner_angle > 0.0 {
+            let apex = spot.position.as_dvec3();
+            let axis = (spot.orientation * Vec3::NEG_Z).as_dvec3().normalize();
+            let one_minus_cos = 2.0 * (0.5 * f64::from(spot.inner_angle)).sin().powi(2);
+            // sin² of the half-angle, less a margin for the f32 of the fragments' own test (`in_forward_cone`).
+            let sin2 = one_minus_cos * (2.0 - one_minus_cos) * (1.0 - 1e-3);
+            let eye = camera.position.as_dvec3();
+            let forward = camera.forward().as_dvec3();
+            // Points this close to the apex along the axis are left to the fragments' own test.
+            let min_along = 1e-3 * (1.0 + (eye - apex).length());
+            let in_cone = |q: DVec3| {
+                let v = q - apex;
+                let along = v.dot(axis);
+                along > min_along && v.cross(axis).length_squared() <= sin2 * v.length_squared()
+            };
+            inside.extend(self.vertices.iter().map(|v| {
+                let p = DVec3::from(v.position.map(f64::from));
+                let z = (p - eye).dot(forward);
+                z > 0.0 && v.slab.iter().all(|&s| in_cone(eye + (p - eye) * (f64::from(s) / z)))
+            }));
+        } else {
+            inside.resize(self.vertices.len(), false);
+        }
+        let quad_inside = |q: &[u32]| [q[0], q[1], q[2], q[5]].iter().all(|&i| inside[i as usize]);
+        indices.extend(self.indices.chunks_exact(6).filter(|q| quad_inside(q)).flatten());
+        let inner = indices.len();
+        indices.extend(self.indices.chunks_exact(6).filter(|q| !quad_inside(q)).flatten());
+        self.scratch.inside = inside;
+        self.cone_split = Some((indices, inner));
     }
 
     /// The NDC grid lines, with the light's projection inserted when asked for and in view.

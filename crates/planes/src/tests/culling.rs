@@ -1,7 +1,7 @@
 //! Culling never drops anything that contributes, and does drop what cannot.
 
 use super::*;
-use crate::{DepthRange, PlaneMesh, Spacing, WeightMode, generate, shade_fragment};
+use crate::{DepthRange, Fragment, PlaneMesh, Spacing, WeightMode, fragment_sample, generate, shade_fragment};
 use proptest::prelude::*;
 
 /// A small deterministic generator for sample positions.
@@ -270,4 +270,59 @@ fn spacing_does_not_change_with_culling() {
             assert_eq!((p.depth, p.slab), (q.depth, q.slab));
         }
     }
+}
+
+#[test]
+fn the_quads_inside_the_inner_cone_need_no_cone_edges() {
+    let camera = bench_camera();
+    let mut spot = SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 30f32.to_radians());
+    spot.inner_angle = 24f32.to_radians();
+    let light = Light::Spot(spot);
+    let lit = lit(&light, 0.1, Phase::nishita_normalized());
+    let s = PlaneSettings { weights: WeightMode::Slab, inverse_square_per_fragment: true, ..settings(20, 30) };
+    let mesh = generate(&camera, &lit, &s).unwrap();
+    let stage = mesh.fragment_stage().unwrap();
+    let (inner, edge) = mesh.cone_split();
+    assert!(inner.len() > 600 && edge.len() > 600, "{} inner and {} edge indices", inner.len(), edge.len());
+    // The two parts are the mesh's quads, each once.
+    let quads = |i: &[u32]| i.chunks_exact(6).map(<[u32]>::to_vec).collect::<Vec<_>>();
+    let mut split = [quads(inner), quads(edge)].concat();
+    let mut all = quads(mesh.indices());
+    split.sort();
+    all.sort();
+    assert_eq!(split, all);
+    // Every fragment of an inner quad takes fragment_sample's plain path; some of the others' do not.
+    let vertices = mesh.vertices();
+    let mut rng = Lcg(7);
+    let mut edge_fragments = 0;
+    for (part, is_inner) in [(inner, true), (edge, false)] {
+        for quad in part.chunks_exact(6) {
+            for triangle in [&quad[..3], &quad[3..]] {
+                let (a, b) = (rng.next(), rng.next());
+                let (a, b) = if a + b > 1.0 { (1.0 - a, 1.0 - b) } else { (a, b) };
+                let [p0, p1, p2] = [0, 1, 2].map(|k| Vec3::from(vertices[triangle[k] as usize].position));
+                let v = &vertices[triangle[0] as usize];
+                let fragment = Fragment {
+                    position: p0 + a * (p1 - p0) + b * (p2 - p0),
+                    weight: v.weight,
+                    slab: v.slab,
+                    plane: v.plane,
+                };
+                let sample = fragment_sample(&lit, &camera, &stage, &fragment);
+                if is_inner {
+                    assert!(!sample.replaces_weight, "a fragment of an inner quad needs the cone edge: {fragment:?}");
+                } else {
+                    edge_fragments += usize::from(sample.replaces_weight);
+                }
+            }
+        }
+    }
+    assert!(edge_fragments > 100, "{edge_fragments} fragments of the other quads need the cone edge");
+
+    // Without a cone, or with other weights, every quad takes the plain path.
+    let point = point_light(Vec3::new(0.0, 3.0, 0.0));
+    let mesh = generate(&camera, &super::lit(&point, 0.1, Phase::nishita_normalized()), &s).unwrap();
+    assert_eq!(mesh.cone_split(), (mesh.indices(), &[][..]));
+    let mesh = generate(&camera, &lit, &PlaneSettings { weights: WeightMode::Point, ..s }).unwrap();
+    assert_eq!(mesh.cone_split(), (mesh.indices(), &[][..]));
 }
