@@ -31,15 +31,40 @@ pub fn source() -> String {
 /// Adds each light's ray-marched in-scattering into a [`ScatterOutput`]: the scatter target, or a reduced one.
 #[derive(Debug)]
 pub struct RaymarchPass {
-    /// Without and with a map: spot and point lights in a medium that fills space, the same in a medium bounded by
-    /// fog volumes, then directional lights.
-    pipelines: [[wgpu::RenderPipeline; 2]; 3],
+    /// Indexed by [`Kind`] and map (without, with); each compiled on first use.
+    pipelines: [[std::sync::OnceLock<wgpu::RenderPipeline>; 2]; Kind::COUNT],
+    device: wgpu::Device,
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    hdr: wgpu::TextureFormat,
     depth_layout: wgpu::BindGroupLayout,
 }
 
+/// The shader variants by light: a spot light (one-layer map) or a point light (six layers), each in a medium that
+/// fills space or in one bounded by fog volumes, and a directional light. A branch between the spot's and the
+/// point's lookups would cost both on every step on lavapipe, so each is a pipeline of its own.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Spot { bounded: bool },
+    Point { bounded: bool },
+    Directional,
+}
+
+impl Kind {
+    const COUNT: usize = 5;
+
+    fn index(self) -> usize {
+        match self {
+            Self::Spot { bounded } => usize::from(bounded),
+            Self::Point { bounded } => 2 + usize::from(bounded),
+            Self::Directional => 4,
+        }
+    }
+}
+
 impl RaymarchPass {
-    /// The pipelines (spot and point lights without and with fog volumes, directional lights; each with and without
-    /// a map) for `hdr` targets.
+    /// The pass for `hdr` targets; its shader variants ([`Kind`], with and without a map) are compiled when a draw
+    /// first needs them.
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, shadow: &ShadowPass, hdr: wgpu::TextureFormat) -> Self {
         let depth_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("scene depth"),
@@ -56,33 +81,41 @@ impl RaymarchPass {
             ],
             immediate_size: 0,
         });
-        let kinds = [("fs_raymarch", false), ("fs_raymarch", true), ("fs_raymarch_directional", false)];
-        let pipelines = kinds.map(|(fragment, bounded)| {
-            [false, true].map(|use_map| {
-                let constants = [
-                    ("USE_MAP", f64::from(u8::from(use_map))),
-                    ("EDGE_BISECTIONS", f64::from(EDGE_BISECTIONS)),
-                    ("STRETCH_TAPS", f64::from(STRETCH_TAPS)),
-                    ("BOUNDED_MEDIUM", f64::from(u8::from(bounded))),
-                ];
-                crate::pipeline::render_pipeline(
-                    device,
-                    &crate::pipeline::PipelineSpec {
-                        label: "raymarch",
-                        layout: &layout,
-                        module: &module,
-                        vertex: "vs_fullscreen",
-                        fragment,
-                        buffers: &[],
-                        depth: None,
-                        format: hdr,
-                        blend: Some(crate::ADDITIVE),
-                        constants: &constants,
-                    },
-                )
-            })
-        });
-        Self { pipelines, depth_layout }
+        let pipelines = std::array::from_fn(|_| [std::sync::OnceLock::new(), std::sync::OnceLock::new()]);
+        Self { pipelines, device: device.clone(), module, layout, hdr, depth_layout }
+    }
+
+    /// The pipeline of `kind`, with or without a map, compiled on first use.
+    fn pipeline(&self, kind: Kind, use_map: bool) -> &wgpu::RenderPipeline {
+        self.pipelines[kind.index()][usize::from(use_map)].get_or_init(|| {
+            let (fragment, bounded, cube) = match kind {
+                Kind::Spot { bounded } => ("fs_raymarch", bounded, false),
+                Kind::Point { bounded } => ("fs_raymarch", bounded, true),
+                Kind::Directional => ("fs_raymarch_directional", false, false),
+            };
+            let constants = [
+                ("USE_MAP", f64::from(u8::from(use_map))),
+                ("EDGE_BISECTIONS", f64::from(EDGE_BISECTIONS)),
+                ("STRETCH_TAPS", f64::from(STRETCH_TAPS)),
+                ("BOUNDED_MEDIUM", f64::from(u8::from(bounded))),
+                ("CUBE_SHADOWS", f64::from(u8::from(cube))),
+            ];
+            crate::pipeline::render_pipeline(
+                &self.device,
+                &crate::pipeline::PipelineSpec {
+                    label: "raymarch",
+                    layout: &self.layout,
+                    module: &self.module,
+                    vertex: "vs_fullscreen",
+                    fragment,
+                    buffers: &[],
+                    depth: None,
+                    format: self.hdr,
+                    blend: Some(crate::ADDITIVE),
+                    constants: &constants,
+                },
+            )
+        })
     }
 
     /// The bind group that gives the pass the scene depth it marches to: the full-resolution depth, or the reduced
@@ -119,10 +152,16 @@ impl RaymarchPass {
         });
         pass.set_bind_group(0, &frame.bind_group, &[]);
         pass.set_bind_group(3, depth, &[]);
-        let positional = usize::from(frame.is_bounded());
+        let bounded = frame.is_bounded();
         for (light, shadow) in lights {
-            let kind = if light.is_directional() { 2 } else { positional };
-            pass.set_pipeline(&self.pipelines[kind][usize::from(light.has_map())]);
+            let kind = if light.is_directional() {
+                Kind::Directional
+            } else if shadow.view_projections().len() == 6 {
+                Kind::Point { bounded }
+            } else {
+                Kind::Spot { bounded }
+            };
+            pass.set_pipeline(self.pipeline(kind, light.has_map()));
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);
             pass.draw(0..3, 0..1);

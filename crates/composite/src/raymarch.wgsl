@@ -23,6 +23,9 @@ override STRETCH_TAPS: f32 = 8.0;
 // A spot or point light's march in a medium bounded by fog volumes: the pipeline that sets the volumes up once per
 // pixel. fs_raymarch's other pipeline, for a medium that fills space, carries none of it.
 override BOUNDED_MEDIUM: bool = false;
+// A point light's march, whose shadow map has six layers; a spot's has one, looked up from clip coordinates
+// stepped along the ray.
+override CUBE_SHADOWS: bool = false;
 
 
 // H at ray parameter t in the directional light's map, from the clip coordinates stepped along the ray.
@@ -144,7 +147,6 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     let local_origin = to_light_local(w);
     let local_step = to_light_local(dir);
     let shadows = light_casts_volumetric_shadows() && shadow.light.w != 0.0;
-    let spot_map = shadow.light.w == 1.0;
     let clip_origin = shadow.view_proj[0] * vec4<f32>(camera, 1.0);
     let clip_step = shadow.view_proj[0] * vec4<f32>(dir, 0.0);
     let sigma_t = frame.medium.x;
@@ -171,12 +173,11 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         let t = t0 + (i + offset) * dt;
         var h = 1.0;
         if shadows {
-            // One tap from either lookup: both branches run where a SIMD batch takes both (lavapipe).
             var at: vec4<f32>;
-            if spot_map {
-                at = shadow_lookup_clip(clip_origin + t * clip_step, 0u);
-            } else {
+            if CUBE_SHADOWS {
                 at = shadow_lookup(camera + dir * t);
+            } else {
+                at = shadow_lookup_clip(clip_origin + t * clip_step, 0u);
             }
             h = shadow_tap_at(at);
         }
