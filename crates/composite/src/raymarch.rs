@@ -63,8 +63,8 @@ impl Kind {
 }
 
 impl RaymarchPass {
-    /// The pass for `hdr` targets; its shader variants ([`Kind`], with and without a map) are compiled when a draw
-    /// first needs them.
+    /// The pass for `hdr` targets; its shader variants (per light kind and medium, with and without a map) are
+    /// compiled when a draw first needs them.
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, shadow: &ShadowPass, hdr: wgpu::TextureFormat) -> Self {
         let depth_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("scene depth"),
