@@ -80,23 +80,27 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         }
         radiance = albedo * AMBIENT + emission;
     }
-    if dot(n, l) > 0.0 && light_is_directional() {
+    // What arrives from the light unshadowed, and where to look its shadow up, per light kind; then one filtered
+    // lookup and one BRDF for either (a SIMD batch runs every branch any of its fragments takes, on lavapipe).
+    var irradiance: vec3<f32>;
+    var offset: vec3<f32>;
+    if light_is_directional() {
         // A directional light's orthographic map: offset by about three of its texels (params.z: its width).
-        let offset = n * (3.0 * shadow.params.z * shadow.params.x);
-        let visibility = shadow_visibility(in.world + offset);
-        let irradiance = light.emission.rgb * fog_transmittance_from_infinity(in.world, light_axis()) * visibility;
-        radiance += surface_reflectance(albedo, in.surface.x, in.surface.y, n, l, v) * irradiance;
-    } else if dot(n, l) > 0.0 {
+        offset = n * (3.0 * shadow.params.z * shadow.params.x);
+        irradiance = light.emission.rgb * fog_transmittance_from_infinity(in.world, light_axis());
+    } else {
         // Offset along the normal by about a shadow texel at this distance, against acne.
-        let offset = n * (3.0 * r * shadow.params.x);
-        let visibility = shadow_visibility(in.world + offset);
+        offset = n * (3.0 * r * shadow.params.x);
         var transmittance = exp(-frame.medium.x * r);
         if fog_is_bounded() {
             transmittance = fog_transmittance_between(light.position.xyz, in.world);
         }
-        let irradiance = intensity_towards(-l) * range_window(r) * transmittance
-            / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED) * visibility;
-        radiance += surface_reflectance(albedo, in.surface.x, in.surface.y, n, l, v) * irradiance;
+        irradiance = intensity_towards(-l) * range_window(r) * transmittance
+            / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED);
+    }
+    if dot(n, l) > 0.0 {
+        let visibility = shadow_visibility(in.world + offset);
+        radiance += surface_reflectance(albedo, in.surface.x, in.surface.y, n, l, v) * irradiance * visibility;
     }
     var view_transmittance = exp(-frame.medium.x * distance(frame.camera.xyz, in.world));
     if fog_is_bounded() {

@@ -92,10 +92,9 @@ fn shadow_visibility(world: vec3<f32>) -> f32 {
     let uv = at.xy;
     let layer = u32(at.w);
     let depth = at.z;
-    let radius = i32(shadow.params.y);
-    if radius <= 0 {
-        return textureSampleCompareLevel(shadow_map, shadow_sampler, uv, layer, depth);
-    }
+    // Radius 0 is the one tap at uv, in the same loop: a separate path for it would cost a tap more wherever a
+    // SIMD batch runs both (lavapipe).
+    let radius = max(i32(shadow.params.y), 0);
     var lit = 0.0;
     var taps = 0.0;
     for (var y = -radius; y <= radius; y++) {
