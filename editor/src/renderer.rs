@@ -53,7 +53,7 @@ struct AutoQuality {
 }
 
 /// The reduced quality the viewport renders at while something is dragged, by whatever method the scene names:
-/// the image at half the viewport's width and height (shown stretched), its in-scattering ray-marched in 16 steps
+/// the image at a third of the viewport's width and height (shown stretched), its in-scattering ray-marched in 16 steps
 /// at a quarter of that, a shadow map of at most 512² looked up with one filtered tap. On lavapipe this is the
 /// cheapest of the methods at that size (`docs/benchmarks.md` gives the frame rate it reaches); the first frame
 /// after the drag renders the scene's own settings again.
@@ -75,7 +75,7 @@ pub fn preview_size([width, height]: [u32; 2]) -> [u32; 2] {
     [width.div_ceil(PREVIEW_DIVISOR).max(1), height.div_ceil(PREVIEW_DIVISOR).max(1)]
 }
 
-const PREVIEW_DIVISOR: u32 = 2;
+const PREVIEW_DIVISOR: u32 = 3;
 const PREVIEW_STEPS: u32 = 16;
 const PREVIEW_SHADOW: u32 = 512;
 
