@@ -180,9 +180,10 @@ pub struct PlaneMesh {
     stats: PlaneStats,
     camera: Option<Camera>,
     stage: Option<FragmentStage>,
-    /// [`PlaneMesh::cone_split`]: the indices again, the first `inner` of them the quads inside the inner cone;
-    /// `None` when every quad takes the plain path.
-    cone_split: Option<(Vec<u32>, usize)>,
+    /// [`PlaneMesh::cone_split`]: the indices again, the quads inside the inner cone first ...
+    cone_split_indices: Vec<u32>,
+    /// ... and how many indices those are; `None` when every quad takes the plain path.
+    cone_split_inner: Option<usize>,
     scratch: Scratch,
 }
 
@@ -245,9 +246,9 @@ impl PlaneMesh {
     /// inner cone, with a margin: the stretches of the rays through the quad then lie in the convex hull of those
     /// eight points, and the cone is convex.
     pub fn cone_split(&self) -> (&[u32], &[u32]) {
-        match &self.cone_split {
+        match self.cone_split_inner {
             None => (&self.indices, &[]),
-            Some((indices, inner)) => indices.split_at(*inner),
+            Some(inner) => self.cone_split_indices.split_at(inner),
         }
     }
 
@@ -286,10 +287,7 @@ impl PlaneMesh {
         self.stats = PlaneStats::default();
         self.camera = None;
         self.stage = None;
-        if let Some((indices, _)) = &mut self.cone_split {
-            indices.clear();
-        }
-        let spare_split = self.cone_split.take();
+        self.cone_split_inner = None;
         camera.validate()?;
         settings.validate()?;
         lit.light.validate()?;
@@ -372,21 +370,20 @@ impl PlaneMesh {
         self.stats.quads_culled = (u64::from(self.stats.lattice_planes) * cells - u64::from(self.stats.quads)) as u32;
         self.stats.vertices = self.vertices.len() as u32;
         self.stats.indices = self.indices.len() as u32;
-        self.split_at_inner_cone(camera, lit.light, spare_split.map(|(v, _)| v).unwrap_or_default());
+        self.split_at_inner_cone(camera, lit.light);
         Ok(())
     }
 
-    /// Fills [`Self::cone_split`] for a spot under slab weights with the inverse square per fragment, reusing
-    /// `indices`' memory.
-    fn split_at_inner_cone(&mut self, camera: &Camera, light: &Light, mut indices: Vec<u32>) {
+    /// Fills [`Self::cone_split`] for a spot under slab weights with the inverse square per fragment.
+    fn split_at_inner_cone(&mut self, camera: &Camera, light: &Light) {
         let (Some(stage), Light::Spot(spot)) = (self.stage, light) else {
             return;
         };
         if !(stage.weights == WeightMode::Slab && stage.inverse_square_per_fragment) {
             return;
         }
+        let mut indices = std::mem::take(&mut self.cone_split_indices);
         indices.clear();
-        indices.reserve(self.indices.len());
         let mut inside = std::mem::take(&mut self.scratch.inside);
         inside.clear();
         if spot.inner_angle > 0.0 {
@@ -417,7 +414,8 @@ impl PlaneMesh {
         let inner = indices.len();
         indices.extend(self.indices.chunks_exact(6).filter(|q| !quad_inside(q)).flatten());
         self.scratch.inside = inside;
-        self.cone_split = Some((indices, inner));
+        self.cone_split_indices = indices;
+        self.cone_split_inner = Some(inner);
     }
 
     /// The NDC grid lines, with the light's projection inserted when asked for and in view.
