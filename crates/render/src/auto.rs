@@ -132,11 +132,12 @@ impl QualityPlan {
     }
 }
 
-/// `raymarch 32 steps` or `planes 64`.
+/// `raymarch 32 steps` or `planes 64`, with ` at full` for a light drawn at full resolution in a reduced frame.
 pub fn quality_name(quality: &LightQuality) -> String {
+    let at_full = if quality.full_resolution { " at full" } else { "" };
     match quality.method {
-        Method::Raymarch => format!("raymarch {} steps", quality.raymarch_steps),
-        m => format!("{} {}", m.name(), quality.plane_count),
+        Method::Raymarch => format!("raymarch {} steps{at_full}", quality.raymarch_steps),
+        m => format!("{} {}{at_full}", m.name(), quality.plane_count),
     }
 }
 
@@ -162,31 +163,63 @@ pub fn plan(
 
     let mut best: Option<Choice> = None;
     for resolution in ScatterResolution::ALL {
-        let r = resolution_index(resolution);
-        let margin = ERROR_MARGIN * if resolution.divisor() > 1 { REDUCED_MARGIN } else { 1.0 };
-        let aim = target / margin;
-        let mut chosen = Vec::with_capacity(lights.len());
-        let mut cost = if resolution.divisor() > 1 { REDUCED_PIXEL_NS * f64::from(width * height) * 1e-6 } else { 0.0 };
+        let reduced = resolution.divisor() > 1;
+        // Each light at the frame's resolution or, when that is reduced, at full resolution (a light in view only
+        // there): (resolution, margin).
+        let (candidates, pilot) = (&candidates, &pilot);
+        let mut chosen: Vec<Pick> = Vec::with_capacity(lights.len());
         for (l, light) in lights.iter().enumerate() {
-            let budget = aim * aim * signal * if signal_sum > 0.0 { per_light_signal[l] / signal_sum } else { 0.0 };
-            let costs: Vec<f64> =
-                (0..candidates.len()).map(|c| light.cost_ms(&candidates[c], c, resolution, width, height)).collect();
-            let errors: Vec<f64> =
-                (0..candidates.len()).map(|c| pilot.weighted_norm2(|p| light.error[r][c][p])).collect();
-            let mut order: Vec<usize> = (0..candidates.len()).collect();
-            order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]));
-            let pick =
-                order.iter().copied().find(|&c| errors[c] <= budget).unwrap_or_else(|| {
-                    (0..candidates.len()).min_by(|&a, &b| errors[a].total_cmp(&errors[b])).unwrap_or(0)
-                });
-            cost += costs[pick];
-            let own = per_light_signal[l];
-            chosen.push((pick, if own > 0.0 { margin * (errors[pick] / own).sqrt() } else { 0.0 }));
+            let in_view = scene.lights.get(l).is_some_and(|s| base.drawn_at_full_resolution(l, &s.light, camera));
+            let levels: &[(ScatterResolution, f64)] = if reduced && !in_view {
+                &[(resolution, ERROR_MARGIN * REDUCED_MARGIN), (ScatterResolution::Full, ERROR_MARGIN)]
+            } else {
+                &[(ScatterResolution::Full, ERROR_MARGIN)]
+            };
+            let budget =
+                target * target * signal * if signal_sum > 0.0 { per_light_signal[l] / signal_sum } else { 0.0 };
+            let options: Vec<Pick> = levels
+                .iter()
+                .flat_map(|&(level, margin)| {
+                    let i = resolution_index(level);
+                    (0..candidates.len()).map(move |c| Pick {
+                        candidate: c,
+                        resolution: level,
+                        margin,
+                        cost: light.cost_ms(&candidates[c], c, level, width, height),
+                        error: margin * margin * pilot.weighted_norm2(|p| light.error[i][c][p]),
+                    })
+                })
+                .collect();
+            let cheapest = options
+                .iter()
+                .filter(|o| o.error <= budget)
+                .min_by(|a, b| a.cost.total_cmp(&b.cost))
+                .or_else(|| options.iter().min_by(|a, b| a.error.total_cmp(&b.error)));
+            if let Some(pick) = cheapest {
+                chosen.push(*pick);
+            }
         }
+        let any_reduced = chosen.iter().any(|p| p.resolution != ScatterResolution::Full);
+        // With every light at full resolution the frame is a full-resolution one, found as such.
+        if reduced && !any_reduced {
+            continue;
+        }
+        let cost = chosen.iter().map(|p| p.cost).sum::<f64>()
+            + if any_reduced { REDUCED_PIXEL_NS * f64::from(width * height) * 1e-6 } else { 0.0 };
         let combined = pilot.weighted_norm2(|p| {
-            lights.iter().zip(&chosen).fold(DVec3::ZERO, |s, (light, (c, _))| s + light.error[r][*c][p])
+            lights.iter().zip(&chosen).fold(DVec3::ZERO, |s, (light, pick)| {
+                s + light.error[resolution_index(pick.resolution)][pick.candidate][p] * pick.margin
+            })
         });
-        let error = if signal > 0.0 { margin * (combined / signal).sqrt() } else { 0.0 };
+        let error = if signal > 0.0 { (combined / signal).sqrt() } else { 0.0 };
+        let lights_error: Vec<(usize, bool, f64)> = chosen
+            .iter()
+            .zip(&per_light_signal)
+            .map(|(pick, own)| {
+                let e = if *own > 0.0 { (pick.error / own).sqrt() } else { 0.0 };
+                (pick.candidate, reduced && pick.resolution == ScatterResolution::Full, e)
+            })
+            .collect();
         let met = error <= target;
         let better = match &best {
             None => true,
@@ -198,7 +231,7 @@ pub fn plan(
             },
         };
         if better {
-            best = Some(Choice { met, error, cost, resolution, lights: chosen });
+            best = Some(Choice { met, error, cost, resolution, lights: lights_error });
         }
     }
     let Choice { met, error: predicted_error, cost: predicted_cost_ms, resolution, lights: chosen } =
@@ -209,8 +242,13 @@ pub fn plan(
             resolution: ScatterResolution::Full,
             lights: Vec::new(),
         });
-    let lights: Vec<LightPlan> =
-        chosen.iter().map(|(c, e)| LightPlan { quality: candidates[*c], predicted_error: *e }).collect();
+    let lights: Vec<LightPlan> = chosen
+        .iter()
+        .map(|&(c, full_resolution, e)| LightPlan {
+            quality: LightQuality { full_resolution, ..candidates[c] },
+            predicted_error: e,
+        })
+        .collect();
     let mut options = base.clone();
     options.scatter_resolution = resolution;
     options.lights = lights.iter().map(|l| l.quality).collect();
@@ -239,13 +277,24 @@ pub fn scene_options(
 }
 
 /// One resolution's best setting: whether it meets the target, its predicted error (margins included) and cost,
-/// and per light the candidate's index and its own predicted error.
+/// and per light the candidate's index, whether it is drawn at full resolution in a reduced frame and its own
+/// predicted error.
 struct Choice {
     met: bool,
     error: f64,
     cost: f64,
     resolution: ScatterResolution,
-    lights: Vec<(usize, f64)>,
+    lights: Vec<(usize, bool, f64)>,
+}
+
+/// One light's candidate at one resolution: its cost and its predicted Σ w |C − T|², the margin included.
+#[derive(Clone, Copy)]
+struct Pick {
+    candidate: usize,
+    resolution: ScatterResolution,
+    margin: f64,
+    cost: f64,
+    error: f64,
 }
 
 /// The relative RMSE of I_s that `options` are predicted to give on `scene` seen by `camera` at `width`×`height`:
@@ -256,11 +305,23 @@ pub fn predict(scene: &LoadedScene, camera: &Camera, width: u32, height: u32, op
     let hits = SceneHits::new(scene);
     let pilot = Pilot::new(scene, camera, width, height, &hits);
     let lights = evaluate_lights(scene, camera, options, &pilot, &hits, |i| vec![options.light_quality(i)]);
-    let r = resolution_index(options.scatter_resolution);
+    let reduced = options.scatter_resolution.divisor() > 1;
+    let level = |i: usize| {
+        let at_full = scene.lights.get(i).is_none_or(|l| options.drawn_at_full_resolution(i, &l.light, camera));
+        if reduced && !at_full {
+            (resolution_index(options.scatter_resolution), ERROR_MARGIN * REDUCED_MARGIN)
+        } else {
+            (0, ERROR_MARGIN)
+        }
+    };
     let signal: f64 = pilot.weighted_norm2(|p| lights.iter().fold(DVec3::ZERO, |s, l| s + l.truth[p]));
-    let error = pilot.weighted_norm2(|p| lights.iter().fold(DVec3::ZERO, |s, l| s + l.error[r][0][p]));
-    let margin = ERROR_MARGIN * if options.scatter_resolution.divisor() > 1 { REDUCED_MARGIN } else { 1.0 };
-    if signal > 0.0 { margin * (error / signal).sqrt() } else { 0.0 }
+    let error = pilot.weighted_norm2(|p| {
+        lights.iter().enumerate().fold(DVec3::ZERO, |s, (i, l)| {
+            let (r, margin) = level(i);
+            s + l.error[r][0][p] * margin
+        })
+    });
+    if signal > 0.0 { (error / signal).sqrt() } else { 0.0 }
 }
 
 /// Each light's pilot over the candidates `candidates(light index)`.
@@ -302,10 +363,18 @@ fn evaluate_lights(
 }
 
 fn candidates() -> Vec<LightQuality> {
-    let marches =
-        MARCH_STEPS.iter().map(|&s| LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: s });
-    let planes =
-        PLANE_COUNTS.iter().map(|&n| LightQuality { method: Method::Planes, plane_count: n, raymarch_steps: 0 });
+    let marches = MARCH_STEPS.iter().map(|&s| LightQuality {
+        method: Method::Raymarch,
+        plane_count: 0,
+        raymarch_steps: s,
+        full_resolution: false,
+    });
+    let planes = PLANE_COUNTS.iter().map(|&n| LightQuality {
+        method: Method::Planes,
+        plane_count: n,
+        raymarch_steps: 0,
+        full_resolution: false,
+    });
     marches.chain(planes).collect()
 }
 

@@ -14,7 +14,7 @@ use shafts_composite::downsample::DepthDownsamplePass;
 use shafts_composite::raymarch::RaymarchPass;
 use shafts_composite::scatter::{PlaneBuffers, PlaneDraw, ScatterPass};
 use shafts_composite::surface::{InstanceDesc, SurfaceInstances, SurfacePass, SurfaceTexture};
-use shafts_composite::targets::{FrameTargets, ReducedTargets};
+use shafts_composite::targets::{FrameTargets, ReducedTargets, ScatterOutput};
 use shafts_composite::tonemap::{ScatterInput, ToneSettings, TonemapPass};
 use shafts_composite::uniforms::{
     FrameBinding, FrameCamera, FrameParams, FrameUniform, LightBinding, LightParams, SharedLayouts,
@@ -606,51 +606,67 @@ impl Renderer {
         );
         let any_active = active.iter().any(|a| *a);
         stats.scatter_pass_skipped = !any_active;
-        // At a reduced resolution: the scene depth reduced first, the in-scattering drawn into the reduced target,
-        // then upsampled onto the full-resolution one. Without anything to draw, the full-resolution target is
-        // only cleared (when it is separate).
-        let reduced = sized.reduced.as_ref().filter(|_| any_active);
+        // At a reduced resolution: the scene depth reduced first, the in-scattering of the lights drawn at that
+        // resolution into the reduced target, then upsampled onto the full-resolution one (here, when I_s is kept
+        // apart; else inline by the tone mapping); the lights drawn at full resolution add to the full-resolution
+        // target. Without anything to draw, the full-resolution target is only cleared (when it is separate).
+        let at_full: Vec<bool> = (scene.lights.iter().enumerate())
+            .map(|(i, l)| sized.reduced.is_none() || options.drawn_at_full_resolution(i, &l.light, camera))
+            .collect();
+        let reduced = sized.reduced.as_ref().filter(|_| active.iter().zip(&at_full).any(|(a, f)| *a && !*f));
         if let Some(r) = reduced {
             let ts = timer.as_mut().and_then(|t| t.pass("downsample"));
             self.downsample.record(&mut encoder, &r.targets, &self.frame, &r.downsample, ts);
         }
-        // The planes' lights, then the ray-marched ones, each pass adding into the same target (only the first
-        // clears it).
-        let mut output = reduced.map_or_else(|| sized.targets.scatter_output(true), |r| r.targets.scatter_output());
-        let draws: Vec<PlaneDraw<'_>> = scene
-            .lights
-            .iter()
-            .zip(active.iter().zip(&marched))
-            .filter(|(_, (a, m))| **a && !**m)
-            .filter_map(|(l, _)| {
-                l.stage.map(|stage| PlaneDraw { light: &l.binding, shadow: &l.shadow, planes: &l.planes, stage })
-            })
-            .collect();
-        let marches: Vec<(&LightBinding, &ShadowMap)> = scene
-            .lights
-            .iter()
-            .zip(active.iter().zip(&marched))
-            .filter(|(_, (a, m))| **a && **m)
-            .map(|(l, _)| (&l.binding, &l.shadow))
-            .collect();
-        if !draws.is_empty() || (marches.is_empty() && output.clear) {
-            let ts = if any_active { timer.as_mut().and_then(|t| t.pass("scatter")) } else { None };
-            stats.scatter_draws += self.scatter.record(&mut encoder, output, &self.frame, &draws, ts);
-            output.clear = false;
+        // Each resolution's planes, then its ray-marched lights, each pass adding into the same target (only the
+        // first clears it).
+        let (lights, active, at_full, marched) = (&scene.lights, &active, &at_full, &marched);
+        let group = |full: bool| {
+            let chosen = || lights.iter().enumerate().filter(move |(i, _)| active[*i] && at_full[*i] == full);
+            let draws: Vec<PlaneDraw<'_>> = chosen()
+                .filter(|(i, _)| !marched[*i])
+                .filter_map(|(_, l)| {
+                    l.stage.map(|stage| PlaneDraw { light: &l.binding, shadow: &l.shadow, planes: &l.planes, stage })
+                })
+                .collect();
+            let marches: Vec<(&LightBinding, &ShadowMap)> =
+                chosen().filter(|(i, _)| marched[*i]).map(|(_, l)| (&l.binding, &l.shadow)).collect();
+            (draws, marches)
+        };
+        let record_group = |encoder: &mut wgpu::CommandEncoder,
+                            mut output: ScatterOutput<'_>,
+                            depth: &wgpu::BindGroup,
+                            (draws, marches): (Vec<PlaneDraw<'_>>, Vec<(&LightBinding, &ShadowMap)>),
+                            timer: &mut Option<&mut PassTimer>| {
+            let mut draws_recorded = 0;
+            if !draws.is_empty() || (marches.is_empty() && output.clear) {
+                let ts = if any_active { timer.as_mut().and_then(|t| t.pass("scatter")) } else { None };
+                draws_recorded += self.scatter.record(encoder, output, &self.frame, &draws, ts);
+                output.clear = false;
+            }
+            if !marches.is_empty() {
+                let ts = timer.as_mut().and_then(|t| t.pass("scatter"));
+                draws_recorded += self.raymarch.record(encoder, output, depth, &self.frame, &marches, ts);
+            }
+            draws_recorded
+        };
+        if let Some(r) = reduced {
+            stats.scatter_draws +=
+                record_group(&mut encoder, r.targets.scatter_output(), &r.depth, group(false), &mut timer);
+            if sized.targets.scatter.is_some() {
+                let ts = timer.as_mut().and_then(|t| t.pass("upsample"));
+                self.upsample.record(&mut encoder, sized.targets.scatter_output(true), &self.frame, &r.upsample, ts);
+            }
         }
-        if !marches.is_empty() {
-            let ts = timer.as_mut().and_then(|t| t.pass("scatter"));
-            let depth = reduced.map_or(&sized.depth, |r| &r.depth);
-            stats.scatter_draws += self.raymarch.record(&mut encoder, output, depth, &self.frame, &marches, ts);
+        let full_output = sized.targets.scatter_output(reduced.is_none());
+        let full_lights = group(true);
+        if reduced.is_none() || !full_lights.0.is_empty() || !full_lights.1.is_empty() {
+            stats.scatter_draws += record_group(&mut encoder, full_output, &sized.depth, full_lights, &mut timer);
         }
         let projection = camera.projection_matrix();
         let depth_from_ndc = [projection.z_axis.z, projection.w_axis.z];
         let scatter_input = match (reduced, sized.targets.scatter.is_some()) {
-            (Some(r), true) => {
-                let ts = timer.as_mut().and_then(|t| t.pass("upsample"));
-                self.upsample.record(&mut encoder, sized.targets.scatter_output(true), &self.frame, &r.upsample, ts);
-                ScatterInput::Separate
-            }
+            (Some(_), true) => ScatterInput::Separate,
             (Some(_), false) => ScatterInput::Reduced { depth_from_ndc, far: camera.far },
             (None, true) => ScatterInput::Separate,
             (None, false) => ScatterInput::AddedToSurfaces,
@@ -799,6 +815,17 @@ impl Renderer {
 
 /// Whether any of `light`'s volume (its cone, bounded at `bound`) can be in `camera`'s view: a conservative test
 /// of the bounding sphere (or, unbounded, of the cone's axis) against the frustum planes.
+/// Whether a spot or point light's position is in the image of `camera`: in front of it and inside its frustum.
+/// Such a light's I_s peaks like 1 / distance around its projection, which an upsample from a reduced resolution
+/// blurs ([`FrameOptions::lights_in_view_at_full`]).
+pub fn light_position_in_image(light: &Light, camera: &Camera) -> bool {
+    let Some(position) = light.position() else {
+        return false;
+    };
+    let clip = camera.view_projection() * position.extend(1.0);
+    clip.w > 0.0 && clip.x.abs() <= clip.w && clip.y.abs() <= clip.w && clip.z >= 0.0
+}
+
 fn light_in_view(light: &Light, bound: f64, camera: &Camera) -> bool {
     let view_proj = camera.view_projection();
     let m = view_proj.transpose();

@@ -1,6 +1,6 @@
 //! What one frame is rendered with: the method and its quality knobs.
 
-use shafts_planes::{DepthRange, PlaneSettings, Spacing, WeightMode};
+use shafts_planes::{Camera, DepthRange, PlaneSettings, Spacing, WeightMode};
 pub use shafts_scene::{Method, ScatterResolution};
 use shafts_scene::{PlaneSpacing, RenderSettings, SlabWeights};
 
@@ -14,6 +14,9 @@ pub struct LightQuality {
     pub plane_count: u32,
     /// Steps per pixel, for the ray march.
     pub raymarch_steps: u32,
+    /// Drawn at full resolution even when the frame's [`FrameOptions::scatter_resolution`] is reduced: for a light
+    /// whose I_s the nearest-depth upsample would blur, such as one in view, beside lights that upsample well.
+    pub full_resolution: bool,
 }
 
 /// Everything that decides how a frame is rendered, apart from the scene and the camera.
@@ -38,6 +41,10 @@ pub struct FrameOptions {
     pub shadow_resolution: u32,
     /// The resolution the in-scattering is drawn at; below full it is upsampled by nearest depth.
     pub scatter_resolution: ScatterResolution,
+    /// At a reduced [`Self::scatter_resolution`], draw each spot or point light whose position is in the image
+    /// ([`crate::light_position_in_image`]) at full resolution: its I_s peaks like 1 / distance around that point,
+    /// which the upsample blurs. On by default; the editor's drag preview turns it off.
+    pub lights_in_view_at_full: bool,
     /// PCF radius of the shadow lookups, texels.
     pub pcf_radius: u32,
     /// Read GPU timestamps back after the frame (waits for the GPU).
@@ -93,10 +100,18 @@ impl FrameOptions {
             bloom: if settings.bloom { 0.15 } else { 0.0 },
             shadow_resolution: settings.shadow_map_resolution,
             scatter_resolution: settings.scatter_resolution,
+            lights_in_view_at_full: true,
             pcf_radius: 1,
             measure: false,
             separate_scatter: false,
         }
+    }
+
+    /// Whether light `index`, `light` seen by `camera`, is drawn at full resolution when the frame's in-scattering
+    /// is reduced: its [`LightQuality::full_resolution`], or [`Self::lights_in_view_at_full`] for a light in view.
+    pub fn drawn_at_full_resolution(&self, index: usize, light: &shafts_model::Light, camera: &Camera) -> bool {
+        self.light_quality(index).full_resolution
+            || (self.lights_in_view_at_full && crate::light_position_in_image(light, camera))
     }
 
     /// How light `index` is drawn.
@@ -108,6 +123,7 @@ impl FrameOptions {
                 Spacing::Fixed { .. } => 0,
             },
             raymarch_steps: self.raymarch_steps,
+            full_resolution: false,
         })
     }
 

@@ -23,8 +23,8 @@ fn per_light_methods_add_into_one_image() {
     let gpu = gpu();
     let mut r = renderer(&gpu, &scene);
     let camera = scene.camera.for_image(SIZE, SIZE);
-    let planes = LightQuality { method: Method::Planes, plane_count: 24, raymarch_steps: 0 };
-    let march = LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: 24 };
+    let planes = LightQuality { method: Method::Planes, plane_count: 24, raymarch_steps: 0, full_resolution: false };
+    let march = LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: 24, full_resolution: false };
     let mut image = |lights: [LightQuality; 2]| {
         let o = shafts_render::FrameOptions { lights: lights.to_vec(), ..options(&scene) };
         let report = r.render(&camera, SIZE, SIZE, &o).unwrap();
@@ -80,7 +80,8 @@ fn the_ray_march_matches_its_cpu_twin_with_a_map() {
     let mut r = renderer(&gpu, &scene);
     let camera = scene.camera.for_image(SIZE, SIZE);
     for steps in [4u32, 16, 64] {
-        let light = LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: steps };
+        let light =
+            LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: steps, full_resolution: false };
         let o = shafts_render::FrameOptions { lights: vec![light], ..options(&scene) };
         r.render(&camera, SIZE, SIZE, &o).unwrap();
         let got = r.read_scatter().unwrap();
@@ -115,9 +116,14 @@ fn sun_spot_and_point_in_a_fog_volume_match_the_ray_march_cpu_twin() {
                 method: Method::Raymarch,
                 plane_count: 16,
                 raymarch_steps: if k == i { steps } else { 1 },
+                full_resolution: false,
             })
             .collect();
-        let o = shafts_render::FrameOptions { lights, ..options(&scene) };
+        let o = shafts_render::FrameOptions {
+            lights,
+            scatter_resolution: shafts_render::ScatterResolution::Full,
+            ..options(&scene)
+        };
         let mut only = scene.clone();
         only.lights = vec![loaded.clone()];
         let mut r_one = renderer(&gpu, &only);
@@ -172,4 +178,30 @@ fn against_the_march_twin(
     }
     assert!(total > 0.0, "the ray march's twin gave nothing to compare");
     diff / total
+}
+
+#[test]
+fn a_reduced_plan_draws_the_lights_in_view_at_full_resolution() {
+    // The sun-through-windows room at 256², target 3%: the plan reduces the frame, and its spot, which hangs in
+    // view, stays at full resolution. predict() of the plan's options gives the plan's own prediction.
+    let scene = load("sun-through-windows");
+    let size = 256;
+    let camera = scene.camera.for_image(size, size);
+    let plan = shafts_render::auto::plan(&scene, &camera, size, size, &options(&scene), 0.03);
+    assert_ne!(plan.options.scatter_resolution, shafts_render::ScatterResolution::Full, "{}", plan.summary());
+    let in_view: Vec<bool> =
+        scene.lights.iter().map(|l| shafts_render::light_position_in_image(&l.light, &camera)).collect();
+    assert!(in_view.iter().any(|v| *v), "the spot should be in view");
+    for (l, (light, seen)) in plan.lights.iter().zip(&in_view).enumerate() {
+        assert!(!seen || light.quality.full_resolution, "light {l} is in view: {}", plan.summary());
+    }
+    assert!(plan.lights.iter().any(|l| !l.quality.full_resolution), "{}: nothing reduced", plan.summary());
+    assert!(plan.summary().contains(" at full"), "{}", plan.summary());
+    let predicted = shafts_render::auto::predict(&scene, &camera, size, size, &plan.options);
+    assert!((predicted - plan.predicted_error).abs() <= 1e-9, "predict {predicted} against {}", plan.summary());
+    let gpu = gpu();
+    let mut r = renderer(&gpu, &scene);
+    r.render(&camera, size, size, &plan.options).unwrap();
+    let scatter = r.read_scatter().unwrap();
+    assert!(scatter.iter().flatten().all(|v| v.is_finite()) && scatter.iter().any(|p| p[0] > 0.0));
 }

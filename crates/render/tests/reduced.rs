@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use shafts_composite::downsample::footprint_depth;
 use shafts_composite::upsample::{ReducedImage, upsample_pixel, view_depth};
-use shafts_render::{FrameOptions, Method, ScatterResolution};
+use shafts_render::{FrameOptions, LightQuality, Method, ScatterResolution};
 
 // Not a multiple of 4, so that the footprints are uneven.
 const WIDTH: u32 = 98;
@@ -133,4 +133,81 @@ fn the_inline_upsample_of_the_tone_mapping_matches_the_upsample_pass() {
     assert!(error <= 1e-5, "linear images differ: relative RMSE {error:.2e}");
     let lit = apart.1.iter().filter(|p| p[0] > 0.0).count();
     assert!(lit > (WIDTH * HEIGHT / 4) as usize, "the image should be lit: {lit} pixels");
+}
+
+#[test]
+fn lights_drawn_at_full_resolution_add_to_the_upsampled_reduced_ones() {
+    // The sun-through-windows room at half resolution. Its spot hangs in view, so it is drawn at full resolution
+    // (lights_in_view_at_full); the point light is asked to be (LightQuality::full_resolution); the sun is
+    // reduced. The frame is the sum of each light's frame alone at its resolution, with I_s kept apart or added to
+    // the surfaces.
+    let scene = load("sun-through-windows");
+    let camera = scene.camera.for_image(WIDTH, HEIGHT);
+    assert!(scene.lights[0].light.is_directional(), "light 0 should be the sun");
+    assert!(shafts_render::light_position_in_image(&scene.lights[1].light, &camera), "the spot should be in view");
+    let quality = |full_resolution| LightQuality {
+        method: Method::Raymarch,
+        plane_count: 0,
+        raymarch_steps: 16,
+        full_resolution,
+    };
+    let base = FrameOptions {
+        scatter_resolution: ScatterResolution::Half,
+        lights: vec![quality(false), quality(false), quality(true)],
+        ..options(&scene)
+    };
+    let gpu = gpu();
+    let frame = |scene: &shafts_scene::LoadedScene, options: &FrameOptions| {
+        let mut r = renderer(&gpu, scene);
+        let report = r.render(&camera, WIDTH, HEIGHT, options).unwrap();
+        assert!(!report.stats.scatter_pass_skipped);
+        r
+    };
+    let separate = frame(&scene, &base);
+    let (mixed, mixed_linear) = (separate.read_scatter().unwrap(), separate.read_linear().unwrap());
+    let inline_linear = frame(&scene, &FrameOptions { separate_scatter: false, ..base.clone() }).read_linear().unwrap();
+    let mut sum = vec![[0.0f32; 4]; mixed.len()];
+    for (i, resolution) in
+        [ScatterResolution::Half, ScatterResolution::Full, ScatterResolution::Full].into_iter().enumerate()
+    {
+        let mut alone = scene.clone();
+        alone.lights = vec![scene.lights[i].clone()];
+        let options = FrameOptions { scatter_resolution: resolution, lights: vec![quality(false)], ..base.clone() };
+        let scatter = frame(&alone, &options).read_scatter().unwrap();
+        assert!(scatter.iter().any(|p| p[0] > 0.0), "light {i} alone lights nothing");
+        for (s, p) in sum.iter_mut().zip(&scatter) {
+            for c in 0..3 {
+                s[c] += p[c];
+            }
+        }
+    }
+    let error = relative_rmse(&mixed, &sum);
+    assert!(error <= 1e-5, "the mixed frame against the sum of its lights: relative RMSE {error:.2e}");
+    let error = relative_rmse(&inline_linear, &mixed_linear);
+    assert!(error <= 1e-5, "I_s added to the surfaces against kept apart: relative RMSE {error:.2e}");
+    // Every light reduced is another image.
+    let all_reduced = FrameOptions { lights: vec![quality(false); 3], lights_in_view_at_full: false, ..base.clone() };
+    let reduced = frame(&scene, &all_reduced).read_scatter().unwrap();
+    let difference = relative_rmse(&reduced, &mixed);
+    assert!(difference > 1e-3, "drawing two lights at full resolution changed nothing: {difference:.2e}");
+}
+
+#[test]
+fn a_light_is_in_the_image_where_it_projects_into_it() {
+    let scene = load("sun-through-windows");
+    let camera = scene.camera.for_image(WIDTH, HEIGHT);
+    let in_image = |position: glam::Vec3| {
+        let light = shafts_model::Light::Point(shafts_model::PointLight { position, ..Default::default() });
+        shafts_render::light_position_in_image(&light, &camera)
+    };
+    let ahead = camera.position + camera.forward() * 3.0;
+    assert!(in_image(ahead));
+    assert!(!in_image(camera.position - camera.forward() * 3.0), "behind the camera");
+    assert!(!in_image(camera.position + camera.forward() * (camera.near * 0.5)), "before the near plane");
+    let right = camera.orientation * glam::Vec3::X;
+    assert!(!in_image(ahead + right * 100.0), "far to the side");
+    assert!(
+        !shafts_render::light_position_in_image(&scene.lights[0].light, &camera),
+        "a directional light has no position"
+    );
 }
