@@ -136,7 +136,7 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
 // map prefiltered over the stretch when it spans more than a texel, I towards `world` otherwise
 // (shafts_planes::eval::stretch_intensity): up to STRETCH_MAX_TAPS trilinear lookups at angles from the light
 // evenly spaced over the stretch, at the level whose texels match their spacing.
-const STRETCH_MAX_TAPS: f32 = 8.0;
+const STRETCH_MAX_TAPS: f32 = 64.0;
 
 fn stretch_intensity(world: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32) -> vec3<f32> {
     if !USE_MAP {

@@ -430,7 +430,7 @@ const EDGE_MAX_PIECES: f32 = 64.0;
 const GAUSS_LEGENDRE_2: [(f32, f32); 2] = [(-0.577_350_3, 1.0), (0.577_350_3, 1.0)];
 
 /// The most map lookups [`stretch_intensity`] takes along one stretch.
-pub const STRETCH_MAX_TAPS: f32 = 8.0;
+pub const STRETCH_MAX_TAPS: f32 = 64.0;
 
 /// I(θ,Φ) for a fragment at `position` standing for the stretch of its view ray through `slab` (view depths):
 /// without a map, or where the stretch spans at most one texel of it, I towards `position`; otherwise the mean
