@@ -547,7 +547,16 @@ fn compare_measures_an_exr_against_its_reference() {
         truth.iter().enumerate().map(|(i, p)| if i % 2 == 0 { p.map(|c| c * 1.1) } else { *p }).collect();
     shafts_cli::images::write_exr(&reference, w, h, &truth).unwrap();
     shafts_cli::images::write_exr(&image, w, h, &brighter).unwrap();
-    let m = ok(shafts_cli::metrics::compare_files(&CompareArgs { image, reference: reference.clone() }));
+    let difference = dir.path().join("difference.png");
+    let m = ok(shafts_cli::metrics::compare_files(&CompareArgs {
+        image,
+        reference: reference.clone(),
+        difference: Some(difference.clone()),
+    }));
+    let shown = image::open(&difference).unwrap().to_rgba8();
+    assert_eq!(shown.dimensions(), (w, h));
+    // Red on the brighter pixels, black on the others.
+    assert!(shown.pixels().enumerate().all(|(i, p)| (p[0] > 0) == (i % 2 == 0) && p[2] == 0), "{shown:?}");
     let (mut err2, mut ref2) = (0.0f64, 0.0f64);
     for (i, p) in truth.iter().enumerate() {
         for &c in p {
@@ -563,7 +572,9 @@ fn compare_measures_an_exr_against_its_reference() {
     // Images of different sizes: an error that names both and their sizes.
     let small = dir.path().join("small.exr");
     shafts_cli::images::write_exr(&small, 4, 4, &truth[..16]).unwrap();
-    let error = shafts_cli::metrics::compare_files(&CompareArgs { image: small, reference }).unwrap_err().to_string();
+    let error = shafts_cli::metrics::compare_files(&CompareArgs { image: small, reference, difference: None })
+        .unwrap_err()
+        .to_string();
     assert!(error.contains("small.exr") && error.contains("4×4") && error.contains("8×4"), "{error}");
 }
 

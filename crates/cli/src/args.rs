@@ -211,6 +211,10 @@ pub struct CompareArgs {
     pub image: PathBuf,
     /// The reference (OpenEXR, linear), of the same size.
     pub reference: PathBuf,
+    /// Also write where the error is, as a PNG: red where the image is brighter than the reference, blue where
+    /// darker, full strength at a difference of 10% of the reference's RMS value ([`crate::metrics::difference_image`]).
+    #[arg(long)]
+    pub difference: Option<PathBuf>,
 }
 
 /// `shafts new`.

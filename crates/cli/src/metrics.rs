@@ -104,6 +104,27 @@ pub fn compare_excluding<const N: usize>(test: &[[f32; N]], reference: &[DVec3],
     }
 }
 
+/// Where `test` differs from `reference`, as display pixels: per pixel the mean over the RGB channels of
+/// x − r, as a fraction of the reference's RMS value over the image; red where positive, blue where negative, at
+/// full strength from 0.1 (so that a pixel off by 10% of a typical value saturates). Black where they agree,
+/// white where either is not finite.
+pub fn difference_image<const N: usize>(test: &[[f32; N]], reference: &[DVec3]) -> Vec<[u8; 4]> {
+    let finite: Vec<f64> = reference.iter().filter(|r| r.is_finite()).map(|r| r.length_squared() / 3.0).collect();
+    let rms = (finite.iter().sum::<f64>() / finite.len().max(1) as f64).sqrt();
+    let scale = if rms > 0.0 { 1.0 / (0.1 * rms) } else { 0.0 };
+    test.iter()
+        .zip(reference)
+        .map(|(x, r)| {
+            let d = (0..3.min(N)).map(|c| f64::from(x[c]) - r[c]).sum::<f64>() / 3.0;
+            if !d.is_finite() {
+                return [255; 4];
+            }
+            let level = ((d.abs() * scale).min(1.0) * 255.0).round() as u8;
+            if d > 0.0 { [level, 0, 0, 255] } else { [0, 0, level, 255] }
+        })
+        .collect()
+}
+
 /// `shafts compare`: the figures of one EXR against another, printed and returned.
 ///
 /// # Errors
@@ -121,6 +142,9 @@ pub fn compare_files(args: &crate::args::CompareArgs) -> anyhow::Result<ErrorMet
     }
     let reference: Vec<DVec3> = reference.iter().map(|p| glam::Vec3::from_array(*p).as_dvec3()).collect();
     let m = compare(&image, &reference);
+    if let Some(path) = &args.difference {
+        crate::images::write_png(path, w, h, &difference_image(&image, &reference))?;
+    }
     println!(
         "{} against {} ({w}×{h}): relative RMSE {:.3}%, maximum error {:.3}%, PSNR {:.1} dB ({} pixels compared, {} \
          skipped, {} non-finite)",
@@ -157,5 +181,14 @@ mod tests {
         assert!(nan.rel_rmse.is_infinite() && nan.non_finite == 1);
         let masked = compare_excluding(&test[..2], &reference[..2], &[true]);
         assert_eq!((masked.rel_rmse, masked.compared, masked.skipped), (0.0, 1, 1));
+    }
+
+    #[test]
+    fn the_difference_image_shows_the_sign_and_size_of_the_error() {
+        // The reference's RMS value is 1: a difference of 0.04 is 40% strength, 0.2 saturates.
+        let reference = [DVec3::ONE; 4];
+        let test = [[1.0f32; 3], [1.04; 3], [0.8; 3], [f32::NAN; 3]];
+        let pixels = difference_image(&test, &reference);
+        assert_eq!(pixels, vec![[0, 0, 0, 255], [102, 0, 0, 255], [0, 0, 255, 255], [255; 4]]);
     }
 }
