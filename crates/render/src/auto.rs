@@ -169,7 +169,10 @@ pub fn plan(
         let (candidates, pilot) = (&candidates, &pilot);
         let mut chosen: Vec<Pick> = Vec::with_capacity(lights.len());
         for (l, light) in lights.iter().enumerate() {
-            let in_view = scene.lights.get(l).is_some_and(|s| base.drawn_at_full_resolution(l, &s.light, camera));
+            let in_view = base.lights_in_view_at_full
+                && scene.lights.get(l).is_some_and(|s| {
+                    crate::light_peak_in_image(&s.light, camera, [width, height], resolution.divisor())
+                });
             let levels: &[(ScatterResolution, f64)] = if reduced && !in_view {
                 &[(resolution, ERROR_MARGIN * REDUCED_MARGIN), (ScatterResolution::Full, ERROR_MARGIN)]
             } else {
@@ -307,7 +310,8 @@ pub fn predict(scene: &LoadedScene, camera: &Camera, width: u32, height: u32, op
     let lights = evaluate_lights(scene, camera, options, &pilot, &hits, |i| vec![options.light_quality(i)]);
     let reduced = options.scatter_resolution.divisor() > 1;
     let level = |i: usize| {
-        let at_full = scene.lights.get(i).is_none_or(|l| options.drawn_at_full_resolution(i, &l.light, camera));
+        let at_full =
+            scene.lights.get(i).is_none_or(|l| options.drawn_at_full_resolution(i, &l.light, camera, [width, height]));
         if reduced && !at_full {
             (resolution_index(options.scatter_resolution), ERROR_MARGIN * REDUCED_MARGIN)
         } else {

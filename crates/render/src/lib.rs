@@ -611,7 +611,9 @@ impl Renderer {
         // apart; else inline by the tone mapping); the lights drawn at full resolution add to the full-resolution
         // target. Without anything to draw, the full-resolution target is only cleared (when it is separate).
         let at_full: Vec<bool> = (scene.lights.iter().enumerate())
-            .map(|(i, l)| sized.reduced.is_none() || options.drawn_at_full_resolution(i, &l.light, camera))
+            .map(|(i, l)| {
+                sized.reduced.is_none() || options.drawn_at_full_resolution(i, &l.light, camera, [width, height])
+            })
             .collect();
         let reduced = sized.reduced.as_ref().filter(|_| active.iter().zip(&at_full).any(|(a, f)| *a && !*f));
         if let Some(r) = reduced {
@@ -815,15 +817,26 @@ impl Renderer {
 
 /// Whether any of `light`'s volume (its cone, bounded at `bound`) can be in `camera`'s view: a conservative test
 /// of the bounding sphere (or, unbounded, of the cone's axis) against the frustum planes.
-/// Whether a spot or point light's position is in the image of `camera`: in front of it and inside its frustum.
-/// Such a light's I_s peaks like 1 / distance around its projection, which an upsample from a reduced resolution
-/// blurs ([`FrameOptions::lights_in_view_at_full`]).
-pub fn light_position_in_image(light: &Light, camera: &Camera) -> bool {
+/// How far outside the image, in texels of the reduced target, a light's projection may lie and still count as in
+/// view for [`light_peak_in_image`]: the image's nearest pixels are then within that many texels of the 1 / distance
+/// peak, where the upsample's error is large.
+pub const IN_VIEW_MARGIN_TEXELS: f32 = 8.0;
+
+/// Whether a spot or point light's I_s peak reaches into the `width`×`height` image of `camera` rendered at
+/// 1/`divisor` of its size: the light is in front of the camera and projects into the image or less than
+/// [`IN_VIEW_MARGIN_TEXELS`] reduced texels outside it. I_s grows like 1 / distance towards the light's
+/// projection, which an upsample from a reduced resolution blurs ([`FrameOptions::lights_in_view_at_full`]).
+pub fn light_peak_in_image(light: &Light, camera: &Camera, [width, height]: [u32; 2], divisor: u32) -> bool {
     let Some(position) = light.position() else {
         return false;
     };
     let clip = camera.view_projection() * position.extend(1.0);
-    clip.w > 0.0 && clip.x.abs() <= clip.w && clip.y.abs() <= clip.w && clip.z >= 0.0
+    let texels = IN_VIEW_MARGIN_TEXELS * divisor as f32;
+    let margin = [2.0 * texels / width.max(1) as f32, 2.0 * texels / height.max(1) as f32];
+    clip.z >= 0.0
+        && clip.w > 0.0
+        && clip.x.abs() <= clip.w * (1.0 + margin[0])
+        && clip.y.abs() <= clip.w * (1.0 + margin[1])
 }
 
 fn light_in_view(light: &Light, bound: f64, camera: &Camera) -> bool {

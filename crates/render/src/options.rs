@@ -41,9 +41,9 @@ pub struct FrameOptions {
     pub shadow_resolution: u32,
     /// The resolution the in-scattering is drawn at; below full it is upsampled by nearest depth.
     pub scatter_resolution: ScatterResolution,
-    /// At a reduced [`Self::scatter_resolution`], draw each spot or point light whose position is in the image
-    /// ([`crate::light_position_in_image`]) at full resolution: its I_s peaks like 1 / distance around that point,
-    /// which the upsample blurs. On by default; the editor's drag preview turns it off.
+    /// At a reduced [`Self::scatter_resolution`], draw each spot or point light whose I_s peak reaches into the image
+    /// ([`crate::light_peak_in_image`]) at full resolution: I_s grows like 1 / distance towards the light's
+    /// projection, which the upsample blurs. On by default; the editor's drag preview turns it off.
     pub lights_in_view_at_full: bool,
     /// PCF radius of the shadow lookups, texels.
     pub pcf_radius: u32,
@@ -107,11 +107,19 @@ impl FrameOptions {
         }
     }
 
-    /// Whether light `index`, `light` seen by `camera`, is drawn at full resolution when the frame's in-scattering
-    /// is reduced: its [`LightQuality::full_resolution`], or [`Self::lights_in_view_at_full`] for a light in view.
-    pub fn drawn_at_full_resolution(&self, index: usize, light: &shafts_model::Light, camera: &Camera) -> bool {
+    /// Whether light `index`, `light` seen by `camera` in a `size` image, is drawn at full resolution when the
+    /// frame's in-scattering is reduced: its [`LightQuality::full_resolution`], or [`Self::lights_in_view_at_full`]
+    /// for a light in view.
+    pub fn drawn_at_full_resolution(
+        &self,
+        index: usize,
+        light: &shafts_model::Light,
+        camera: &Camera,
+        size: [u32; 2],
+    ) -> bool {
         self.light_quality(index).full_resolution
-            || (self.lights_in_view_at_full && crate::light_position_in_image(light, camera))
+            || (self.lights_in_view_at_full
+                && crate::light_peak_in_image(light, camera, size, self.scatter_resolution.divisor()))
     }
 
     /// How light `index` is drawn.

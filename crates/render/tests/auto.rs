@@ -182,15 +182,19 @@ fn against_the_march_twin(
 
 #[test]
 fn a_reduced_plan_draws_the_lights_in_view_at_full_resolution() {
-    // The sun-through-windows room at 256², target 3%: the plan reduces the frame, and its spot, which hangs in
+    // The sun-through-windows room at 512², target 3%: the plan reduces the frame, and its spot, which hangs in
     // view, stays at full resolution. predict() of the plan's options gives the plan's own prediction.
     let scene = load("sun-through-windows");
-    let size = 256;
+    let size = 512;
     let camera = scene.camera.for_image(size, size);
     let plan = shafts_render::auto::plan(&scene, &camera, size, size, &options(&scene), 0.03);
     assert_ne!(plan.options.scatter_resolution, shafts_render::ScatterResolution::Full, "{}", plan.summary());
-    let in_view: Vec<bool> =
-        scene.lights.iter().map(|l| shafts_render::light_position_in_image(&l.light, &camera)).collect();
+    let divisor = plan.options.scatter_resolution.divisor();
+    let in_view: Vec<bool> = scene
+        .lights
+        .iter()
+        .map(|l| shafts_render::light_peak_in_image(&l.light, &camera, [size, size], divisor))
+        .collect();
     assert!(in_view.iter().any(|v| *v), "the spot should be in view");
     for (l, (light, seen)) in plan.lights.iter().zip(&in_view).enumerate() {
         assert!(!seen || light.quality.full_resolution, "light {l} is in view: {}", plan.summary());

@@ -19,7 +19,15 @@ fn render_sized(
 ) -> (shafts_render::Renderer, FrameOptions) {
     let scene = load("benchmark");
     let mut r = renderer(&gpu(), &scene);
-    let options = FrameOptions { method, raymarch_steps: 32, scatter_resolution: resolution, ..options(&scene) };
+    // Every light at the reduced resolution, even one near the image (at this size the benchmark's spot is within
+    // the margin of `light_peak_in_image`), so that the reduced targets hold it all.
+    let options = FrameOptions {
+        method,
+        raymarch_steps: 32,
+        scatter_resolution: resolution,
+        lights_in_view_at_full: false,
+        ..options(&scene)
+    };
     r.render(&scene.camera.for_image(width, height), width, height, &options).unwrap();
     (r, options)
 }
@@ -119,6 +127,7 @@ fn the_inline_upsample_of_the_tone_mapping_matches_the_upsample_pass() {
             method: Method::Raymarch,
             raymarch_steps: 16,
             scatter_resolution: ScatterResolution::Quarter,
+            lights_in_view_at_full: false,
             separate_scatter,
             ..options(&scene)
         };
@@ -144,7 +153,10 @@ fn lights_drawn_at_full_resolution_add_to_the_upsampled_reduced_ones() {
     let scene = load("sun-through-windows");
     let camera = scene.camera.for_image(WIDTH, HEIGHT);
     assert!(scene.lights[0].light.is_directional(), "light 0 should be the sun");
-    assert!(shafts_render::light_position_in_image(&scene.lights[1].light, &camera), "the spot should be in view");
+    assert!(
+        shafts_render::light_peak_in_image(&scene.lights[1].light, &camera, [WIDTH, HEIGHT], 2),
+        "the spot should be in view"
+    );
     let quality = |full_resolution| LightQuality {
         method: Method::Raymarch,
         plane_count: 0,
@@ -193,21 +205,31 @@ fn lights_drawn_at_full_resolution_add_to_the_upsampled_reduced_ones() {
 }
 
 #[test]
-fn a_light_is_in_the_image_where_it_projects_into_it() {
+fn a_light_is_in_view_where_its_peak_reaches_into_the_image() {
     let scene = load("sun-through-windows");
+    let size = [WIDTH, HEIGHT];
     let camera = scene.camera.for_image(WIDTH, HEIGHT);
-    let in_image = |position: glam::Vec3| {
+    let in_view = |position: glam::Vec3, divisor: u32| {
         let light = shafts_model::Light::Point(shafts_model::PointLight { position, ..Default::default() });
-        shafts_render::light_position_in_image(&light, &camera)
+        shafts_render::light_peak_in_image(&light, &camera, size, divisor)
     };
     let ahead = camera.position + camera.forward() * 3.0;
-    assert!(in_image(ahead));
-    assert!(!in_image(camera.position - camera.forward() * 3.0), "behind the camera");
-    assert!(!in_image(camera.position + camera.forward() * (camera.near * 0.5)), "before the near plane");
+    assert!(in_view(ahead, 2));
+    assert!(!in_view(camera.position - camera.forward() * 3.0, 2), "behind the camera");
+    assert!(!in_view(camera.position + camera.forward() * (camera.near * 0.5), 2), "before the near plane");
+    // Just beyond the right edge of the image: within the margin of a half-resolution target's texels, not beyond.
     let right = camera.orientation * glam::Vec3::X;
-    assert!(!in_image(ahead + right * 100.0), "far to the side");
+    let edge = |texels: f32| {
+        let ndc_x = 1.0 + 2.0 * texels / WIDTH as f32;
+        let half_width = (0.5 * camera.fov_y).tan() * camera.aspect * 3.0;
+        ahead + right * (ndc_x * half_width)
+    };
+    let margin = shafts_render::IN_VIEW_MARGIN_TEXELS;
+    assert!(in_view(edge(0.5 * 2.0 * margin), 2), "inside the margin");
+    assert!(!in_view(edge(1.5 * 2.0 * margin), 2), "beyond the margin of half resolution");
+    assert!(in_view(edge(1.5 * 2.0 * margin), 4), "but within a quarter resolution's");
     assert!(
-        !shafts_render::light_position_in_image(&scene.lights[0].light, &camera),
+        !shafts_render::light_peak_in_image(&scene.lights[0].light, &camera, size, 2),
         "a directional light has no position"
     );
 }

@@ -189,6 +189,20 @@ pub fn scene_configs(
 ) -> Vec<Config> {
     let base = FrameOptions::from_settings(&scene.render);
     let mut configs = sweep(&base, quick, scene_depth(scene, camera));
+    // At a reduced resolution the lights in view are drawn at full resolution (FrameOptions::lights_in_view_at_full):
+    // the label says so.
+    for c in configs.iter_mut().filter(|c| c.options.scatter_resolution != ScatterResolution::Full) {
+        let divisor = c.options.scatter_resolution.divisor();
+        let in_view = scene
+            .lights
+            .iter()
+            .filter(|l| shafts_render::light_peak_in_image(&l.light, camera, [width, height], divisor))
+            .count();
+        if in_view > 0 && c.options.lights_in_view_at_full {
+            let lights = if in_view == 1 { "light" } else { "lights" };
+            c.label = format!("{} ({lights} in view at full)", c.label);
+        }
+    }
     if let (_, Some(plan)) = shafts_render::scene_options(scene, camera, width, height) {
         let own = Config::auto(&plan);
         configs[0] = Config { paper: true, label: format!("{} (scene's)", own.label), ..own };
