@@ -71,10 +71,12 @@ fn render_takes_quality_flags_and_prints_timings() {
         "--timings",
         "--frames",
         "2",
+        // Large enough that the spot, above the image, is more than 8 quarter-resolution texels away from it
+        // (shafts_render::light_peak_in_image) and is drawn at the quarter resolution.
         "--width",
-        "40",
+        "320",
         "--height",
-        "30",
+        "240",
     ])
     .unwrap_or_else(|e| panic!("{e}"));
     let shafts_cli::args::Command::Render(args) = cli.command else { panic!("not a render command") };
