@@ -169,10 +169,8 @@ pub fn plan(
         let (candidates, pilot) = (&candidates, &pilot);
         let mut chosen: Vec<Pick> = Vec::with_capacity(lights.len());
         for (l, light) in lights.iter().enumerate() {
-            let in_view = base.lights_in_view_at_full
-                && scene.lights.get(l).is_some_and(|s| {
-                    crate::light_peak_in_image(&s.light, camera, [width, height], resolution.divisor())
-                });
+            let in_view =
+                scene.lights.get(l).is_some_and(|s| base.kept_at_full(&s.light, camera, [width, height], resolution));
             let levels: &[(ScatterResolution, f64)] = if reduced && !in_view {
                 &[(resolution, ERROR_MARGIN * REDUCED_MARGIN), (ScatterResolution::Full, ERROR_MARGIN)]
             } else {

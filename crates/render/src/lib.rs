@@ -815,8 +815,6 @@ impl Renderer {
     }
 }
 
-/// Whether any of `light`'s volume (its cone, bounded at `bound`) can be in `camera`'s view: a conservative test
-/// of the bounding sphere (or, unbounded, of the cone's axis) against the frustum planes.
 /// How far outside the image, in texels of the reduced target, a light's projection may lie and still count as in
 /// view for [`light_peak_in_image`]: the image's nearest pixels are then within that many texels of the 1 / distance
 /// peak, where the upsample's error is large.
@@ -839,6 +837,8 @@ pub fn light_peak_in_image(light: &Light, camera: &Camera, [width, height]: [u32
         && clip.y.abs() <= clip.w * (1.0 + margin[1])
 }
 
+/// Whether any of `light`'s volume (its cone, bounded at `bound`) can be in `camera`'s view: a conservative test
+/// of the bounding sphere (or, unbounded, of the cone's axis) against the frustum planes.
 fn light_in_view(light: &Light, bound: f64, camera: &Camera) -> bool {
     let view_proj = camera.view_projection();
     let m = view_proj.transpose();

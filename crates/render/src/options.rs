@@ -117,9 +117,19 @@ impl FrameOptions {
         camera: &Camera,
         size: [u32; 2],
     ) -> bool {
-        self.light_quality(index).full_resolution
-            || (self.lights_in_view_at_full
-                && crate::light_peak_in_image(light, camera, size, self.scatter_resolution.divisor()))
+        self.light_quality(index).full_resolution || self.kept_at_full(light, camera, size, self.scatter_resolution)
+    }
+
+    /// Whether [`Self::lights_in_view_at_full`] keeps `light` at full resolution in a frame whose in-scattering is
+    /// drawn at `resolution`.
+    pub fn kept_at_full(
+        &self,
+        light: &shafts_model::Light,
+        camera: &Camera,
+        size: [u32; 2],
+        resolution: ScatterResolution,
+    ) -> bool {
+        self.lights_in_view_at_full && crate::light_peak_in_image(light, camera, size, resolution.divisor())
     }
 
     /// How light `index` is drawn.
