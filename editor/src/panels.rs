@@ -466,6 +466,12 @@ fn quality(app: &mut EditorApp, ui: &mut Ui) {
                     }
                 })
         });
+        if render.scatter_resolution != ScatterResolution::Full {
+            ui.checkbox(&mut render.refine_edges, "Refine edges at full resolution").on_hover_text(
+                "March again at full resolution the pixels where the reduced in-scattering changes fast (the \
+                 shafts' edges); for ray-marched lights",
+            );
+        }
     }
     value_row(ui, "Exposure", DragValue::new(&mut render.exposure_ev).speed(0.02).range(-20.0..=20.0).suffix(" EV"));
     ui.checkbox(&mut render.bloom, "Bloom");

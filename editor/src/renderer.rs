@@ -54,7 +54,7 @@ struct AutoQuality {
 
 /// The reduced quality the viewport renders at while something is dragged, by whatever method the scene names:
 /// the image at a third of the viewport's width and height (shown stretched), its in-scattering ray-marched in 16 steps
-/// at a quarter of that (a light in view too), a shadow map of at most 512² looked up with one filtered tap. On lavapipe this is the
+/// at a quarter of that (a light in view too, no edge refinement), a shadow map of at most 512² looked up with one filtered tap. On lavapipe this is the
 /// cheapest of the methods at that size (`docs/benchmarks.md` gives the frame rate it reaches); the first frame
 /// after the drag renders the scene's own settings again.
 pub fn preview_options(full: &FrameOptions) -> FrameOptions {
@@ -64,6 +64,7 @@ pub fn preview_options(full: &FrameOptions) -> FrameOptions {
         raymarch_jitter: false,
         scatter_resolution: shafts_render::ScatterResolution::Quarter,
         lights_in_view_at_full: false,
+        refine_edges: false,
         shadow_resolution: full.shadow_resolution.min(PREVIEW_SHADOW),
         pcf_radius: 0,
         lights: Vec::new(),

@@ -111,6 +111,10 @@ pub struct QualityArgs {
     /// The resolution the in-scattering is drawn at: `full`, `half` or `quarter` of the image's width and height.
     #[arg(long, value_parser = parse_scatter_resolution)]
     pub scatter_resolution: Option<shafts_render::ScatterResolution>,
+    /// Below full `--scatter-resolution`, march again at full resolution the pixels whose upsample is unsure (the
+    /// four reduced texels around them disagree, as at a shaft's edge), for the ray-marched lights.
+    #[arg(long)]
+    pub refine_edges: bool,
 }
 
 fn parse_grid(s: &str) -> Result<[u32; 2], String> {
@@ -166,6 +170,9 @@ impl QualityArgs {
         }
         if let Some(resolution) = self.scatter_resolution {
             options.scatter_resolution = resolution;
+        }
+        if self.refine_edges {
+            options.refine_edges = true;
         }
     }
 }

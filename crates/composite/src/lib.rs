@@ -4,6 +4,7 @@ pub mod bloom;
 pub mod downsample;
 mod pipeline;
 pub mod raymarch;
+pub mod refine;
 pub mod scatter;
 pub mod surface;
 pub mod targets;
@@ -41,5 +42,6 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("tonemap", tonemap::source()),
         ("downsample", downsample::source()),
         ("upsample", upsample::source()),
+        ("refine mask", refine::source()),
     ]
 }

@@ -58,3 +58,30 @@ fn nearest_depth_upsample(
     }
     return nearest;
 }
+
+// Where an upsample is unsure, the in-scattering is marched again at full resolution (refine::needs_refinement in
+// Rust): where the largest channels of the four reduced texels around the pixel spread by more than
+// REFINE_RELATIVE_SPREAD of the largest and by more than REFINE_ABSOLUTE_SPREAD of exposed radiance, as at a
+// shaft's edge or next to a light. The test takes the four texels in integers and compares their values with one
+// subtraction and one product, so every pass that asks gets the same answer for the same pixel.
+const REFINE_RELATIVE_SPREAD: f32 = 0.03125;
+const REFINE_ABSOLUTE_SPREAD: f32 = 0.001953125;
+
+fn upsample_needs_refinement(pixel: vec2<i32>, full_size: vec2<i32>, reduced_color: texture_2d<f32>) -> bool {
+    let size = vec2<i32>(textureDimensions(reduced_color));
+    // floor((p + ½) · size / full − ½) = floor(((2p + 1) · size − full) / (2 full)).
+    let numerator = (2 * pixel + 1) * size - full_size;
+    let denominator = 2 * full_size;
+    let base = select(numerator / denominator, (numerator - denominator + 1) / denominator, numerator < vec2<i32>(0));
+    var high = 0.0;
+    var low = 3.4e38;
+    for (var k = 0; k < 4; k++) {
+        let tap = clamp(base + vec2<i32>(k & 1, k >> 1u), vec2<i32>(0), size - 1);
+        let c = textureLoad(reduced_color, tap, 0).rgb;
+        let v = max(c.r, max(c.g, c.b));
+        high = max(high, v);
+        low = min(low, v);
+    }
+    let spread = high - low;
+    return spread > REFINE_RELATIVE_SPREAD * high && spread > REFINE_ABSOLUTE_SPREAD;
+}

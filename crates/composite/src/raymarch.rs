@@ -31,8 +31,9 @@ pub fn source() -> String {
 /// Adds each light's ray-marched in-scattering into a [`ScatterOutput`]: the scatter target, or a reduced one.
 #[derive(Debug)]
 pub struct RaymarchPass {
-    /// Indexed by [`Kind`] and map (without, with); each compiled on first use.
-    pipelines: [[std::sync::OnceLock<wgpu::RenderPipeline>; 2]; Kind::COUNT],
+    /// Indexed by [`Kind`], map (without, with) and refinement (every pixel, the refine mask's); each compiled on
+    /// first use.
+    pipelines: [[[std::sync::OnceLock<wgpu::RenderPipeline>; 2]; 2]; Kind::COUNT],
     device: wgpu::Device,
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
@@ -81,13 +82,14 @@ impl RaymarchPass {
             ],
             immediate_size: 0,
         });
-        let pipelines = std::array::from_fn(|_| [std::sync::OnceLock::new(), std::sync::OnceLock::new()]);
+        let pipelines = std::array::from_fn(|_| std::array::from_fn(|_| std::array::from_fn(|_| Default::default())));
         Self { pipelines, device: device.clone(), module, layout, hdr, depth_layout }
     }
 
-    /// The pipeline of `kind`, with or without a map, compiled on first use.
-    fn pipeline(&self, kind: Kind, use_map: bool) -> &wgpu::RenderPipeline {
-        self.pipelines[kind.index()][usize::from(use_map)].get_or_init(|| {
+    /// The pipeline of `kind`, with or without a map, for every pixel or for those of the refine mask, compiled on
+    /// first use.
+    fn pipeline(&self, kind: Kind, use_map: bool, refine: bool) -> &wgpu::RenderPipeline {
+        self.pipelines[kind.index()][usize::from(use_map)][usize::from(refine)].get_or_init(|| {
             let (fragment, bounded, cube) = match kind {
                 Kind::Spot { bounded } => ("fs_raymarch", bounded, false),
                 Kind::Point { bounded } => ("fs_raymarch", bounded, true),
@@ -109,7 +111,14 @@ impl RaymarchPass {
                     vertex: "vs_fullscreen",
                     fragment,
                     buffers: &[],
-                    depth: None,
+                    // The refine mask holds 0 where a pixel is marched; the full-screen triangle is at depth 0.
+                    depth: refine.then_some(wgpu::DepthStencilState {
+                        format: crate::refine::REFINE_MASK_FORMAT,
+                        depth_write_enabled: Some(false),
+                        depth_compare: Some(wgpu::CompareFunction::Equal),
+                        stencil: Default::default(),
+                        bias: Default::default(),
+                    }),
                     format: self.hdr,
                     blend: Some(crate::ADDITIVE),
                     constants: &constants,
@@ -129,12 +138,15 @@ impl RaymarchPass {
     }
 
     /// Records one full-screen draw per light, added into `output`; `depth` ([`Self::depth_bind_group`]) must be
-    /// the scene depth at `output`'s resolution.
+    /// the scene depth at `output`'s resolution. With a `refine_mask` ([`crate::refine`], at `output`'s
+    /// resolution) only the pixels it marks are marched.
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         output: ScatterOutput<'_>,
         depth: &wgpu::BindGroup,
+        refine_mask: Option<&wgpu::TextureView>,
         frame: &FrameBinding,
         lights: &[(&LightBinding, &ShadowMap)],
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
@@ -145,7 +157,11 @@ impl RaymarchPass {
                 output.color,
                 output.clear.then_some(wgpu::Color::TRANSPARENT),
             )],
-            depth_stencil_attachment: None,
+            depth_stencil_attachment: refine_mask.map(|view| wgpu::RenderPassDepthStencilAttachment {
+                view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
             timestamp_writes: timestamps,
             occlusion_query_set: None,
             multiview_mask: None,
@@ -161,7 +177,7 @@ impl RaymarchPass {
             } else {
                 Kind::Spot { bounded }
             };
-            pass.set_pipeline(self.pipeline(kind, light.has_map()));
+            pass.set_pipeline(self.pipeline(kind, light.has_map(), refine_mask.is_some()));
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);
             pass.draw(0..3, 0..1);

@@ -144,17 +144,29 @@ pub struct ReducedTargets {
     pub color: Target,
     /// The nearest scene depth of each texel's block ([`crate::downsample`]).
     pub depth: Target,
+    /// At full resolution, where the upsample is unsure and the lights are marched again ([`crate::refine`]),
+    /// when refinement was asked for.
+    pub refine_mask: Option<Target>,
 }
 
 impl ReducedTargets {
-    /// Targets for a `width`×`height` image at 1/`divisor` (clamped to 2..=8).
-    pub fn new(device: &wgpu::Device, width: u32, height: u32, divisor: u32, hdr: wgpu::TextureFormat) -> Self {
+    /// Targets for a `width`×`height` image at 1/`divisor` (clamped to 2..=8), with a refinement mask or not.
+    pub fn new(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        divisor: u32,
+        hdr: wgpu::TextureFormat,
+        refine: bool,
+    ) -> Self {
         let divisor = divisor.clamp(2, 8);
         let (w, h) = (width.div_ceil(divisor), height.div_ceil(divisor));
         Self {
             divisor,
             color: Target::new(device, "reduced scatter", w, h, hdr),
             depth: Target::new(device, "reduced depth", w, h, DEPTH_FORMAT),
+            refine_mask: refine
+                .then(|| Target::new(device, "refine mask", width, height, crate::refine::REFINE_MASK_FORMAT)),
         }
     }
 
@@ -165,6 +177,8 @@ impl ReducedTargets {
 
     /// Bytes of GPU memory held.
     pub fn memory_bytes(&self) -> u64 {
-        self.color.memory_bytes() + self.depth.memory_bytes()
+        self.color.memory_bytes()
+            + self.depth.memory_bytes()
+            + self.refine_mask.as_ref().map_or(0, Target::memory_bytes)
     }
 }

@@ -39,6 +39,9 @@ pub enum ScatterInput {
         depth_from_ndc: [f32; 2],
         /// The far plane's distance.
         far: f32,
+        /// Whether the pixels whose upsample is unsure ([`crate::upsample::needs_refinement`]) were drawn again
+        /// at full resolution into the surfaces: they take nothing from the reduced targets.
+        refined: bool,
     },
 }
 
@@ -159,10 +162,12 @@ impl TonemapPass {
 
     /// Uploads the settings, for a frame whose I_s is where `scatter` says.
     pub fn prepare(&self, queue: &wgpu::Queue, settings: &ToneSettings, bloom_levels: u32, scatter: ScatterInput) {
-        let (separate, upsample, depth) = match scatter {
-            ScatterInput::AddedToSurfaces => (0.0, 0.0, [0.0; 3]),
-            ScatterInput::Separate => (1.0, 0.0, [0.0; 3]),
-            ScatterInput::Reduced { depth_from_ndc, far } => (0.0, 1.0, [depth_from_ndc[0], depth_from_ndc[1], far]),
+        let (separate, upsample, refined, depth) = match scatter {
+            ScatterInput::AddedToSurfaces => (0.0, 0.0, false, [0.0; 3]),
+            ScatterInput::Separate => (1.0, 0.0, false, [0.0; 3]),
+            ScatterInput::Reduced { depth_from_ndc, far, refined } => {
+                (0.0, 1.0, refined, [depth_from_ndc[0], depth_from_ndc[1], far])
+            }
         };
         let values = [
             settings.bloom.clamp(0.0, 1.0),
@@ -171,7 +176,7 @@ impl TonemapPass {
             f32::from(u8::from(!settings.filmic)),
             separate,
             upsample,
-            0.0,
+            f32::from(u8::from(refined)),
             0.0,
             depth[0],
             depth[1],

@@ -6,7 +6,9 @@ struct TonemapParams {
     // x: bloom strength (0 = off); y: 1 / bloom levels; z: 1 to encode sRGB in the shader; w: 1 for no tone curve.
     settings: vec4<f32>,
     // x: 1 when I_s is in its own target (otherwise the scattering passes added it to the surfaces); y: 1 when it
-    // is at a reduced resolution, to be upsampled here (nearest_depth.wgsl).
+    // is at a reduced resolution, to be upsampled here (nearest_depth.wgsl); z: 1 when the pixels whose upsample
+    // is unsure were drawn again at full resolution into the surfaces (upsample_needs_refinement), so they take
+    // nothing from the reduced target.
     inputs: vec4<f32>,
     // xyz: nearest_depth_upsample's depth_params (the projection's P[2][2] and P[3][2], the far plane).
     depth: vec4<f32>,
@@ -47,7 +49,11 @@ fn fs_tonemap(in: FullscreenOut) -> @location(0) vec4<f32> {
     if params.inputs.x != 0.0 {
         hdr += textureLoad(scatter_color, pixel, 0).rgb;
     } else if INLINE_UPSAMPLE && params.inputs.y != 0.0 {
-        hdr += nearest_depth_upsample(pixel, full_depth, reduced_depth, reduced_color, params.depth.xyz);
+        let refined = params.inputs.z != 0.0
+            && upsample_needs_refinement(pixel, vec2<i32>(textureDimensions(full_depth)), reduced_color);
+        if !refined {
+            hdr += nearest_depth_upsample(pixel, full_depth, reduced_depth, reduced_color, params.depth.xyz);
+        }
     }
     if params.settings.x > 0.0 {
         let bloom = textureSampleLevel(bloom_color, linear_sampler, in.uv, 0.0).rgb * params.settings.y;

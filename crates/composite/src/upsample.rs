@@ -91,7 +91,9 @@ pub fn upsample_pixel(
 /// Writes the reduced in-scattering, upsampled, into the full-resolution scatter target (which it clears).
 #[derive(Debug)]
 pub struct UpsamplePass {
-    pipeline: wgpu::RenderPipeline,
+    /// Plain, and refining: the second leaves the pixels that [`crate::refine::needs_refinement`] says are unsure at
+    /// zero.
+    pipelines: [wgpu::RenderPipeline; 2],
     layout: wgpu::BindGroupLayout,
 }
 
@@ -109,22 +111,24 @@ impl UpsamplePass {
             bind_group_layouts: &[Some(&layouts.frame), None, None, Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = crate::pipeline::render_pipeline(
-            device,
-            &crate::pipeline::PipelineSpec {
-                label: "upsample",
-                layout: &pipeline_layout,
-                module: &module,
-                vertex: "vs_fullscreen",
-                fragment: "fs_upsample",
-                buffers: &[],
-                depth: None,
-                format: hdr,
-                blend: None,
-                constants: &[],
-            },
-        );
-        Self { pipeline, layout }
+        let pipelines = [false, true].map(|refine| {
+            crate::pipeline::render_pipeline(
+                device,
+                &crate::pipeline::PipelineSpec {
+                    label: "upsample",
+                    layout: &pipeline_layout,
+                    module: &module,
+                    vertex: "vs_fullscreen",
+                    fragment: "fs_upsample",
+                    buffers: &[],
+                    depth: None,
+                    format: hdr,
+                    blend: None,
+                    constants: &[("REFINE", f64::from(u8::from(refine)))],
+                },
+            )
+        });
+        Self { pipelines, layout }
     }
 
     /// The bind group reading `reduced` and the full-resolution depth of `targets`.
@@ -146,13 +150,15 @@ impl UpsamplePass {
         })
     }
 
-    /// Records the pass, writing `output` (the full-resolution scatter target, kept apart) whole.
+    /// Records the pass, writing `output` (the full-resolution scatter target, kept apart) whole; with `refine`,
+    /// zero where [`crate::refine::needs_refinement`].
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         output: ScatterOutput<'_>,
         frame: &FrameBinding,
         group: &wgpu::BindGroup,
+        refine: bool,
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -163,7 +169,7 @@ impl UpsamplePass {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&self.pipeline);
+        pass.set_pipeline(&self.pipelines[usize::from(refine)]);
         pass.set_bind_group(0, &frame.bind_group, &[]);
         pass.set_bind_group(3, group, &[]);
         pass.draw(0..3, 0..1);

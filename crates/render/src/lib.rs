@@ -12,6 +12,7 @@ use glam::{Mat4, Vec3};
 use shafts_composite::bloom::{BloomChain, BloomPass};
 use shafts_composite::downsample::DepthDownsamplePass;
 use shafts_composite::raymarch::RaymarchPass;
+use shafts_composite::refine::RefineMaskPass;
 use shafts_composite::scatter::{PlaneBuffers, PlaneDraw, ScatterPass};
 use shafts_composite::surface::{InstanceDesc, SurfaceInstances, SurfacePass, SurfaceTexture};
 use shafts_composite::targets::{FrameTargets, ReducedTargets, ScatterOutput};
@@ -167,6 +168,17 @@ struct ReducedScatter {
     upsample: wgpu::BindGroup,
     /// The ray march's scene depth at the reduced resolution.
     depth: wgpu::BindGroup,
+    /// The refine mask pass's, when the targets have a mask.
+    refine: Option<wgpu::BindGroup>,
+}
+
+/// How the tone mapping upsampled the last frame's reduced I_s: the projection's depth terms and far plane, and
+/// whether the refined pixels were left out.
+#[derive(Clone, Copy, Debug)]
+struct InlineUpsample {
+    depth_from_ndc: [f32; 2],
+    far: f32,
+    refined: bool,
 }
 
 /// Renders scenes on a device it shares with its caller.
@@ -179,6 +191,7 @@ pub struct Renderer {
     raymarch: RaymarchPass,
     downsample: DepthDownsamplePass,
     upsample: UpsamplePass,
+    refine_mask: RefineMaskPass,
     bloom: BloomPass,
     tonemap: TonemapPass,
     frame: FrameBinding,
@@ -188,8 +201,8 @@ pub struct Renderer {
     frame_index: u32,
     last_exposure: f32,
     /// Where the last frame left I_s when it was drawn at a reduced resolution and upsampled inline by the tone
-    /// mapping (so that only the reduced targets hold it): the projection's depth terms and far plane.
-    last_inline_upsample: Option<([f32; 2], f32)>,
+    /// mapping (so that only the reduced targets hold it, but for the pixels refined into the surfaces).
+    last_inline_upsample: Option<InlineUpsample>,
     hdr: wgpu::TextureFormat,
 }
 
@@ -254,6 +267,7 @@ impl Renderer {
         let raymarch = RaymarchPass::new(device, &layouts, &shadow_pass, hdr);
         let downsample = DepthDownsamplePass::new(device, &layouts);
         let upsample = UpsamplePass::new(device, &layouts, hdr);
+        let refine_mask = RefineMaskPass::new(device, &layouts);
         let bloom = BloomPass::new(device);
         let tonemap = TonemapPass::new(device, &gpu.queue, display_format);
         let frame = FrameBinding::new(device, &layouts);
@@ -267,6 +281,7 @@ impl Renderer {
             raymarch,
             downsample,
             upsample,
+            refine_mask,
             bloom,
             tonemap,
             frame,
@@ -389,12 +404,14 @@ impl Renderer {
             .map_err(RenderError::from)
     }
 
-    fn ensure_size(&mut self, width: u32, height: u32, separate_scatter: bool, divisor: u32) {
+    fn ensure_size(&mut self, width: u32, height: u32, separate_scatter: bool, divisor: u32, refine: bool) {
+        let refine = refine && divisor > 1;
         if self.sized.as_ref().is_some_and(|s| {
             s.targets.width == width
                 && s.targets.height == height
                 && s.targets.scatter.is_some() == separate_scatter
                 && s.reduced.as_ref().map_or(1, |r| r.targets.divisor) == divisor
+                && s.reduced.as_ref().is_some_and(|r| r.refine.is_some()) == refine
         }) {
             return;
         }
@@ -405,11 +422,12 @@ impl Renderer {
         let bloom = self.bloom.create_chain(device, &self.gpu.queue, &targets);
         let depth = self.raymarch.depth_bind_group(device, &targets.depth.view);
         let reduced = (divisor > 1).then(|| {
-            let reduced = ReducedTargets::new(device, width, height, divisor, self.hdr);
+            let reduced = ReducedTargets::new(device, width, height, divisor, self.hdr, refine);
             ReducedScatter {
                 downsample: self.downsample.bind_group(device, &targets),
                 upsample: self.upsample.bind_group(device, &targets, &reduced),
                 depth: self.raymarch.depth_bind_group(device, &reduced.depth.view),
+                refine: refine.then(|| self.refine_mask.bind_group(device, &targets, &reduced)),
                 targets: reduced,
             }
         });
@@ -453,7 +471,7 @@ impl Renderer {
         // At a reduced resolution the tone mapping upsamples I_s inline, unless it is kept apart or bloom, which
         // reads the HDR targets, needs it at full resolution.
         let keep_apart = options.separate_scatter || (divisor > 1 && options.bloom > 0.0);
-        self.ensure_size(width, height, keep_apart, divisor);
+        self.ensure_size(width, height, keep_apart, divisor, options.refine_edges);
         let device = self.gpu.device.clone();
         let queue = self.gpu.queue.clone();
         let Some(scene) = self.scene.as_mut() else {
@@ -648,19 +666,43 @@ impl Renderer {
             }
             if !marches.is_empty() {
                 let ts = timer.as_mut().and_then(|t| t.pass("scatter"));
-                draws_recorded += self.raymarch.record(encoder, output, depth, &self.frame, &marches, ts);
+                draws_recorded += self.raymarch.record(encoder, output, depth, None, &self.frame, &marches, ts);
             }
             draws_recorded
         };
+        // Refinement marches the reduced lights again at full resolution where the upsample is unsure, which the
+        // upsample (here or in the tone mapping) then leaves out: only where the ray march draws them all.
+        let reduced_lights = group(false);
+        let refine = reduced
+            .and_then(|r| r.refine.as_ref().zip(r.targets.refine_mask.as_ref()))
+            .filter(|_| options.refine_edges && reduced_lights.0.is_empty());
+        let refined_marches = if refine.is_some() { reduced_lights.1.clone() } else { Vec::new() };
+        let full_output = sized.targets.scatter_output(reduced.is_none());
         if let Some(r) = reduced {
             stats.scatter_draws +=
-                record_group(&mut encoder, r.targets.scatter_output(), &r.depth, group(false), &mut timer);
+                record_group(&mut encoder, r.targets.scatter_output(), &r.depth, reduced_lights, &mut timer);
+            if let Some((group, mask)) = refine {
+                let ts = timer.as_mut().and_then(|t| t.pass("refine mask"));
+                self.refine_mask.record(&mut encoder, &mask.view, &self.frame, group, ts);
+            }
             if sized.targets.scatter.is_some() {
                 let ts = timer.as_mut().and_then(|t| t.pass("upsample"));
-                self.upsample.record(&mut encoder, sized.targets.scatter_output(true), &self.frame, &r.upsample, ts);
+                let output = sized.targets.scatter_output(true);
+                self.upsample.record(&mut encoder, output, &self.frame, &r.upsample, refine.is_some(), ts);
+            }
+            if let Some((_, mask)) = refine {
+                let ts = timer.as_mut().and_then(|t| t.pass("refine"));
+                stats.scatter_draws += self.raymarch.record(
+                    &mut encoder,
+                    full_output,
+                    &sized.depth,
+                    Some(&mask.view),
+                    &self.frame,
+                    &refined_marches,
+                    ts,
+                );
             }
         }
-        let full_output = sized.targets.scatter_output(reduced.is_none());
         let full_lights = group(true);
         if reduced.is_none() || !full_lights.0.is_empty() || !full_lights.1.is_empty() {
             stats.scatter_draws += record_group(&mut encoder, full_output, &sized.depth, full_lights, &mut timer);
@@ -669,12 +711,14 @@ impl Renderer {
         let depth_from_ndc = [projection.z_axis.z, projection.w_axis.z];
         let scatter_input = match (reduced, sized.targets.scatter.is_some()) {
             (Some(_), true) => ScatterInput::Separate,
-            (Some(_), false) => ScatterInput::Reduced { depth_from_ndc, far: camera.far },
+            (Some(_), false) => ScatterInput::Reduced { depth_from_ndc, far: camera.far, refined: refine.is_some() },
             (None, true) => ScatterInput::Separate,
             (None, false) => ScatterInput::AddedToSurfaces,
         };
         self.last_inline_upsample = match scatter_input {
-            ScatterInput::Reduced { depth_from_ndc, far } => Some((depth_from_ndc, far)),
+            ScatterInput::Reduced { depth_from_ndc, far, refined } => {
+                Some(InlineUpsample { depth_from_ndc, far, refined })
+            }
             _ => None,
         };
         let bloom_levels = sized.bloom.levels();
@@ -746,7 +790,7 @@ impl Renderer {
         }
         // I_s drawn at a reduced resolution and upsampled only inside the tone mapping: upsample it here by the
         // pass's CPU twin, which matches it exactly (crates/render/tests/reduced.rs).
-        if let (Some((depth_from_ndc, far)), Some(reduced)) = (self.last_inline_upsample, self.read_reduced()?) {
+        if let (Some(inline), Some(reduced)) = (self.last_inline_upsample, self.read_reduced()?) {
             let depth = self.read_depth()?;
             let image = shafts_composite::upsample::ReducedImage {
                 width: reduced.width,
@@ -757,14 +801,18 @@ impl Renderer {
             let (width, height) = (t.width, t.height);
             for (i, p) in pixels.iter_mut().enumerate() {
                 let (x, y) = (i as u32 % width, i as u32 / width);
+                // A refined pixel's I_s is in the surfaces already.
+                if inline.refined && shafts_composite::refine::needs_refinement(&image, [width, height], x, y) {
+                    continue;
+                }
                 let s = shafts_composite::upsample::upsample_pixel(
                     &image,
                     [width, height],
                     x,
                     y,
                     depth[i],
-                    depth_from_ndc,
-                    far,
+                    inline.depth_from_ndc,
+                    inline.far,
                 );
                 for c in 0..3 {
                     p[c] += s[c];

@@ -45,6 +45,11 @@ pub struct FrameOptions {
     /// ([`crate::light_peak_in_image`]) at full resolution: I_s grows like 1 / distance towards the light's
     /// projection, which the upsample blurs. On by default; the editor's drag preview turns it off.
     pub lights_in_view_at_full: bool,
+    /// At a reduced [`Self::scatter_resolution`], march again at full resolution the pixels whose upsample is
+    /// unsure ([`shafts_composite::refine::needs_refinement`]: the four reduced texels around them spread by more
+    /// than 1/32 of the largest, as at a shaft's edge). Applies when every light drawn at the reduced resolution
+    /// is ray-marched. Off by default.
+    pub refine_edges: bool,
     /// PCF radius of the shadow lookups, texels.
     pub pcf_radius: u32,
     /// Read GPU timestamps back after the frame (waits for the GPU).
@@ -101,6 +106,7 @@ impl FrameOptions {
             shadow_resolution: settings.shadow_map_resolution,
             scatter_resolution: settings.scatter_resolution,
             lights_in_view_at_full: true,
+            refine_edges: settings.refine_edges,
             pcf_radius: 1,
             measure: false,
             separate_scatter: false,

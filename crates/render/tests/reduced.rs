@@ -5,6 +5,7 @@ mod common;
 
 use common::*;
 use shafts_composite::downsample::footprint_depth;
+use shafts_composite::refine::needs_refinement;
 use shafts_composite::upsample::{ReducedImage, upsample_pixel, view_depth};
 use shafts_render::{FrameOptions, LightQuality, Method, ScatterResolution};
 
@@ -232,4 +233,76 @@ fn a_light_is_in_view_where_its_peak_reaches_into_the_image() {
         !shafts_render::light_peak_in_image(&scene.lights[0].light, &camera, size, 2),
         "a directional light has no position"
     );
+}
+
+#[test]
+fn refined_pixels_take_the_full_resolution_march_and_the_others_the_upsample() {
+    // The sun-through-windows room, every light reduced to half resolution and ray-marched. With refine_edges the
+    // pixels that shafts_composite::refine::needs_refinement picks (by the CPU twin, from the frame's reduced
+    // targets) hold the full-resolution frame's I_s and the others the plain upsample's, with I_s kept apart or
+    // added to the surfaces.
+    let scene = load("sun-through-windows");
+    let (width, height) = (160, 120);
+    let camera = scene.camera.for_image(width, height);
+    let base = FrameOptions {
+        method: Method::Raymarch,
+        raymarch_steps: 16,
+        scatter_resolution: ScatterResolution::Half,
+        lights_in_view_at_full: false,
+        ..options(&scene)
+    };
+    let gpu = gpu();
+    let frame = |options: &FrameOptions| {
+        let mut r = renderer(&gpu, &scene);
+        let report = r.render(&camera, width, height, options).unwrap();
+        assert!(!report.stats.scatter_pass_skipped);
+        r
+    };
+    let full = frame(&FrameOptions { scatter_resolution: ScatterResolution::Full, ..base.clone() });
+    let full = full.read_scatter().unwrap();
+    let upsampled = frame(&base).read_scatter().unwrap();
+    let refined_frame = frame(&FrameOptions { refine_edges: true, ..base.clone() });
+    let refined = refined_frame.read_scatter().unwrap();
+    let Some(reduced) = refined_frame.read_reduced().unwrap() else {
+        panic!("the refined frame kept no reduced targets");
+    };
+    let image =
+        ReducedImage { width: reduced.width, height: reduced.height, color: &reduced.exposed, depth: &reduced.depth };
+    let peak = full.iter().map(|p| p[0].max(p[1]).max(p[2])).fold(0.0f32, f32::max);
+    assert!(peak > 0.0, "the room should be lit");
+    let mut count = 0;
+    for y in 0..height {
+        for x in 0..width {
+            let i = (y * width + x) as usize;
+            let refine = needs_refinement(&image, [width, height], x, y);
+            count += usize::from(refine);
+            let want = if refine { full[i] } else { upsampled[i] };
+            for c in 0..3 {
+                let difference = (refined[i][c] - want[c]).abs();
+                assert!(
+                    difference <= 1e-5 * peak,
+                    "pixel ({x}, {y}), refined {refine}: {} against {}",
+                    refined[i][c],
+                    want[c]
+                );
+            }
+        }
+    }
+    let pixels = (width * height) as usize;
+    eprintln!("{count} of {pixels} pixels refined");
+    assert!(count > pixels / 50 && count < pixels / 2, "{count} of {pixels} pixels refined");
+    let error = relative_rmse(&refined, &full);
+    let unrefined = relative_rmse(&upsampled, &full);
+    assert!(error < 0.5 * unrefined, "refining should halve the error at least: {error:.4} against {unrefined:.4}");
+    // Added to the surfaces, the tone mapping leaves the refined pixels out of its upsample (and read_linear, by
+    // the CPU twin, too).
+    let apart = refined_frame.read_linear().unwrap();
+    let inline = frame(&FrameOptions { refine_edges: true, separate_scatter: false, ..base.clone() });
+    let error = relative_rmse(&inline.read_linear().unwrap(), &apart);
+    assert!(error <= 1e-5, "I_s added to the surfaces against kept apart: relative RMSE {error:.2e}");
+    let worst = (refined_frame.read_display().unwrap().iter().zip(&inline.read_display().unwrap()))
+        .flat_map(|(a, b)| (0..3).map(move |c| a[c].abs_diff(b[c])))
+        .max()
+        .unwrap();
+    assert!(worst <= 1, "display images differ by up to {worst} levels");
 }

@@ -604,6 +604,10 @@ pub struct RenderSettings {
     pub raymarch_steps: u32,
     /// The resolution the in-scattering is drawn at. Default `Full`.
     pub scatter_resolution: ScatterResolution,
+    /// Below full `scatter_resolution`, draw again at full resolution the pixels whose upsample is unsure (the
+    /// four reduced texels around them disagree, as at a shaft's edge), for the lights the ray march draws.
+    /// Default false.
+    pub refine_edges: bool,
     /// Whether the knobs above are taken as they are (`Manual`) or chosen for an error target. Default
     /// `Auto(error: 0.01)`: the knobs above apply when it is `Manual`, and to what `Auto` does not choose.
     pub quality: Quality,
@@ -623,6 +627,7 @@ impl Default for RenderSettings {
             bloom: false,
             raymarch_steps: 64,
             scatter_resolution: ScatterResolution::Full,
+            refine_edges: false,
             quality: Quality::default(),
         }
     }

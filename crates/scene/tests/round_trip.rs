@@ -102,12 +102,12 @@ fn render() -> impl Strategy<Value = RenderSettings> {
     let resolution = prop::sample::select(ScatterResolution::ALL.to_vec());
     let quality = prop_oneof![Just(Quality::Manual), float().prop_map(|error| Quality::Auto { error })];
     (
-        (method, any::<(u32, u32)>(), any::<u32>(), spacing, weights, quality),
+        (method, any::<(u32, u32)>(), any::<u32>(), spacing, weights, quality, any::<bool>()),
         (any::<(u32, u32)>(), any::<u32>(), float(), any::<bool>(), any::<u32>(), resolution),
     )
         .prop_map(
             |(
-                (method, image_size, plane_count, plane_spacing, slab_weights, quality),
+                (method, image_size, plane_count, plane_spacing, slab_weights, quality, refine_edges),
                 (quad_grid, shadow_map_resolution, exposure_ev, bloom, raymarch_steps, scatter_resolution),
             )| RenderSettings {
                 method,
@@ -121,6 +121,7 @@ fn render() -> impl Strategy<Value = RenderSettings> {
                 bloom,
                 raymarch_steps,
                 scatter_resolution,
+                refine_edges,
                 quality,
             },
         )

@@ -62,7 +62,7 @@ pub const DEFAULT_SCENES: [&str; 8] = [
 ];
 
 /// The passes that make the in-scattering, as [`shafts_render::PassTiming`] names them.
-pub const SCATTERING_PASSES: [&str; 3] = ["downsample", "scatter", "upsample"];
+pub const SCATTERING_PASSES: [&str; 5] = ["downsample", "scatter", "refine mask", "upsample", "refine"];
 
 /// The measurements of one configuration on one scene.
 #[derive(Clone, Debug, Serialize)]

@@ -71,6 +71,7 @@ struct CsvRow<'a> {
     steps: Option<u32>,
     jitter: Option<bool>,
     scatter_resolution: &'a str,
+    refine_edges: bool,
     gpu_ms: Option<String>,
     scatter_ms: Option<String>,
     cpu_ms: String,
@@ -114,6 +115,7 @@ impl<'a> CsvRow<'a> {
             steps: c.steps,
             jitter: c.jitter,
             scatter_resolution: c.resolution,
+            refine_edges: c.refine_edges,
             gpu_ms: r.gpu_ms.map(ms),
             scatter_ms: r.scatter_ms.map(ms),
             cpu_ms: ms(r.cpu_ms),
@@ -267,7 +269,7 @@ mod tests {
         assert_eq!(
             lines[0],
             "scene,method,setting,scene_settings,planes,spacing,grid,weights,interpolation,steps,jitter,\
-             scatter_resolution,gpu_ms,scatter_ms,cpu_ms,plane_generation_ms,planes_drawn,quads_drawn,\
+             scatter_resolution,refine_edges,gpu_ms,scatter_ms,cpu_ms,plane_generation_ms,planes_drawn,quads_drawn,\
              scatter_rel_rmse,scatter_max_error,scatter_psnr_db,scatter_away_rel_rmse,linear_rel_rmse,\
              linear_max_error,linear_psnr_db"
         );
@@ -275,14 +277,14 @@ mod tests {
         assert_eq!(
             lines[1],
             format!(
-                "s,planes,{},false,20,uniform,10x10,point,xi,,,full,1.0000,1.0000,0.6667,0.0000,40,1234,\
+                "s,planes,{},false,20,uniform,10x10,point,xi,,,full,false,1.0000,1.0000,0.6667,0.0000,40,1234,\
                  0.0000001,inf,12.5,NaN,0.25,inf,12.5",
                 c.label
             )
         );
         assert_eq!(
             lines[2],
-            "s,raymarch,\"a, \"\"b\"\"\",false,,,,,,8,false,full,,,0.6667,0.0000,40,1234,0.0000001,inf,12.5,NaN,\
+            "s,raymarch,\"a, \"\"b\"\"\",false,,,,,,8,false,full,false,,,0.6667,0.0000,40,1234,0.0000001,inf,12.5,NaN,\
              0.25,inf,12.5"
         );
     }

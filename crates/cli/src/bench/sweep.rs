@@ -38,6 +38,9 @@ pub struct Config {
     pub jitter: Option<bool>,
     /// The resolution the in-scattering is drawn at: `full`, `half` or `quarter`.
     pub resolution: &'static str,
+    /// Whether, below full resolution, the pixels whose upsample is unsure are marched again at full resolution
+    /// (`FrameOptions::refine_edges`).
+    pub refine_edges: bool,
     /// For `auto`: the error target the plan was made for.
     pub target: Option<f64>,
     /// For `auto`: the plan's predicted I_s relative RMSE.
@@ -95,6 +98,7 @@ impl Config {
                     steps: Some(options.raymarch_steps),
                     jitter: Some(options.raymarch_jitter),
                     resolution: options.scatter_resolution.name(),
+                    refine_edges: refined(&options),
                     target: None,
                     predicted: None,
                     predicted_ms: None,
@@ -128,6 +132,7 @@ impl Config {
                         steps: None,
                         jitter: None,
                         resolution: options.scatter_resolution.name(),
+                        refine_edges: refined(&options),
                         target: None,
                         predicted: None,
                         predicted_ms: None,
@@ -139,7 +144,7 @@ impl Config {
         };
         let label = match options.scatter_resolution {
             ScatterResolution::Full => label,
-            r => format!("{label} @{}", r.name()),
+            r => format!("{label} @{}{}", r.name(), if options.refine_edges { " refined" } else { "" }),
         };
         config.label = if paper { format!("{label} (scene's)") } else { label };
         config
@@ -152,7 +157,7 @@ impl Config {
         let lights: Vec<String> = plan.lights.iter().map(|l| quality_name(&l.quality)).collect();
         let resolution = match plan.options.scatter_resolution {
             ScatterResolution::Full => String::new(),
-            r => format!(" @{}", r.name()),
+            r => format!(" @{}{}", r.name(), if plan.options.refine_edges { " refined" } else { "" }),
         };
         Self {
             method: "auto",
@@ -167,12 +172,18 @@ impl Config {
             steps: None,
             jitter: None,
             resolution: plan.options.scatter_resolution.name(),
+            refine_edges: refined(&plan.options),
             target: Some(plan.target),
             predicted: Some(plan.predicted_error),
             predicted_ms: Some(plan.predicted_cost_ms),
             options: plan.options.clone(),
         }
     }
+}
+
+/// Whether `options` refine a reduced resolution's unsure pixels.
+fn refined(options: &FrameOptions) -> bool {
+    options.refine_edges && options.scatter_resolution != ScatterResolution::Full
 }
 
 /// The error targets the bench plans `quality: Auto` for on every scene, to check that the prediction holds.
@@ -263,9 +274,9 @@ impl SweptPlanes {
 ///   geometry; the full sweep only);
 /// - planes-fragment: n, uniform spacing, the scene's grid;
 /// - raymarch: steps × jitter off or on;
-/// - at half and quarter resolution ([`ScatterResolution`]): the ray march's steps (not jittered) and the planes
-///   with the inverse square restored per fragment, over n × grid × point or slab weights × uniform or
-///   near-light spacing.
+/// - at half and quarter resolution ([`ScatterResolution`]): the ray march's steps (not jittered), plain and with
+///   the unsure pixels refined at full resolution (`FrameOptions::refine_edges`), and the planes with the inverse
+///   square restored per fragment, over n × grid × point or slab weights × uniform or near-light spacing.
 ///
 /// Every configuration but the scene's own draws the in-scattering at the resolution it names.
 pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) -> Vec<Config> {
@@ -275,7 +286,7 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
         (&[10, 20, 40, 80, 160], &[10, 30], &[10, 20, 40, 80, 160], &[8, 16, 32, 64, 128, 256])
     };
     let mut configs = vec![Config::new(base.clone(), true)];
-    let base = &FrameOptions { scatter_resolution: ScatterResolution::Full, ..base.clone() };
+    let base = &FrameOptions { scatter_resolution: ScatterResolution::Full, refine_edges: false, ..base.clone() };
     // The scene's depth range is a third spacing in the full sweep only.
     let scene_depth = scene_depth.filter(|_| !quick);
     let ranges: Vec<(bool, Option<(f32, f32)>)> =
@@ -324,15 +335,18 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
                 }
             }
         }
-        for &s in steps {
-            let o = FrameOptions {
-                scatter_resolution: resolution,
-                method: Method::Raymarch,
-                raymarch_steps: s,
-                raymarch_jitter: false,
-                ..base.clone()
-            };
-            configs.push(Config::new(o, false));
+        for refine_edges in [false, true] {
+            for &s in steps {
+                let o = FrameOptions {
+                    scatter_resolution: resolution,
+                    method: Method::Raymarch,
+                    raymarch_steps: s,
+                    raymarch_jitter: false,
+                    refine_edges,
+                    ..base.clone()
+                };
+                configs.push(Config::new(o, false));
+            }
         }
     }
     configs

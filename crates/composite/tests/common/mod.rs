@@ -67,7 +67,7 @@ pub fn raymarch_image(
     let mut encoder = device.create_command_encoder(&Default::default());
     let lights = [(&light_binding, &shadow_map)];
     surface.record(&mut encoder, &targets, &frame, &[], &[], &Default::default(), None);
-    raymarch.record(&mut encoder, targets.scatter_output(true), &depth, &frame, &lights, None);
+    raymarch.record(&mut encoder, targets.scatter_output(true), &depth, None, &frame, &lights, None);
     gpu.queue.submit([encoder.finish()]);
     let pixels = shafts_gpu::read_rgba32f(device, &gpu.queue, &targets.scatter_target().texture).unwrap();
     pixels.into_iter().map(|p| p.map(|v| v / params.exposure)).collect()
