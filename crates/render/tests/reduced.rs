@@ -167,6 +167,7 @@ fn lights_drawn_at_full_resolution_add_to_the_upsampled_reduced_ones() {
     let base = FrameOptions {
         scatter_resolution: ScatterResolution::Half,
         lights: vec![quality(false), quality(false), quality(true)],
+        refine_edges: false,
         ..options(&scene)
     };
     let gpu = gpu();
@@ -249,6 +250,7 @@ fn refined_pixels_take_the_full_resolution_march_and_the_others_the_upsample() {
         raymarch_steps: 16,
         scatter_resolution: ScatterResolution::Half,
         lights_in_view_at_full: false,
+        refine_edges: false,
         ..options(&scene)
     };
     let gpu = gpu();
@@ -293,7 +295,7 @@ fn refined_pixels_take_the_full_resolution_march_and_the_others_the_upsample() {
     assert!(count > pixels / 50 && count < pixels / 2, "{count} of {pixels} pixels refined");
     let error = relative_rmse(&refined, &full);
     let unrefined = relative_rmse(&upsampled, &full);
-    assert!(error < 0.5 * unrefined, "refining should halve the error at least: {error:.4} against {unrefined:.4}");
+    assert!(error < 0.5 * unrefined, "refining should halve the error at least: {error:.6} against {unrefined:.6}");
     // Added to the surfaces, the tone mapping leaves the refined pixels out of its upsample (and read_linear, by
     // the CPU twin, too).
     let apart = refined_frame.read_linear().unwrap();
