@@ -39,7 +39,7 @@ pub enum ScatterInput {
         depth_from_ndc: [f32; 2],
         /// The far plane's distance.
         far: f32,
-        /// Whether the pixels whose upsample is unsure ([`crate::upsample::needs_refinement`]) were drawn again
+        /// Whether the pixels whose upsample is unsure ([`crate::refine::needs_refinement`]) were drawn again
         /// at full resolution into the surfaces: they take nothing from the reduced targets.
         refined: bool,
     },

@@ -69,7 +69,9 @@ pub fn time_at_error(front: &[(f64, f64)], error: f64) -> Option<(f64, Interpola
     };
     for w in front.windows(2) {
         if error <= w[0].1 && error >= w[1].1 {
-            return Some((log_interp(w[0], w[1]), Interpolation::Interpolated));
+            // A point of the front is its own time, not one rounded through logarithms.
+            let time = if error == w[1].1 { w[1].0 } else { log_interp(w[0], w[1]) };
+            return Some((time, Interpolation::Interpolated));
         }
     }
     Some((front[front.len() - 1].0, Interpolation::BeyondSweep))
@@ -80,7 +82,12 @@ pub fn time_at_error(front: &[(f64, f64)], error: f64) -> Option<(f64, Interpola
 pub fn equal_error(rows: &[BenchRow], scene: &str, away: bool) -> Option<EqualError> {
     let error_of = |r: &BenchRow| if away { r.scatter_away.rel_rmse } else { r.scatter.rel_rmse };
     let paper = rows.iter().find(|r| r.scene == scene && r.config.paper)?;
-    let raymarch: Vec<&BenchRow> = rows.iter().filter(|r| r.scene == scene && r.config.method == "raymarch").collect();
+    // The front leaves out the other rows that drew the scene's frame (its own setting measured again).
+    let raymarch: Vec<&BenchRow> = rows
+        .iter()
+        .filter(|r| r.scene == scene && r.config.method == "raymarch")
+        .filter(|r| std::ptr::eq(*r, paper) || r.image_hash != paper.image_hash)
+        .collect();
     let front = pareto_front(&raymarch.iter().map(|r| (r.time_ms(), error_of(r))).collect::<Vec<_>>());
     let error = error_of(paper);
     let (raymarch_ms, interpolation) = time_at_error(&front, error)?;
@@ -227,6 +234,8 @@ pub struct OwnSettingCost {
     pub fastest_ms: f64,
     /// time_ms / fastest_ms: at least 1; the goal is at most 1.25.
     pub ratio: f64,
+    /// The other rows that drew the same frame ([`BenchRow::image_hash`]), left out of the comparison.
+    pub same_frames: usize,
 }
 
 /// [`OwnSettingCost`] of the scene's own setting, from the measured rows; `None` without its row.
@@ -247,10 +256,14 @@ fn setting_cost(
 ) -> Option<OwnSettingCost> {
     let own = rows.iter().find(|r| r.scene == scene && is_it(&r.config))?;
     let error = own.scatter.rel_rmse;
+    // Another row that drew the same frame is the same setting measured again: the two times differ by noise.
+    let same_frame = |r: &BenchRow| !std::ptr::eq(r, own) && r.image_hash == own.image_hash;
     let fastest = rows
         .iter()
-        .filter(|r| r.scene == scene && r.config.target.is_none() && r.scatter.rel_rmse <= error)
+        .filter(|r| r.scene == scene && r.config.target.is_none() && r.scatter.rel_rmse <= error && !same_frame(r))
+        .chain(std::iter::once(own))
         .min_by(|a, b| a.time_ms().total_cmp(&b.time_ms()))?;
+    let same_frames = rows.iter().filter(|r| r.scene == scene && same_frame(r)).count();
     Some(OwnSettingCost {
         scene: scene.to_owned(),
         which,
@@ -260,6 +273,7 @@ fn setting_cost(
         fastest: format!("{} {}", fastest.config.method, fastest.config.label),
         fastest_ms: fastest.time_ms(),
         ratio: own.time_ms() / fastest.time_ms(),
+        same_frames,
     })
 }
 
@@ -267,8 +281,8 @@ impl OwnSettingCost {
     /// The line `bench` prints for the scene.
     pub fn line(&self) -> String {
         format!(
-            "{}: {} ({}) {:.2} ms at I_s {:.2}% costs {:.2}x the fastest at that error ({} {:.2} ms; goal <= 1.25: \
-             {})",
+            "{}: {} ({}) {:.2} ms at I_s {:.2}% costs {:.2}x the fastest at that error ({} {:.2} ms{}; goal <= \
+             1.25: {})",
             self.scene,
             self.which,
             self.label,
@@ -277,6 +291,11 @@ impl OwnSettingCost {
             self.ratio,
             self.fastest,
             self.fastest_ms,
+            match self.same_frames {
+                0 => String::new(),
+                1 => "; 1 row that drew the same frame left out".to_owned(),
+                n => format!("; {n} rows that drew the same frame left out"),
+            },
             if self.ratio <= 1.25 { "met" } else { "not met" }
         )
     }
@@ -302,7 +321,8 @@ pub struct AutoCheck {
     pub scatter_ms: Option<f64>,
     /// The plan's prediction of that time, ms.
     pub predicted_scatter_ms: Option<f64>,
-    /// The fastest swept configuration at or under the target, and its time; `None` where none reaches it.
+    /// The fastest swept configuration at or under the target that draws another frame than the plan's
+    /// ([`BenchRow::image_hash`]), and its time; `None` where none reaches it.
     pub fastest: Option<(String, f64)>,
 }
 
@@ -318,7 +338,7 @@ impl AutoCheck {
             Some((label, ms)) => {
                 format!("{:.2}x the fastest swept setting under the target ({label} {ms:.2} ms)", self.time_ms / ms)
             }
-            None => "no swept setting reaches the target".to_owned(),
+            None => "no other swept setting reaches the target".to_owned(),
         };
         let scattering = match (self.scatter_ms, self.predicted_scatter_ms) {
             (Some(ms), Some(p)) => format!(" (scattering {ms:.2} ms, predicted {p:.2})"),
@@ -342,9 +362,11 @@ pub fn auto_checks(rows: &[BenchRow], scene: &str) -> Vec<AutoCheck> {
         .filter(|r| r.scene == scene && !r.config.paper && !r.config.defaults)
         .filter_map(|r| {
             let (target, predicted) = (r.config.target?, r.config.predicted?);
+            // A swept row that drew the plan's frame is the plan measured again, not another setting.
             let fastest = rows
                 .iter()
                 .filter(|s| s.scene == scene && s.config.target.is_none() && s.scatter.rel_rmse <= target)
+                .filter(|s| s.image_hash != r.image_hash)
                 .min_by(|a, b| a.time_ms().total_cmp(&b.time_ms()))
                 .map(|s| (format!("{} {}", s.config.method, s.config.label), s.time_ms()));
             Some(AutoCheck {
@@ -379,9 +401,47 @@ mod tests {
         assert_eq!(how, Interpolation::Interpolated);
         // Error ∝ 1/t along this front, so error 0.2 is at t = 2.
         assert!((t - 2.0).abs() < 1e-12);
+        // On a point of the front, exactly its time.
+        let points = [(1.0, 0.4), (3.7, 0.0071), (16.0, 0.025 / 9.0)];
+        assert_eq!(time_at_error(&points, 0.0071), Some((3.7, Interpolation::Interpolated)));
         assert_eq!(time_at_error(&front, 0.5), Some((1.0, Interpolation::CheapestIsBetter)));
         // Beyond the sweep the most accurate setting's time is a bound, never an extrapolation.
         assert_eq!(time_at_error(&front, 0.0125), Some((16.0, Interpolation::BeyondSweep)));
         assert!(time_at_error(&[], 0.1).is_none());
+    }
+
+    #[test]
+    fn the_own_setting_is_not_compared_with_its_own_frame() {
+        let configs = crate::bench::sweep(&shafts_render::FrameOptions::default(), true, None);
+        let metrics = |x: f64| crate::metrics::ErrorMetrics {
+            rel_rmse: x,
+            max_error: 0.0,
+            psnr_db: 0.0,
+            compared: 1,
+            skipped: 0,
+            non_finite: 0,
+        };
+        let row = |config: usize, ms: f64, error: f64, image_hash: u64| BenchRow {
+            scene: "s".into(),
+            config: configs[config].clone(),
+            gpu_ms: Some(ms),
+            scatter_ms: Some(ms),
+            cpu_ms: ms,
+            plane_generation_ms: 0.0,
+            planes_drawn: 0,
+            quads_drawn: 0,
+            image_hash,
+            scatter: metrics(error),
+            scatter_away: metrics(error),
+            linear: metrics(error),
+        };
+        // configs[0] is the scene's own; a faster row drew its frame again, a slower one is another setting.
+        let rows = [row(0, 10.0, 0.01, 7), row(1, 6.0, 0.01, 7), row(2, 9.0, 0.005, 8), row(3, 5.0, 0.02, 9)];
+        let cost = own_setting_cost(&rows, "s").unwrap();
+        assert_eq!((cost.fastest_ms, cost.same_frames), (9.0, 1));
+        assert!(cost.line().contains("1 row that drew the same frame left out"), "{}", cost.line());
+        // Without another row at its error the setting is its own fastest.
+        let alone = own_setting_cost(&rows[..2], "s").unwrap();
+        assert_eq!((alone.ratio, alone.same_frames), (1.0, 1));
     }
 }

@@ -85,6 +85,10 @@ pub struct BenchRow {
     pub planes_drawn: u32,
     /// Quads drawn in the last frame.
     pub quads_drawn: u32,
+    /// A hash of the bits of the I_s and I_c images the configuration drew: two rows with the same hash drew the
+    /// same frame (a reduced resolution with every light in view at full, say), so their times differ by noise.
+    #[serde(skip)]
+    pub image_hash: u64,
     /// Error of I_s.
     pub scatter: ErrorMetrics,
     /// Error of I_s away from the lights: leaving out the pixels within [`near_light_radius`] of a light's
@@ -259,10 +263,21 @@ fn measure_inner(renderer: &mut Renderer, setup: &SceneSetup<'_>, config: &Confi
         plane_generation_ms: median(&mut generation),
         planes_drawn: last.stats.planes_drawn,
         quads_drawn: last.stats.quads_drawn,
+        image_hash: image_hash(&scatter_pixels, &linear_pixels),
         scatter: compare(&scatter_pixels, reference_scatter),
         scatter_away: crate::metrics::compare_excluding(&scatter_pixels, reference_scatter, near_lights),
         linear: compare(&linear_pixels, reference_linear),
     })
+}
+
+/// [`BenchRow::image_hash`] of a frame's I_s and I_c.
+fn image_hash(scatter: &[[f32; 4]], linear: &[[f32; 4]]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::hash::DefaultHasher::new();
+    for p in scatter.iter().chain(linear) {
+        p.map(f32::to_bits).hash(&mut hasher);
+    }
+    hasher.finish()
 }
 
 /// Runs the benchmark: see the module docs. Writes `bench.csv`, `bench.json`, `pareto.png` and `bench.md` to

@@ -258,6 +258,7 @@ mod tests {
             plane_generation_ms: 0.0,
             planes_drawn: 40,
             quads_drawn: 1234,
+            image_hash: 0,
             scatter: metrics(1e-7),
             scatter_away: metrics(f64::NAN),
             linear: metrics(0.25),
