@@ -372,6 +372,31 @@ fn auto_quality_shows_its_target_and_predicted_error() {
     assert!(harness.query_by_label_contains("Auto quality: predicted").is_some());
 }
 
+#[test]
+fn a_reduced_scattering_resolution_offers_edge_refinement() {
+    let rs = common::render_state();
+    let app = common::app(None, &ScriptedDialogs::new(), Some(rs.clone()));
+    let mut harness = common::harness(app, rs, SIZE);
+    harness.run();
+    let refine = "Refine edges at full resolution";
+    harness.get_by_role_and_label(Role::ComboBox, "Scattering resolution").scroll_to_me();
+    harness.run();
+    assert_eq!(harness.state().doc.scene.render.scatter_resolution, shafts_scene::ScatterResolution::Full);
+    assert!(harness.query_by_label(refine).is_none(), "full resolution has nothing to refine");
+    harness.get_by_role_and_label(Role::ComboBox, "Scattering resolution").click();
+    harness.run();
+    click(&mut harness, "Half (¼ of the pixels)");
+    assert_eq!(harness.state().doc.scene.render.scatter_resolution, shafts_scene::ScatterResolution::Half);
+    assert!(!harness.state().doc.scene.render.refine_edges);
+    click(&mut harness, refine);
+    assert!(harness.state().doc.scene.render.refine_edges, "the checkbox sets refine_edges");
+    // The refined frame renders.
+    for _ in 0..3 {
+        harness.run();
+    }
+    assert!(harness.state().viewport.stats.is_some(), "a frame rendered");
+}
+
 /// The editor under `--frames` automation, on `scene`.
 fn automated(
     scene: Option<std::path::PathBuf>,
