@@ -50,38 +50,15 @@ impl DepthDownsamplePass {
             entries: &[crate::pipeline::depth_texture_entry(0)],
         });
         let module = crate::pipeline::module(device, "depth downsample", source());
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("depth downsample"),
-            bind_group_layouts: &[Some(&layouts.frame), None, None, Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("depth downsample"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_fullscreen"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Always),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_downsample_depth"),
-                compilation_options: Default::default(),
-                targets: &[],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = crate::pipeline::depth_only_pipeline(
+            device,
+            "depth downsample",
+            &layouts.frame,
+            &layout,
+            &module,
+            "fs_downsample_depth",
+            DEPTH_FORMAT,
+        );
         Self { pipeline, layout }
     }
 
@@ -106,21 +83,14 @@ impl DepthDownsamplePass {
         group: &wgpu::BindGroup,
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("depth downsample"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &reduced.depth.view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: timestamps,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &frame.bind_group, &[]);
-        pass.set_bind_group(3, group, &[]);
-        pass.draw(0..3, 0..1);
+        crate::pipeline::record_depth_only(
+            encoder,
+            "depth downsample",
+            &reduced.depth.view,
+            &self.pipeline,
+            frame,
+            group,
+            timestamps,
+        );
     }
 }

@@ -91,3 +91,77 @@ pub(crate) fn depth_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
 pub(crate) fn float_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     fragment_texture_entry(binding, wgpu::TextureSampleType::Float { filterable: false })
 }
+
+/// A full-screen pipeline that writes only depth (`format`, compared `Always`) from the fragment shader
+/// `fragment` of `module`, with the frame in group 0 and `group` in group 3: the depth downsample and the refine
+/// mask.
+pub(crate) fn depth_only_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    frame: &wgpu::BindGroupLayout,
+    group: &wgpu::BindGroupLayout,
+    module: &wgpu::ShaderModule,
+    fragment: &str,
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(frame), None, None, Some(group)],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_fullscreen"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Always),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(fragment),
+            compilation_options: Default::default(),
+            targets: &[],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// Records one full-screen draw of a [`depth_only_pipeline`] into `depth`, which it clears to 1 first.
+pub(crate) fn record_depth_only(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    depth: &wgpu::TextureView,
+    pipeline: &wgpu::RenderPipeline,
+    frame: &crate::uniforms::FrameBinding,
+    group: &wgpu::BindGroup,
+    timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
+) {
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: timestamps,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, &frame.bind_group, &[]);
+    pass.set_bind_group(3, group, &[]);
+    pass.draw(0..3, 0..1);
+}

@@ -70,38 +70,15 @@ impl RefineMaskPass {
             entries: &[crate::pipeline::depth_texture_entry(0), crate::pipeline::float_texture_entry(1)],
         });
         let module = crate::pipeline::module(device, "refine mask", source());
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("refine mask"),
-            bind_group_layouts: &[Some(&layouts.frame), None, None, Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("refine mask"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_fullscreen"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: REFINE_MASK_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Always),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_refine_mask"),
-                compilation_options: Default::default(),
-                targets: &[],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = crate::pipeline::depth_only_pipeline(
+            device,
+            "refine mask",
+            &layouts.frame,
+            &layout,
+            &module,
+            "fs_refine_mask",
+            REFINE_MASK_FORMAT,
+        );
         Self { pipeline, layout }
     }
 
@@ -132,22 +109,7 @@ impl RefineMaskPass {
         group: &wgpu::BindGroup,
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("refine mask"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: mask,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: timestamps,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &frame.bind_group, &[]);
-        pass.set_bind_group(3, group, &[]);
-        pass.draw(0..3, 0..1);
+        crate::pipeline::record_depth_only(encoder, "refine mask", mask, &self.pipeline, frame, group, timestamps);
     }
 }
 
