@@ -3,13 +3,13 @@
 //!
 //! [`needs_refinement`] says which: those where the largest channels of the four reduced texels around the
 //! pixel (the upsample's bilinear four) spread by more than 1/32 of the largest and 2⁻⁹ of display white, as at a
-//! shaft's edge or next to a light. [`RefineMaskPass`] writes them into a full-resolution depth mask ([`REFINE_MASK_FORMAT`]: 0 where
-//! refined, 1 elsewhere); the ray march's refining pipelines ([`crate::raymarch::RaymarchPass::record`] with a
-//! mask) test against it with `Equal`, so early depth testing skips the rest, and the upsample leaves the refined
-//! pixels out (the pass writes zero there, the tone mapping adds nothing). Every pass decides by the same
-//! integer texel lookup and the same comparisons, so they agree on every pixel.
+//! shaft's edge or next to a light. [`RefineMaskPass`] writes them into a full-resolution depth mask
+//! ([`REFINE_MASK_FORMAT`]: 0 where refined, 1 elsewhere); the ray march's refining pipelines
+//! ([`crate::raymarch::RaymarchPass::record`] with a mask) test against it with `Equal`, so early depth testing
+//! skips the rest, and the upsample leaves the refined pixels out (the pass writes zero there, the tone mapping
+//! adds nothing). Every pass decides by the same integer texel lookup and the same comparisons, so they agree on
+//! every pixel.
 
-use crate::targets::{FrameTargets, ReducedTargets};
 use crate::uniforms::{FrameBinding, SharedLayouts};
 use crate::upsample::ReducedImage;
 
@@ -55,52 +55,31 @@ pub fn needs_refinement(reduced: &ReducedImage<'_>, full: [u32; 2], x: u32, y: u
     spread > REFINE_RELATIVE_SPREAD * high && spread > REFINE_ABSOLUTE_SPREAD
 }
 
-/// Writes [`ReducedTargets::refine_mask`] from the reduced in-scattering.
+/// Writes [`ReducedTargets::refine_mask`](crate::targets::ReducedTargets::refine_mask) from the reduced
+/// in-scattering.
 #[derive(Debug)]
 pub struct RefineMaskPass {
     pipeline: wgpu::RenderPipeline,
-    layout: wgpu::BindGroupLayout,
 }
 
 impl RefineMaskPass {
-    /// The pipeline.
-    pub fn new(device: &wgpu::Device, layouts: &SharedLayouts) -> Self {
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("refine mask"),
-            entries: &[crate::pipeline::depth_texture_entry(0), crate::pipeline::float_texture_entry(1)],
-        });
+    /// The pipeline, reading the bind group of `upsample` ([`crate::upsample::UpsamplePass::bind_group`]).
+    pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, upsample: &crate::upsample::UpsamplePass) -> Self {
         let module = crate::pipeline::module(device, "refine mask", source());
         let pipeline = crate::pipeline::depth_only_pipeline(
             device,
             "refine mask",
             &layouts.frame,
-            &layout,
+            upsample.layout(),
             &module,
             "fs_refine_mask",
             REFINE_MASK_FORMAT,
         );
-        Self { pipeline, layout }
+        Self { pipeline }
     }
 
-    /// The bind group reading the full-resolution depth of `targets` (for its size) and `reduced`'s colour.
-    pub fn bind_group(
-        &self,
-        device: &wgpu::Device,
-        targets: &FrameTargets,
-        reduced: &ReducedTargets,
-    ) -> wgpu::BindGroup {
-        let view = wgpu::BindingResource::TextureView;
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("refine mask"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: view(&targets.depth.view) },
-                wgpu::BindGroupEntry { binding: 1, resource: view(&reduced.color.view) },
-            ],
-        })
-    }
-
-    /// Records the pass into `mask` ([`ReducedTargets::refine_mask`]), which it clears to 1 first.
+    /// Records the pass into `mask` ([`ReducedTargets::refine_mask`](crate::targets::ReducedTargets::refine_mask)),
+    /// which it clears to 1 first; `group` is the upsample's bind group.
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,

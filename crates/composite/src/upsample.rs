@@ -131,6 +131,11 @@ impl UpsamplePass {
         Self { pipelines, layout }
     }
 
+    /// The layout of [`Self::bind_group`], which the refine mask ([`crate::refine::RefineMaskPass`]) reads too.
+    pub fn layout(&self) -> &wgpu::BindGroupLayout {
+        &self.layout
+    }
+
     /// The bind group reading `reduced` and the full-resolution depth of `targets`.
     pub fn bind_group(
         &self,

@@ -168,8 +168,6 @@ struct ReducedScatter {
     upsample: wgpu::BindGroup,
     /// The ray march's scene depth at the reduced resolution.
     depth: wgpu::BindGroup,
-    /// The refine mask pass's, when the targets have a mask.
-    refine: Option<wgpu::BindGroup>,
 }
 
 /// How the tone mapping upsampled the last frame's reduced I_s: the projection's depth terms and far plane, and
@@ -267,7 +265,7 @@ impl Renderer {
         let raymarch = RaymarchPass::new(device, &layouts, &shadow_pass, hdr);
         let downsample = DepthDownsamplePass::new(device, &layouts);
         let upsample = UpsamplePass::new(device, &layouts, hdr);
-        let refine_mask = RefineMaskPass::new(device, &layouts);
+        let refine_mask = RefineMaskPass::new(device, &layouts, &upsample);
         let bloom = BloomPass::new(device);
         let tonemap = TonemapPass::new(device, &gpu.queue, display_format);
         let frame = FrameBinding::new(device, &layouts);
@@ -411,7 +409,7 @@ impl Renderer {
                 && s.targets.height == height
                 && s.targets.scatter.is_some() == separate_scatter
                 && s.reduced.as_ref().map_or(1, |r| r.targets.divisor) == divisor
-                && s.reduced.as_ref().is_some_and(|r| r.refine.is_some()) == refine
+                && s.reduced.as_ref().is_some_and(|r| r.targets.refine_mask.is_some()) == refine
         }) {
             return;
         }
@@ -427,7 +425,6 @@ impl Renderer {
                 downsample: self.downsample.bind_group(device, &targets),
                 upsample: self.upsample.bind_group(device, &targets, &reduced),
                 depth: self.raymarch.depth_bind_group(device, &reduced.depth.view),
-                refine: refine.then(|| self.refine_mask.bind_group(device, &targets, &reduced)),
                 targets: reduced,
             }
         });
@@ -674,23 +671,23 @@ impl Renderer {
         // upsample (here or in the tone mapping) then leaves out: only where the ray march draws them all.
         let reduced_lights = group(false);
         let refine = reduced
-            .and_then(|r| r.refine.as_ref().zip(r.targets.refine_mask.as_ref()))
+            .and_then(|r| r.targets.refine_mask.as_ref())
             .filter(|_| options.refine_edges && reduced_lights.0.is_empty());
         let refined_marches = if refine.is_some() { reduced_lights.1.clone() } else { Vec::new() };
         let full_output = sized.targets.scatter_output(reduced.is_none());
         if let Some(r) = reduced {
             stats.scatter_draws +=
                 record_group(&mut encoder, r.targets.scatter_output(), &r.depth, reduced_lights, &mut timer);
-            if let Some((group, mask)) = refine {
+            if let Some(mask) = refine {
                 let ts = timer.as_mut().and_then(|t| t.pass("refine mask"));
-                self.refine_mask.record(&mut encoder, &mask.view, &self.frame, group, ts);
+                self.refine_mask.record(&mut encoder, &mask.view, &self.frame, &r.upsample, ts);
             }
             if sized.targets.scatter.is_some() {
                 let ts = timer.as_mut().and_then(|t| t.pass("upsample"));
                 let output = sized.targets.scatter_output(true);
                 self.upsample.record(&mut encoder, output, &self.frame, &r.upsample, refine.is_some(), ts);
             }
-            if let Some((_, mask)) = refine {
+            if let Some(mask) = refine {
                 let ts = timer.as_mut().and_then(|t| t.pass("refine"));
                 stats.scatter_draws += self.raymarch.record(
                     &mut encoder,
