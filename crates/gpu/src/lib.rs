@@ -5,7 +5,7 @@ mod readback;
 mod timer;
 mod wgsl;
 
-pub use mesh::{GpuMesh, MeshVertex};
+pub use mesh::{GpuMesh, MeshBounds, MeshVertex};
 pub use readback::{
     read_buffer, read_depth32, read_depth32_layer, read_rg32f, read_rgba8, read_rgba32f, read_rgba32f_or_16f,
 };

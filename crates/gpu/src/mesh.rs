@@ -32,12 +32,61 @@ pub struct GpuMesh {
     pub indices: wgpu::Buffer,
     /// How many indices.
     pub index_count: u32,
-    /// Centre of the bounding sphere, mesh space.
-    pub bounds_center: Vec3,
-    /// Radius of the bounding sphere, mesh space.
-    pub bounds_radius: f32,
-    /// The axis-aligned bounding box (min, max), mesh space.
+    /// Its bounds, mesh space.
+    pub bounds: MeshBounds,
+}
+
+/// A mesh's bounds in its own space: what shadow maps are fitted to and casters culled by, on the GPU's meshes and
+/// on the CPU's alike.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MeshBounds {
+    /// Centre of the bounding sphere: the box's centre.
+    pub center: Vec3,
+    /// Radius of the bounding sphere.
+    pub radius: f32,
+    /// The axis-aligned bounding box (min, max).
     pub aabb: (Vec3, Vec3),
+}
+
+impl MeshBounds {
+    /// The bounds of these positions; all zero for none.
+    pub fn from_positions(positions: impl IntoIterator<Item = Vec3> + Clone) -> Self {
+        let (min, max) = positions
+            .clone()
+            .into_iter()
+            .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| (lo.min(p), hi.max(p)));
+        if min.cmpgt(max).any() {
+            return Self::default();
+        }
+        let center = 0.5 * (min + max);
+        let radius = positions.into_iter().map(|p| (p - center).length()).fold(0.0f32, f32::max);
+        Self { center, radius, aabb: (min, max) }
+    }
+
+    /// The bounding sphere in world space under `transform` (its radius scaled by the largest axis scale).
+    pub fn world_sphere(&self, transform: &Mat4) -> (Vec3, f32) {
+        let center = transform.transform_point3(self.center);
+        let scale = transform
+            .x_axis
+            .truncate()
+            .length()
+            .max(transform.y_axis.truncate().length())
+            .max(transform.z_axis.truncate().length());
+        (center, self.radius * scale)
+    }
+
+    /// The eight corners of the bounding box in world space under `transform`.
+    pub fn world_corners(&self, transform: &Mat4) -> [Vec3; 8] {
+        let (lo, hi) = self.aabb;
+        std::array::from_fn(|i| {
+            let corner = Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            transform.transform_point3(corner)
+        })
+    }
 }
 
 impl GpuMesh {
@@ -49,13 +98,7 @@ impl GpuMesh {
         vertices: &[MeshVertex],
         indices: &[u32],
     ) -> Self {
-        let (min, max) = vertices.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), v| {
-            let p = Vec3::from(v.position);
-            (lo.min(p), hi.max(p))
-        });
-        let bounds_center = if vertices.is_empty() { Vec3::ZERO } else { 0.5 * (min + max) };
-        let bounds_radius =
-            vertices.iter().map(|v| (Vec3::from(v.position) - bounds_center).length()).fold(0.0f32, f32::max);
+        let bounds = MeshBounds::from_positions(vertices.iter().map(|v| Vec3::from(v.position)));
         Self {
             vertices: crate::buffer_with_data(
                 device,
@@ -72,37 +115,18 @@ impl GpuMesh {
                 wgpu::BufferUsages::INDEX,
             ),
             index_count: indices.len() as u32,
-            bounds_center,
-            bounds_radius,
-            aabb: if vertices.is_empty() { (Vec3::ZERO, Vec3::ZERO) } else { (min, max) },
+            bounds,
         }
     }
 
     /// The bounding sphere (centre, radius) in world space under `transform`.
     pub fn world_bounds(&self, transform: &Mat4) -> (Vec3, f32) {
-        let center = transform.transform_point3(self.bounds_center);
-        let scale = transform
-            .x_axis
-            .truncate()
-            .length()
-            .max(transform.y_axis.truncate().length())
-            .max(transform.z_axis.truncate().length());
-        (center, self.bounds_radius * scale)
+        self.bounds.world_sphere(transform)
     }
-}
 
-impl GpuMesh {
     /// The eight corners of the bounding box in world space under `transform`.
     pub fn world_corners(&self, transform: &Mat4) -> [Vec3; 8] {
-        let (lo, hi) = self.aabb;
-        std::array::from_fn(|i| {
-            let corner = Vec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            );
-            transform.transform_point3(corner)
-        })
+        self.bounds.world_corners(transform)
     }
 }
 

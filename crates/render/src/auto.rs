@@ -19,13 +19,17 @@
 //!   depth (`downsample.wgsl`), combined by the nearest-depth upsample's rule (bilinear among the texels whose depth
 //!   agrees within 10%, else the nearest).
 //!
-//! Truth and candidates share one visibility per ray: shadow rays to the light at 48 points of the clipped
-//! interval, each change located by bisection, so the shadow volumes' edges count.
+//! The truth takes exact visibility along each ray: shadow rays to the light at 48 points of the clipped interval
+//! and at the middle of each lit or shadowed run that the light's shadow map shows along it, each change located
+//! by bisection. The candidates take H from the shadow map as the GPU draws and reads it, drawn on the CPU
+//! ([`shafts_shadow::CpuShadowMap`], at the options' resolution), so that both the shadow volumes' edges and the
+//! map's resolution count.
 //!
 //! The error is √(Σ w |C − T|²) / √(Σ w |T|²) over the pilot pixels, w the share of the image each stands for: the
-//! bench's relative RMSE, estimated. The shadow map's resolution is not modelled, and a sparse pilot samples the
-//! few pixels of silhouettes poorly: the plan aims at the target divided by [`ERROR_MARGIN`], and at reduced
-//! resolution by [`REDUCED_MARGIN`] as well; the predicted error it reports includes them. `shafts bench` checks
+//! bench's relative RMSE, estimated. A sparse pilot samples the few pixels of silhouettes and shadow edges poorly:
+//! the part of each candidate's error beyond the map's own (a fine march with the map's H against the same march
+//! with exact H) is scaled by [`ERROR_MARGIN`], and at reduced resolution by [`REDUCED_MARGIN`] as well; the
+//! predicted error it reports includes them. `shafts bench` checks
 //! the plans on the sample scenes against `shafts reference` (`docs/benchmarks.md`).
 //!
 //! Each light gets a share of the squared error in proportion to its own Σ w |T|², and the cheapest setting within
@@ -41,17 +45,18 @@
 use crate::options::{FrameOptions, LightQuality, Method, ScatterResolution};
 use glam::{DVec3, Mat4, Vec2, Vec3};
 use shafts_composite::raymarch::{EDGE_BISECTIONS, STRETCH_TAPS};
+use shafts_gpu::MeshBounds;
 use shafts_model::reference::in_scattering;
 use shafts_model::reference::{LitMedium, ReferenceSettings};
 use shafts_model::{Light, Ray, Unoccluded, Visibility, sample_weight};
 use shafts_planes::{Camera, PlaneMesh};
 use shafts_scene::{LoadedScene, Quality};
+use shafts_shadow::{CasterBounds, CpuShadowMap};
 
-/// The plan aims at the target divided by this, for what the pilot does not see (the shadow map's resolution) and
-/// its sampling.
+/// The part of a candidate's error beyond the shadow map's own is scaled by this, for the pilot's sparse sampling.
 pub const ERROR_MARGIN: f64 = 1.5;
 
-/// At half and quarter resolution the target is divided by this as well: the upsample's error sits at silhouettes
+/// At half and quarter resolution it is scaled by this as well: the upsample's error sits at silhouettes
 /// and shadow edges, a few pixels that a sparse pilot samples poorly.
 pub const REDUCED_MARGIN: f64 = 2.0;
 
@@ -70,6 +75,10 @@ const PATCH: u32 = 8;
 /// Shadow rays along each pilot ray's clipped interval, and bisections per change of visibility found.
 const SHADOW_SAMPLES: u32 = 48;
 const BISECTIONS: u32 = 10;
+/// Steps of the march that measures the shadow map's own error.
+const FLOOR_STEPS: u32 = 256;
+/// Shadow-map taps along each pilot ray that point the shadow rays at thin runs of light or shadow.
+const MAP_HINT_SAMPLES: u32 = 512;
 /// The nearest-depth upsample's relative depth tolerance (`nearest_depth.wgsl`).
 const DEPTH_TOLERANCE: f32 = 0.1;
 
@@ -160,7 +169,6 @@ pub fn plan(
     let signal: f64 = pilot.weighted_norm2(|p| lights.iter().fold(DVec3::ZERO, |s, l| s + l.truth[p]));
     let per_light_signal: Vec<f64> = lights.iter().map(|l| pilot.weighted_norm2(|p| l.truth[p])).collect();
     let signal_sum: f64 = per_light_signal.iter().sum();
-
     let mut best: Option<Choice> = None;
     for resolution in ScatterResolution::ALL {
         let reduced = resolution.divisor() > 1;
@@ -187,7 +195,7 @@ pub fn plan(
                         resolution: level,
                         margin,
                         cost: light.cost_ms(&candidates[c], c, level, width, height),
-                        error: margin * margin * pilot.weighted_norm2(|p| light.error[i][c][p]),
+                        error: pilot.weighted_norm2(|p| light.scaled_error(i, c, p, margin)),
                     })
                 })
                 .collect();
@@ -209,7 +217,7 @@ pub fn plan(
             + if any_reduced { REDUCED_PIXEL_NS * f64::from(width * height) * 1e-6 } else { 0.0 };
         let combined = pilot.weighted_norm2(|p| {
             lights.iter().zip(&chosen).fold(DVec3::ZERO, |s, (light, pick)| {
-                s + light.error[resolution_index(pick.resolution)][pick.candidate][p] * pick.margin
+                s + light.scaled_error(resolution_index(pick.resolution), pick.candidate, p, pick.margin)
             })
         });
         let error = if signal > 0.0 { (combined / signal).sqrt() } else { 0.0 };
@@ -320,7 +328,7 @@ pub fn predict(scene: &LoadedScene, camera: &Camera, width: u32, height: u32, op
     let error = pilot.weighted_norm2(|p| {
         lights.iter().enumerate().fold(DVec3::ZERO, |s, (i, l)| {
             let (r, margin) = level(i);
-            s + l.error[r][0][p] * margin
+            s + l.scaled_error(r, 0, p, margin)
         })
     });
     if signal > 0.0 { (error / signal).sqrt() } else { 0.0 }
@@ -336,6 +344,11 @@ fn evaluate_lights(
     candidates: impl Fn(usize) -> Vec<LightQuality>,
 ) -> Vec<LightPilot> {
     let scatters = scene.medium.scatters();
+    let focus = if scene.lights.iter().any(|l| l.light.is_directional()) {
+        crate::directional_focus(&scene.medium, &hits.casters, camera.view_projection())
+    } else {
+        Vec::new()
+    };
     scene
         .lights
         .iter()
@@ -346,13 +359,14 @@ fn evaluate_lights(
             let emits = scatters && loaded.light.emission().max_element() > 0.0 && loaded.volumetric_multiplier > 0.0;
             let candidates = candidates(i);
             if emits {
-                let shadows = loaded.casts_volumetric_shadows;
+                let shadows = loaded.casts_volumetric_shadows && !hits.instances.is_empty();
+                let map = shadows.then(|| hits.shadow_map(&loaded.light, &focus, base.shadow_resolution)).flatten();
                 LightPilot::evaluate(
                     pilot,
                     hits,
                     &lit,
                     loaded.volumetric_multiplier,
-                    shadows,
+                    shadows.then_some(map.as_ref()),
                     camera,
                     base,
                     &candidates,
@@ -388,14 +402,17 @@ fn resolution_index(resolution: ScatterResolution) -> usize {
     }
 }
 
-/// The scene's triangles in world space, grouped by instance with their bounds, for the pilot's ray casts.
+/// The scene's triangles in world space, grouped by instance with their bounds, for the pilot's ray casts and its
+/// shadow maps.
 struct SceneHits {
     instances: Vec<(Vec3, Vec3, Vec<[Vec3; 3]>)>,
+    /// Each instance's bounds as the shadow pass fits a map to them.
+    casters: Vec<CasterBounds>,
 }
 
 impl SceneHits {
     fn new(scene: &LoadedScene) -> Self {
-        let instances = scene
+        let instances: Vec<_> = scene
             .instances
             .iter()
             .filter_map(|instance| {
@@ -411,10 +428,26 @@ impl SceneHits {
                     .collect();
                 let lo = world.iter().copied().fold(Vec3::splat(f32::INFINITY), Vec3::min);
                 let hi = world.iter().copied().fold(Vec3::splat(f32::NEG_INFINITY), Vec3::max);
-                (!triangles.is_empty() && lo.is_finite() && hi.is_finite()).then_some((lo, hi, triangles))
+                let bounds = CasterBounds::new(&MeshBounds::from_positions(mesh.positions.iter().copied()), &m);
+                (!triangles.is_empty() && lo.is_finite() && hi.is_finite()).then_some(((lo, hi, triangles), bounds))
             })
             .collect();
-        Self { instances }
+        let (instances, casters) = instances.into_iter().unzip();
+        Self { instances, casters }
+    }
+
+    /// `light`'s shadow map as the shadow pass draws it at `resolution` (`focus`: where a directional light's is
+    /// read), on the CPU; `None` where no caster meets the light, so that there is no map.
+    fn shadow_map(&self, light: &Light, focus: &[Vec3], resolution: u32) -> Option<CpuShadowMap> {
+        let projection = shafts_shadow::map_projection(light, &self.casters, focus, resolution)?;
+        let triangles: Vec<[Vec3; 3]> = self
+            .instances
+            .iter()
+            .zip(&self.casters)
+            .filter(|(_, bounds)| shafts_shadow::bounds_meet_light(bounds, light))
+            .flat_map(|((_, _, triangles), _)| triangles.iter().copied())
+            .collect();
+        Some(CpuShadowMap::new(light, projection, &triangles, resolution))
     }
 
     /// Whether a triangle lies on the segment from `origin` along the unit `dir` up to `limit`.
@@ -662,6 +695,9 @@ struct LightPilot {
     truth: Vec<DVec3>,
     /// `error[resolution][candidate][pixel]`.
     error: [Vec<Vec<DVec3>>; 3],
+    /// Per pixel, a [`FLOOR_STEPS`]-step march with the shadow map's H less the same march with exact H: what the
+    /// map's resolution costs whatever the setting. Zero without a map.
+    floor: Vec<DVec3>,
     /// Share of the image where the light's clipped volume is in front of the surface.
     coverage: f64,
     /// Quads of each candidate's planes (0 for the ray march).
@@ -673,6 +709,7 @@ impl LightPilot {
         let zero = vec![vec![DVec3::ZERO; pilot.pixels.len()]; candidates];
         Self {
             truth: vec![DVec3::ZERO; pilot.pixels.len()],
+            floor: vec![DVec3::ZERO; pilot.pixels.len()],
             error: [zero.clone(), zero.clone(), zero],
             coverage: 0.0,
             quads: vec![0; candidates],
@@ -685,7 +722,7 @@ impl LightPilot {
         hits: &SceneHits,
         lit: &LitMedium<'_>,
         multiplier: f32,
-        shadows: bool,
+        shadow_map: Option<Option<&CpuShadowMap>>,
         camera: &Camera,
         base: &FrameOptions,
         candidates: &[LightQuality],
@@ -699,17 +736,32 @@ impl LightPilot {
             })
             .collect();
         let quads = meshes.iter().map(|m| m.as_ref().map_or(0, |m| m.stats().quads)).collect();
-        // Every candidate at every position, and the truth and coverage at the pixels' own positions, all with the
-        // same visibility along each ray.
+        // Every candidate at every position with the shadow map's visibility (`shadow_map`: `None` without shadows,
+        // `Some(None)` where no caster meets the light, so that there is no map and every point is lit), and the
+        // truth and coverage at the pixels' own positions with exact visibility.
         let origin = pilot.camera.position;
-        let casts = shadows && !hits.instances.is_empty();
+        let casts = shadow_map.is_some();
         let profile = |position: &Position| -> Option<ShadowProfile> {
             let interval = clipped(lit, origin, position, bound)?;
-            casts.then(|| ShadowProfile::new(hits, lit.light, origin, position.dir, interval, SHADOW_SAMPLES))
+            casts.then(|| {
+                ShadowProfile::new(
+                    hits,
+                    lit.light,
+                    origin,
+                    position.dir,
+                    interval,
+                    SHADOW_SAMPLES,
+                    shadow_map.flatten(),
+                )
+            })
         };
+        let mapped = shadow_map.flatten().map(MapVisibility);
         let evaluate_position = |position: &Position| -> Vec<DVec3> {
-            let shadow = profile(position);
-            let h = visibility(&shadow);
+            let shadow = if mapped.is_some() { None } else { profile(position) };
+            let h: &dyn Visibility = match &mapped {
+                Some(map) => map,
+                None => visibility(&shadow),
+            };
             candidates
                 .iter()
                 .zip(&meshes)
@@ -733,17 +785,30 @@ impl LightPilot {
                 length: f64::from(position.length),
             };
             let shadow = profile(position);
-            let truth =
-                in_scattering(&ray, lit, visibility(&shadow), &settings).map(|e| e.value * f64::from(multiplier));
-            (truth.ok().filter(|v| v.is_finite()), clipped(lit, origin, position, bound).is_some())
+            let truth = in_scattering(&ray, lit, visibility(&shadow), &settings)
+                .map(|e| e.value * f64::from(multiplier))
+                .ok()
+                .filter(|v| v.is_finite());
+            // What the map alone costs: one fine march with the map's H against the same march with exact H.
+            let floor = match (&mapped, truth) {
+                (Some(map), Some(_)) => {
+                    let with_map = march(lit, origin, position, bound, FLOOR_STEPS, map);
+                    let exact = march(lit, origin, position, bound, FLOOR_STEPS, visibility(&shadow));
+                    (with_map - exact).as_dvec3() * f64::from(multiplier)
+                }
+                _ => DVec3::ZERO,
+            };
+            (truth, clipped(lit, origin, position, bound).is_some(), floor)
         });
         let mut coverage = 0.0;
         let mut truth = Vec::with_capacity(pilot.pixels.len());
         let mut skipped = Vec::with_capacity(pilot.pixels.len());
-        for (pixel, (t, covered)) in pilot.pixels.iter().zip(&truth_and_cover) {
+        let mut floor = Vec::with_capacity(pilot.pixels.len());
+        for (pixel, (t, covered, f)) in pilot.pixels.iter().zip(&truth_and_cover) {
             coverage += if *covered { pixel.weight } else { 0.0 };
             truth.push(t.unwrap_or(DVec3::ZERO));
             skipped.push(t.is_none());
+            floor.push(*f);
         }
         let error = std::array::from_fn(|r| {
             (0..candidates.len())
@@ -763,7 +828,14 @@ impl LightPilot {
                 })
                 .collect()
         });
-        Self { truth, error, coverage, quads }
+        Self { truth, error, floor, coverage, quads }
+    }
+
+    /// Candidate `c`'s error at pixel `p` and resolution `r`, the part beyond the shadow map's own error scaled by
+    /// `margin`: the pilot measures the map's error directly, and samples the rest sparsely.
+    fn scaled_error(&self, r: usize, c: usize, p: usize, margin: f64) -> DVec3 {
+        let floor = self.floor[p];
+        floor + (self.error[r][c][p] - floor) * margin
     }
 
     /// The predicted GPU (and plane-generation) time of candidate `c`, milliseconds.
@@ -796,6 +868,15 @@ fn visibility(profile: &Option<ShadowProfile>) -> &dyn Visibility {
     }
 }
 
+/// H as the volume passes read it from a light's shadow map: lit where the filtered tap is at least ½.
+struct MapVisibility<'a>(&'a CpuShadowMap);
+
+impl Visibility for MapVisibility<'_> {
+    fn is_lit(&self, point: DVec3) -> bool {
+        self.0.tap(point.as_vec3()) >= 0.5
+    }
+}
+
 /// Visibility from the light along one pilot ray: shadow rays at the midpoints of `samples` equal stretches of the
 /// clipped interval, and each change between two of them located by bisection. The truth and every candidate share
 /// it, so that the pilot sees the shadow volumes' edges as the sums on the GPU do (shadows thinner than a stretch
@@ -810,7 +891,15 @@ struct ShadowProfile {
 }
 
 impl ShadowProfile {
-    fn new(hits: &SceneHits, light: &Light, origin: Vec3, dir: Vec3, [t0, t1]: [f32; 2], samples: u32) -> Self {
+    fn new(
+        hits: &SceneHits,
+        light: &Light,
+        origin: Vec3,
+        dir: Vec3,
+        [t0, t1]: [f32; 2],
+        samples: u32,
+        map: Option<&CpuShadowMap>,
+    ) -> Self {
         let lit_at = |t: f32| {
             let point = origin + dir * t;
             match light.position() {
@@ -823,7 +912,25 @@ impl ShadowProfile {
             }
         };
         let dt = (t1 - t0) / samples as f32;
-        let ts: Vec<f32> = (0..samples).map(|k| t0 + (k as f32 + 0.5) * dt).collect();
+        let mut ts: Vec<f32> = (0..samples).map(|k| t0 + (k as f32 + 0.5) * dt).collect();
+        // Where the shadow map finds lit or shadowed runs, the middle of each run too: a lit gap thinner than the
+        // shadow rays' spacing (a window's sill seen edge on) is then found wherever the map sees it.
+        if let Some(map) = map {
+            let fine = MAP_HINT_SAMPLES;
+            let step = (t1 - t0) / fine as f32;
+            let lit_in_map = |k: u32| map.tap(origin + dir * (t0 + (k as f32 + 0.5) * step)) >= 0.5;
+            let mut start = 0;
+            let mut state = lit_in_map(0);
+            for k in 1..=fine {
+                let next = k < fine && lit_in_map(k);
+                if k == fine || next != state {
+                    ts.push(t0 + (0.5 * (start + k) as f32) * step);
+                    start = k;
+                    state = next;
+                }
+            }
+            ts.sort_by(f32::total_cmp);
+        }
         let lit: Vec<bool> = ts.iter().map(|&t| lit_at(t)).collect();
         let mut edges = Vec::new();
         for k in 1..ts.len() {

@@ -26,7 +26,9 @@ use shafts_model::reference::LitMedium;
 use shafts_model::{IlluminationMap, Light, Medium, Phase, SurfaceMaterial};
 pub use shafts_planes::Camera;
 use shafts_scene::{LoadedLight, LoadedScene};
-use shafts_shadow::{OrientedBox, ShadowCaster, ShadowMap, ShadowPass, ShadowSettings, frustum_box_intersection};
+use shafts_shadow::{
+    CasterBounds, OrientedBox, ShadowCaster, ShadowMap, ShadowPass, ShadowSettings, frustum_box_intersection,
+};
 use std::time::Instant;
 
 /// Errors from rendering; none of them panics.
@@ -505,7 +507,8 @@ impl Renderer {
             .collect();
         let shadow_settings = ShadowSettings { resolution: options.shadow_resolution, pcf_radius: options.pcf_radius };
         let focus = if scene.lights.iter().any(|l| l.light.is_directional()) {
-            directional_focus(&scene.medium, &casters, camera.view_projection())
+            let bounds: Vec<CasterBounds> = casters.iter().map(CasterBounds::of).collect();
+            directional_focus(&scene.medium, &bounds, camera.view_projection())
         } else {
             Vec::new()
         };
@@ -902,7 +905,7 @@ fn light_in_view(light: &Light, bound: f64, camera: &Camera) -> bool {
 
 /// Where a directional light's shadow map is read this frame: the view frustum clipped to each fog volume (the
 /// in-scattering) and to the receivers' bounds (the surfaces). Empty, for no narrowing, when the medium fills space.
-fn directional_focus(medium: &Medium, casters: &[ShadowCaster<'_>], view_proj: Mat4) -> Vec<Vec3> {
+pub(crate) fn directional_focus(medium: &Medium, casters: &[CasterBounds], view_proj: Mat4) -> Vec<Vec3> {
     let volumes = medium.volumes.as_slice();
     if volumes.is_empty() {
         return Vec::new();
@@ -913,7 +916,7 @@ fn directional_focus(medium: &Medium, casters: &[ShadowCaster<'_>], view_proj: M
         focus.extend(frustum_box_intersection(view_proj, &bounds));
     }
     let (mut lo, mut hi) = (Vec3::MAX, Vec3::MIN);
-    for corner in casters.iter().flat_map(|c| c.mesh.world_corners(&c.transform)) {
+    for corner in casters.iter().flat_map(|c| c.corners) {
         lo = lo.min(corner);
         hi = hi.max(corner);
     }

@@ -209,3 +209,27 @@ fn a_reduced_plan_draws_the_lights_in_view_at_full_resolution() {
     let scatter = r.read_scatter().unwrap();
     assert!(scatter.iter().flatten().all(|v| v.is_finite()) && scatter.iter().any(|p| p[0] > 0.0));
 }
+
+#[test]
+fn the_prediction_counts_the_shadow_maps_resolution() {
+    // The sun alone in the sun-through-windows room, 256 ray-march steps, so that the steps add next to nothing:
+    // what is left of the predicted error is the shadow map's. A coarser map predicts more of it.
+    let mut scene = load("sun-through-windows");
+    scene.lights.retain(|l| l.light.is_directional());
+    assert_eq!(scene.lights.len(), 1, "the room has one sun");
+    let size = 128;
+    let camera = scene.camera.for_image(size, size);
+    let march = LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: 256, full_resolution: false };
+    let predict = |resolution: u32| {
+        let o = shafts_render::FrameOptions {
+            lights: vec![march],
+            scatter_resolution: shafts_render::ScatterResolution::Full,
+            shadow_resolution: resolution,
+            ..options(&scene)
+        };
+        shafts_render::auto::predict(&scene, &camera, size, size, &o)
+    };
+    let (coarse, fine) = (predict(128), predict(2048));
+    assert!(coarse.is_finite() && fine.is_finite() && fine > 0.0, "{coarse} {fine}");
+    assert!(coarse > 2.0 * fine, "a 128² map should predict far more error than a 2048² one: {coarse} {fine}");
+}

@@ -1,15 +1,17 @@
 #![doc = include_str!("../README.md")]
 
 use glam::{Mat4, Vec3, Vec4};
-use shafts_gpu::{GpuMesh, MeshVertex};
+use shafts_gpu::{GpuMesh, MeshBounds, MeshVertex};
 use shafts_model::Light;
 use std::hash::{Hash, Hasher};
 
 mod fit;
 pub mod lookup;
 pub mod range;
+pub mod raster;
 pub use fit::{OrientedBox, directional_view_projection, frustum_box_intersection};
 pub use range::{DepthRange, DepthRangePass, depth_range_pyramid};
+pub use raster::{CpuShadowMap, rasterize_layer};
 
 /// The visibility lookup, to include in passes that evaluate H. Its bindings live in group 2:
 /// 0 = `ShadowData` uniform, 1 = `texture_depth_2d_array`, 2 = `sampler_comparison`, 3 = a directional light's depth
@@ -384,44 +386,21 @@ impl ShadowPass {
     ) -> ShadowPlan {
         let relevant: Vec<&ShadowCaster<'_>> =
             casters.iter().filter(|c| c.mesh.index_count > 0 && caster_meets_light(c, light)).collect();
-        if relevant.is_empty() {
+        let bounds: Vec<CasterBounds> = relevant.iter().map(|c| CasterBounds::of(c)).collect();
+        let Some(projection) = map_projection(light, &bounds, focus, map.settings.resolution) else {
             if map.rendered_key.is_some() {
                 queue.write_buffer(&map.data, 0, bytemuck::bytes_of(&ShadowData::zeroed_with(map.settings)));
             }
             map.rendered_key = None;
             return ShadowPlan { no_casters: true, ..Default::default() };
-        }
-        let bounds: Vec<(Vec3, f32)> = relevant.iter().map(|c| c.mesh.world_bounds(&c.transform)).collect();
-        let directional = light.is_directional().then(|| {
-            let corners: Vec<Vec3> = relevant.iter().flat_map(|c| c.mesh.world_corners(&c.transform)).collect();
-            directional_view_projection(light.orientation(), &corners, focus, map.settings.resolution)
-        });
-        let key = frame_key(light, map.settings, casters, directional.map(|(vp, _)| vp));
+        };
+        let fitted = light.is_directional().then_some(projection.view_projs[0]);
+        let key = frame_key(light, map.settings, casters, fitted);
         if map.rendered_key == Some(key) {
             return ShadowPlan { reused: true, ..Default::default() };
         }
-        let (near, far) = match light.position() {
-            // Depth range over the casters, so that depth precision goes where the shadows are.
-            Some(position) => {
-                let (mut near, mut far) = (f32::MAX, 0.0f32);
-                for (center, radius) in &bounds {
-                    let d = (*center - position).length();
-                    near = near.min(d - radius);
-                    far = far.max(d + radius);
-                }
-                let far = (far * 1.05).max(1e-3);
-                let near = (near * 0.95).max(far * 1e-4).max(1e-4);
-                map.view_projs = light_view_projections(light, near, far);
-                (near, far)
-            }
-            // The lookup's params.z carries the map's width in metres for a directional light (surfaces offset
-            // their lookup by a few texels of it).
-            None => {
-                let (view_proj, width) = directional.unwrap_or((Mat4::IDENTITY, 1.0));
-                map.view_projs = [view_proj; 6];
-                (width, 0.0)
-            }
-        };
+        map.view_projs = projection.view_projs;
+        let (near, far) = projection.depth_range;
         map.depth_range = (near, far);
         if map.models_capacity < casters.len() {
             let (buffer, capacity) = Self::models_buffer(device, casters.len().next_power_of_two());
@@ -522,6 +501,78 @@ fn frame_key(light: &Light, settings: ShadowSettings, casters: &[ShadowCaster<'_
     h.finish()
 }
 
+/// A caster's bounds in world space: what a map's projection is fitted to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CasterBounds {
+    /// The bounding sphere's centre.
+    pub center: Vec3,
+    /// The bounding sphere's radius.
+    pub radius: f32,
+    /// The bounding box's eight corners.
+    pub corners: [Vec3; 8],
+}
+
+impl CasterBounds {
+    /// A mesh's bounds placed by `transform`.
+    pub fn new(bounds: &MeshBounds, transform: &Mat4) -> Self {
+        let (center, radius) = bounds.world_sphere(transform);
+        Self { center, radius, corners: bounds.world_corners(transform) }
+    }
+
+    /// A caster's.
+    pub fn of(caster: &ShadowCaster<'_>) -> Self {
+        Self::new(&caster.mesh.bounds, &caster.transform)
+    }
+}
+
+/// How a light's map is projected: each layer's view-projection and the depth range (near, far) it spans, metres
+/// from the light; for a directional light, (the map's width in metres, 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapProjection {
+    /// The view-projection per layer (one for a spot or directional light, six for a point light).
+    pub view_projs: [Mat4; 6],
+    /// Near and far, or a directional light's width.
+    pub depth_range: (f32, f32),
+}
+
+/// The projection [`ShadowPass::prepare`] draws `light`'s map with, for the casters that meet the light
+/// ([`bounds_meet_light`]) and, for a directional light, the points where the map is read (`focus`, see
+/// [`directional_view_projection`]); `None` when no caster meets the light (no map: every point lit).
+///
+/// A spot or point light's depth range spans the casters' bounding spheres, 5% wider, so that depth precision
+/// goes where the shadows are.
+pub fn map_projection(
+    light: &Light,
+    casters: &[CasterBounds],
+    focus: &[Vec3],
+    resolution: u32,
+) -> Option<MapProjection> {
+    let relevant: Vec<&CasterBounds> = casters.iter().filter(|c| bounds_meet_light(c, light)).collect();
+    if relevant.is_empty() {
+        return None;
+    }
+    Some(match light.position() {
+        Some(position) => {
+            let (mut near, mut far) = (f32::MAX, 0.0f32);
+            for c in &relevant {
+                let d = (c.center - position).length();
+                near = near.min(d - c.radius);
+                far = far.max(d + c.radius);
+            }
+            let far = (far * 1.05).max(1e-3);
+            let near = (near * 0.95).max(far * 1e-4).max(1e-4);
+            MapProjection { view_projs: light_view_projections(light, near, far), depth_range: (near, far) }
+        }
+        // The lookup's params.z carries the map's width in metres for a directional light (surfaces offset their
+        // lookup by a few texels of it).
+        None => {
+            let corners: Vec<Vec3> = relevant.iter().flat_map(|c| c.corners).collect();
+            let (view_proj, width) = directional_view_projection(light.orientation(), &corners, focus, resolution);
+            MapProjection { view_projs: [view_proj; 6], depth_range: (width, 0.0) }
+        }
+    })
+}
+
 /// The light's view-projection per layer: for a spot, a square perspective whose field of view covers the outer
 /// cone; for a point light, the six 90° cube faces. WebGPU depth 0..1. A directional light's depends on its
 /// casters and on where it is read ([`directional_view_projection`]); here it is the identity.
@@ -602,8 +653,12 @@ pub fn occlusion_radius(
 /// Whether a caster can block any of `light`'s light: its bounding sphere meets the light's volume
 /// ([`sphere_meets_light`]) and, for a spot, its bounding box is not wholly behind the light.
 pub fn caster_meets_light(caster: &ShadowCaster<'_>, light: &Light) -> bool {
-    let (center, radius) = caster.mesh.world_bounds(&caster.transform);
-    if !sphere_meets_light(center, radius, light) {
+    bounds_meet_light(&CasterBounds::of(caster), light)
+}
+
+/// [`caster_meets_light`] for a caster's bounds.
+pub fn bounds_meet_light(caster: &CasterBounds, light: &Light) -> bool {
+    if !sphere_meets_light(caster.center, caster.radius, light) {
         return false;
     }
     match light {
@@ -611,7 +666,7 @@ pub fn caster_meets_light(caster: &ShadowCaster<'_>, light: &Light) -> bool {
         Light::Spot(spot) => {
             let axis = light.orientation() * Vec3::NEG_Z;
             let apex = spot.position;
-            caster.mesh.world_corners(&caster.transform).iter().any(|c| (*c - apex).dot(axis) > 0.0)
+            caster.corners.iter().any(|c| (*c - apex).dot(axis) > 0.0)
         }
     }
 }

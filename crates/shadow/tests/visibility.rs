@@ -448,3 +448,104 @@ fn six_layer_lookups_and_taps_match_their_cpu_twins() {
         assert!(*shadowed >= 30 && *lit >= 30, "layer {layer}: {shadowed} shadowed and {lit} lit points");
     }
 }
+
+/// A UV sphere's world-space triangles under `transform`, as [`uv_sphere`] builds it.
+fn uv_sphere_triangles(radius: f32, transform: Mat4) -> Vec<[Vec3; 3]> {
+    let (rings, segments) = (32u32, 64u32);
+    let vertex = |r: u32, s: u32| {
+        let theta = std::f32::consts::PI * r as f32 / rings as f32;
+        let phi = std::f32::consts::TAU * s as f32 / segments as f32;
+        transform.transform_point3(Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin()) * radius)
+    };
+    let mut triangles = Vec::new();
+    for r in 0..rings {
+        for s in 0..segments {
+            let (a, b, c, d) = (vertex(r, s), vertex(r + 1, s), vertex(r, s + 1), vertex(r + 1, s + 1));
+            triangles.extend([[a, b, c], [c, b, d]]);
+        }
+    }
+    triangles
+}
+
+#[test]
+fn the_cpu_map_matches_the_caster_pass_and_its_taps_the_gpus() {
+    // A sphere over a large one (a ground) from a spot, a point light (six layers, the ground around it) and the
+    // sun: the map drawn on the CPU (`shafts_shadow::raster`) against the one the caster pass draws, texel by texel,
+    // and the CPU map's taps against `shadow_visibility_tap` on the GPU's map.
+    let gpu = gpu();
+    let pass = ShadowPass::new(&gpu.device);
+    let sphere = uv_sphere(&gpu.device, &gpu.queue, 0.5);
+    let small = Mat4::from_translation(Vec3::new(0.2, 2.5, 0.0));
+    let ground = Mat4::from_translation(Vec3::new(0.0, -6.0, 0.0)) * Mat4::from_scale(Vec3::splat(6.5));
+    // A dome around everything puts the spot inside a caster's bounds: its map's near plane is then a hair from the
+    // light, and the dome's triangles behind the light are clipped there.
+    let dome = Mat4::from_scale(Vec3::splat(40.0));
+    let spot = Light::Spot(SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 30f32.to_radians()));
+    let cases = [
+        (spot, vec![small, ground]),
+        (
+            Light::Point(PointLight { position: Vec3::new(0.3, 4.0, -0.2), ..PointLight::default() }),
+            vec![small, ground],
+        ),
+        (Light::Directional(shafts_model::DirectionalLight::default()), vec![small, ground]),
+        (spot, vec![small, ground, dome]),
+    ];
+    let resolution = 200;
+    for (light, transforms) in cases {
+        let casters: Vec<ShadowCaster<'_>> = transforms
+            .iter()
+            .enumerate()
+            .map(|(i, t)| ShadowCaster { mesh: &sphere, transform: *t, id: 7 + i as u64 })
+            .collect();
+        let triangles: Vec<[Vec3; 3]> = transforms.iter().flat_map(|t| uv_sphere_triangles(0.5, *t)).collect();
+        let settings = ShadowSettings { resolution, ..Default::default() };
+        let mut map = pass.create_map(&gpu.device, &gpu.queue, &light, settings);
+        let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters, &[]);
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        pass.record(&mut encoder, &map, &casters, &plan, None);
+        gpu.queue.submit([encoder.finish()]);
+
+        let bounds: Vec<shafts_shadow::CasterBounds> = casters.iter().map(shafts_shadow::CasterBounds::of).collect();
+        let projection = shafts_shadow::map_projection(&light, &bounds, &[], resolution)
+            .unwrap_or_else(|| panic!("{light:?}: the casters meet the light"));
+        assert_eq!(&projection.view_projs[..map.view_projections().len()], map.view_projections(), "{light:?}");
+        let cpu = shafts_shadow::CpuShadowMap::new(&light, projection, &triangles, resolution);
+        assert_eq!(cpu.layers().len(), map.view_projections().len(), "{light:?}");
+        let texels = (resolution * resolution) as usize;
+        let (mut same, mut covered) = (0usize, 0usize);
+        for (l, layer) in cpu.layers().iter().enumerate() {
+            let gpu_depths = shafts_gpu::read_depth32_layer(&gpu.device, &gpu.queue, map.texture(), l as u32).unwrap();
+            assert_eq!(gpu_depths.len(), texels, "{light:?}");
+            for (c, g) in layer.iter().zip(&gpu_depths) {
+                covered += usize::from(*g < 1.0);
+                // The rasterisers may round the depth plane differently; a covered texel's depth agrees to a few
+                // units of the 32-bit float.
+                same += usize::from((c - g).abs() <= 1e-5 * g.max(1e-3));
+            }
+        }
+        let total = texels * cpu.layers().len();
+        assert!(covered > total / 100, "{light:?}: the casters should cover the map ({covered} of {total})");
+        assert!(same as f64 >= 0.998 * total as f64, "{light:?}: {same} of {total} texels agree");
+
+        // Taps at points between and around the spheres.
+        let points = test_points();
+        let got = run_probe(&gpu, &pass, &map, TAP_PROBE, &points, points.len());
+        let agree = points.iter().zip(&got).filter(|(p, g)| (cpu.tap(**p) - **g).abs() <= 0.02).count();
+        let shadowed = got.iter().filter(|g| **g < 0.5).count();
+        assert!(shadowed > 50, "{light:?}: the points should reach the shadow ({shadowed})");
+        assert!(agree as f64 >= 0.998 * points.len() as f64, "{light:?}: {agree} of {} taps agree", points.len());
+    }
+}
+
+/// `shadow_visibility_tap` at each point.
+const TAP_PROBE: &str = r#"
+@group(0) @binding(0) var<storage, read> points: array<vec4<f32>>;
+@group(0) @binding(1) var<storage, read_write> results: array<f32>;
+
+@compute @workgroup_size(64)
+fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x < arrayLength(&points) {
+        results[id.x] = shadow_visibility_tap(points[id.x].xyz);
+    }
+}
+"#;
