@@ -45,6 +45,7 @@
 use crate::options::{FrameOptions, LightQuality, Method, ScatterResolution};
 use glam::{DVec3, Mat4, Vec2, Vec3};
 use shafts_composite::raymarch::{EDGE_BISECTIONS, STRETCH_TAPS};
+use shafts_composite::refine::{REFINE_ABSOLUTE_SPREAD, REFINE_RELATIVE_SPREAD};
 use shafts_gpu::MeshBounds;
 use shafts_model::reference::in_scattering;
 use shafts_model::reference::{LitMedium, ReferenceSettings};
@@ -59,6 +60,11 @@ pub const ERROR_MARGIN: f64 = 1.5;
 /// At half and quarter resolution it is scaled by this as well: the upsample's error sits at silhouettes
 /// and shadow edges, a few pixels that a sparse pilot samples poorly.
 pub const REDUCED_MARGIN: f64 = 2.0;
+
+/// In a frame that refines its edges, the pixels it does not refine take this in place of [`REDUCED_MARGIN`]:
+/// the refinement marches again the pixels where the upsample errs most, at silhouettes and shadow edges, but a
+/// sparse pilot's mask is not the frame's.
+pub const REFINED_MARGIN: f64 = std::f64::consts::SQRT_2;
 
 /// Ray-march step counts tried.
 pub const MARCH_STEPS: [u32; 10] = [8, 12, 16, 24, 32, 48, 64, 96, 128, 256];
@@ -96,6 +102,14 @@ const PLANE_QUAD_NS: f64 = 1700.0;
 const PLANE_GENERATION_NS: f64 = 90_000.0;
 /// Per full-resolution pixel, for the down- and upsampling of a reduced resolution.
 const REDUCED_PIXEL_NS: f64 = 10.0;
+/// Per full-resolution pixel, for the refine mask.
+const REFINE_MASK_PIXEL_NS: f64 = 10.0;
+/// A refined light's extra cost over its reduced one, as a multiple of its full-resolution cost times the share
+/// of the image refined: the early depth test skips work only in whole blocks of pixels, so the refinement
+/// costs more than the pixels it refines.
+const REFINE_COST_FACTOR: f64 = 1.5;
+/// The candidate whose values stand for a light in the refine mask: the finest march.
+const MASK_CANDIDATE: usize = MARCH_STEPS.len() - 1;
 
 /// What [`plan`] chose and what it predicts.
 #[derive(Clone, Debug, PartialEq)]
@@ -127,15 +141,17 @@ pub struct LightPlan {
 
 impl QualityPlan {
     /// A one-line summary: the predicted error, the resolution and each light's method, e.g.
-    /// `predicted 0.62% (target 1.00%), quarter resolution: raymarch 32 steps, planes 64`.
+    /// `predicted 0.62% (target 1.00%), quarter resolution refined: raymarch 32 steps, planes 64 at full`.
     pub fn summary(&self) -> String {
         let lights: Vec<String> = self.lights.iter().map(|l| quality_name(&l.quality)).collect();
+        let refined = self.options.refine_edges && self.options.scatter_resolution != ScatterResolution::Full;
         format!(
-            "predicted {:.2}% (target {:.2}%{}), {} resolution: {}",
+            "predicted {:.2}% (target {:.2}%{}), {} resolution{}: {}",
             self.predicted_error * 100.0,
             self.target * 100.0,
             if self.met { "" } else { ", not met" },
             self.options.scatter_resolution.name(),
+            if refined { " refined" } else { "" },
             if lights.is_empty() { "no lights".to_string() } else { lights.join(", ") }
         )
     }
@@ -165,21 +181,46 @@ pub fn plan(
     let hits = SceneHits::new(scene);
     let pilot = Pilot::new(scene, camera, width, height, &hits);
     let candidates = candidates();
-    let lights = evaluate_lights(scene, camera, base, &pilot, &hits, |_| candidates.clone());
+    let lights = evaluate_lights(scene, camera, base, &pilot, &hits, |_| candidates.clone(), MASK_CANDIDATE);
     let signal: f64 = pilot.weighted_norm2(|p| lights.iter().fold(DVec3::ZERO, |s, l| s + l.truth[p]));
     let per_light_signal: Vec<f64> = lights.iter().map(|l| pilot.weighted_norm2(|p| l.truth[p])).collect();
     let signal_sum: f64 = per_light_signal.iter().sum();
     let mut best: Option<Choice> = None;
-    for resolution in ScatterResolution::ALL {
+    let variants = [
+        (ScatterResolution::Full, false),
+        (ScatterResolution::Half, false),
+        (ScatterResolution::Half, true),
+        (ScatterResolution::Quarter, false),
+        (ScatterResolution::Quarter, true),
+    ];
+    for (resolution, refined) in variants {
         let reduced = resolution.divisor() > 1;
+        let r = resolution_index(resolution);
+        let in_view: Vec<bool> = (0..lights.len())
+            .map(|l| {
+                scene.lights.get(l).is_some_and(|s| base.kept_at_full(&s.light, camera, [width, height], resolution))
+            })
+            .collect();
+        // The refine mask, from the lights that may be drawn reduced, each by its most accurate march.
+        let mask = refined.then(|| {
+            pilot.refine_mask(r, |t| {
+                let sum = lights
+                    .iter()
+                    .zip(&in_view)
+                    .filter(|(_, v)| !**v)
+                    .fold(DVec3::ZERO, |s, (l, _)| s + l.mask_values[t]);
+                sum * f64::from(base.exposure)
+            })
+        });
+        let mask = mask.as_deref();
+        let refined_share: f64 =
+            mask.map_or(0.0, |m| pilot.pixels.iter().zip(m).filter(|(_, m)| **m).map(|(p, _)| p.weight).sum());
         // Each light at the frame's resolution or, when that is reduced, at full resolution (a light in view only
         // there): (resolution, margin).
         let (candidates, pilot) = (&candidates, &pilot);
         let mut chosen: Vec<Pick> = Vec::with_capacity(lights.len());
         for (l, light) in lights.iter().enumerate() {
-            let in_view =
-                scene.lights.get(l).is_some_and(|s| base.kept_at_full(&s.light, camera, [width, height], resolution));
-            let levels: &[(ScatterResolution, f64)] = if reduced && !in_view {
+            let levels: &[(ScatterResolution, f64)] = if reduced && !in_view[l] {
                 &[(resolution, ERROR_MARGIN * REDUCED_MARGIN), (ScatterResolution::Full, ERROR_MARGIN)]
             } else {
                 &[(ScatterResolution::Full, ERROR_MARGIN)]
@@ -190,13 +231,24 @@ pub fn plan(
                 .iter()
                 .flat_map(|&(level, margin)| {
                     let i = resolution_index(level);
-                    (0..candidates.len()).map(move |c| Pick {
-                        candidate: c,
-                        resolution: level,
-                        margin,
-                        cost: light.cost_ms(&candidates[c], c, level, width, height),
-                        error: pilot.weighted_norm2(|p| light.scaled_error(i, c, p, margin)),
-                    })
+                    (0..candidates.len())
+                        // A refined frame's reduced lights are all ray-marched.
+                        .filter(move |&c| !(refined && i > 0 && candidates[c].method != Method::Raymarch))
+                        .map(move |c| {
+                            let mut cost = light.cost_ms(&candidates[c], c, level, width, height);
+                            if refined && i > 0 {
+                                cost += REFINE_COST_FACTOR
+                                    * refined_share
+                                    * light.cost_ms(&candidates[c], c, ScatterResolution::Full, width, height);
+                            }
+                            Pick {
+                                candidate: c,
+                                resolution: level,
+                                margin,
+                                cost,
+                                error: pilot.weighted_norm2(|p| light.refined_error(i, c, p, margin, mask)),
+                            }
+                        })
                 })
                 .collect();
             let cheapest = options
@@ -213,11 +265,13 @@ pub fn plan(
         if reduced && !any_reduced {
             continue;
         }
+        let pixels = f64::from(width * height) * 1e-6;
         let cost = chosen.iter().map(|p| p.cost).sum::<f64>()
-            + if any_reduced { REDUCED_PIXEL_NS * f64::from(width * height) * 1e-6 } else { 0.0 };
+            + if any_reduced { REDUCED_PIXEL_NS * pixels } else { 0.0 }
+            + if any_reduced && refined { REFINE_MASK_PIXEL_NS * pixels } else { 0.0 };
         let combined = pilot.weighted_norm2(|p| {
             lights.iter().zip(&chosen).fold(DVec3::ZERO, |s, (light, pick)| {
-                s + light.scaled_error(resolution_index(pick.resolution), pick.candidate, p, pick.margin)
+                s + light.refined_error(resolution_index(pick.resolution), pick.candidate, p, pick.margin, mask)
             })
         });
         let error = if signal > 0.0 { (combined / signal).sqrt() } else { 0.0 };
@@ -240,15 +294,16 @@ pub fn plan(
             },
         };
         if better {
-            best = Some(Choice { met, error, cost, resolution, lights: lights_error });
+            best = Some(Choice { met, error, cost, resolution, refined, lights: lights_error });
         }
     }
-    let Choice { met, error: predicted_error, cost: predicted_cost_ms, resolution, lights: chosen } =
-        best.unwrap_or(Choice {
+    let Choice { met, error: predicted_error, cost: predicted_cost_ms, resolution, refined, lights: chosen } = best
+        .unwrap_or(Choice {
             met: true,
             error: 0.0,
             cost: 0.0,
             resolution: ScatterResolution::Full,
+            refined: false,
             lights: Vec::new(),
         });
     let lights: Vec<LightPlan> = chosen
@@ -260,6 +315,7 @@ pub fn plan(
         .collect();
     let mut options = base.clone();
     options.scatter_resolution = resolution;
+    options.refine_edges = refined;
     options.lights = lights.iter().map(|l| l.quality).collect();
     if let Some(first) = lights.first() {
         options.method = first.quality.method;
@@ -293,6 +349,8 @@ struct Choice {
     error: f64,
     cost: f64,
     resolution: ScatterResolution,
+    /// Whether the frame refines its unsure pixels at full resolution.
+    refined: bool,
     lights: Vec<(usize, bool, f64)>,
 }
 
@@ -313,22 +371,38 @@ pub fn predict(scene: &LoadedScene, camera: &Camera, width: u32, height: u32, op
     let (width, height) = (width.max(1), height.max(1));
     let hits = SceneHits::new(scene);
     let pilot = Pilot::new(scene, camera, width, height, &hits);
-    let lights = evaluate_lights(scene, camera, options, &pilot, &hits, |i| vec![options.light_quality(i)]);
+    // The finest march beside each light's own setting, for the refine mask, as the plan makes it.
+    let finest = candidates()[MASK_CANDIDATE];
+    let lights = evaluate_lights(scene, camera, options, &pilot, &hits, |i| vec![options.light_quality(i), finest], 1);
     let reduced = options.scatter_resolution.divisor() > 1;
+    let at_full: Vec<bool> = (0..lights.len())
+        .map(|i| {
+            scene.lights.get(i).is_none_or(|l| options.drawn_at_full_resolution(i, &l.light, camera, [width, height]))
+        })
+        .collect();
     let level = |i: usize| {
-        let at_full =
-            scene.lights.get(i).is_none_or(|l| options.drawn_at_full_resolution(i, &l.light, camera, [width, height]));
-        if reduced && !at_full {
+        if reduced && !at_full[i] {
             (resolution_index(options.scatter_resolution), ERROR_MARGIN * REDUCED_MARGIN)
         } else {
             (0, ERROR_MARGIN)
         }
     };
+    // The renderer refines only where every light drawn reduced is ray-marched.
+    let refines = reduced
+        && options.refine_edges
+        && (0..lights.len()).all(|i| at_full[i] || options.light_quality(i).method == Method::Raymarch);
+    let mask = refines.then(|| {
+        pilot.refine_mask(resolution_index(options.scatter_resolution), |t| {
+            let sum =
+                lights.iter().zip(&at_full).filter(|(_, f)| !**f).fold(DVec3::ZERO, |s, (l, _)| s + l.mask_values[t]);
+            sum * f64::from(options.exposure)
+        })
+    });
     let signal: f64 = pilot.weighted_norm2(|p| lights.iter().fold(DVec3::ZERO, |s, l| s + l.truth[p]));
     let error = pilot.weighted_norm2(|p| {
         lights.iter().enumerate().fold(DVec3::ZERO, |s, (i, l)| {
             let (r, margin) = level(i);
-            s + l.scaled_error(r, 0, p, margin)
+            s + l.refined_error(r, 0, p, margin, mask.as_deref())
         })
     });
     if signal > 0.0 { (error / signal).sqrt() } else { 0.0 }
@@ -342,6 +416,7 @@ fn evaluate_lights(
     pilot: &Pilot,
     hits: &SceneHits,
     candidates: impl Fn(usize) -> Vec<LightQuality>,
+    mask_candidate: usize,
 ) -> Vec<LightPilot> {
     let scatters = scene.medium.scatters();
     let focus = if scene.lights.iter().any(|l| l.light.is_directional()) {
@@ -370,6 +445,7 @@ fn evaluate_lights(
                     camera,
                     base,
                     &candidates,
+                    mask_candidate,
                 )
             } else {
                 LightPilot::dark(pilot, candidates.len())
@@ -515,6 +591,8 @@ struct Position {
 struct PilotPixel {
     weight: f64,
     taps: [Vec<(usize, f64)>; 3],
+    /// At half and quarter resolution, the four reduced texels around the pixel, as the refine mask reads them.
+    quads: [[usize; 4]; 2],
 }
 
 struct Pilot {
@@ -574,6 +652,7 @@ impl Pilot {
             let own = position_at(1, px, py, &mut positions);
             let z = positions[own].depth;
             let mut taps: [Vec<(usize, f64)>; 3] = [vec![(own, 1.0)], Vec::new(), Vec::new()];
+            let mut quads = [[own; 4]; 2];
             for (r, divisor) in [(1usize, 2u32), (2, 4)] {
                 let reduced = glam::UVec2::new(width.div_ceil(divisor), height.div_ceil(divisor));
                 let scale = reduced.as_vec2() / size.as_vec2();
@@ -587,6 +666,7 @@ impl Pilot {
                     let tx = (q0.x as i64 + (k & 1) as i64).clamp(0, i64::from(reduced.x) - 1) as u32;
                     let ty = (q0.y as i64 + (k >> 1) as i64).clamp(0, i64::from(reduced.y) - 1) as u32;
                     let t = position_at(divisor, tx, ty, &mut positions);
+                    quads[r - 1][k] = t;
                     let gap = (positions[t].depth - z).abs();
                     if gap <= DEPTH_TOLERANCE * z {
                         matched.push((t, f64::from(*w)));
@@ -602,7 +682,7 @@ impl Pilot {
                     vec![(nearest.1, 1.0)]
                 };
             }
-            pixels.push(PilotPixel { weight, taps });
+            pixels.push(PilotPixel { weight, taps, quads });
         }
         Self { camera: *camera, positions, pixels }
     }
@@ -610,6 +690,24 @@ impl Pilot {
     /// Σ w |v(p)|² over the pilot pixels.
     fn weighted_norm2(&self, v: impl Fn(usize) -> DVec3) -> f64 {
         self.pixels.iter().enumerate().map(|(p, pixel)| pixel.weight * v(p).length_squared()).sum()
+    }
+
+    /// Which pilot pixels a frame at reduced resolution `r` (1 half, 2 quarter) refines: the rule of
+    /// [`shafts_composite::refine::needs_refinement`] on `exposed(position)`, the exposed reduced in-scattering.
+    fn refine_mask(&self, r: usize, exposed: impl Fn(usize) -> DVec3) -> Vec<bool> {
+        self.pixels
+            .iter()
+            .map(|pixel| {
+                let (mut high, mut low) = (0.0f32, f32::MAX);
+                for &t in &pixel.quads[r - 1] {
+                    let v = exposed(t).max_element() as f32;
+                    high = high.max(v);
+                    low = low.min(v);
+                }
+                let spread = high - low;
+                spread > REFINE_RELATIVE_SPREAD * high && spread > REFINE_ABSOLUTE_SPREAD
+            })
+            .collect()
     }
 }
 
@@ -695,6 +793,9 @@ struct LightPilot {
     truth: Vec<DVec3>,
     /// `error[resolution][candidate][pixel]`.
     error: [Vec<Vec<DVec3>>; 3],
+    /// Per position, the value of the candidate that stands for the light in the refine mask (multiplier
+    /// included, exposure not).
+    mask_values: Vec<DVec3>,
     /// Per pixel, a [`FLOOR_STEPS`]-step march with the shadow map's H less the same march with exact H: what the
     /// map's resolution costs whatever the setting. Zero without a map.
     floor: Vec<DVec3>,
@@ -710,6 +811,7 @@ impl LightPilot {
         Self {
             truth: vec![DVec3::ZERO; pilot.pixels.len()],
             floor: vec![DVec3::ZERO; pilot.pixels.len()],
+            mask_values: vec![DVec3::ZERO; pilot.positions.len()],
             error: [zero.clone(), zero.clone(), zero],
             coverage: 0.0,
             quads: vec![0; candidates],
@@ -726,6 +828,7 @@ impl LightPilot {
         camera: &Camera,
         base: &FrameOptions,
         candidates: &[LightQuality],
+        mask_candidate: usize,
     ) -> Self {
         let bound = shafts_planes::influence_radius(lit, base.planes.intensity_cutoff);
         let meshes: Vec<Option<PlaneMesh>> = candidates
@@ -828,7 +931,19 @@ impl LightPilot {
                 })
                 .collect()
         });
-        Self { truth, error, floor, coverage, quads }
+        let mask_values = values.iter().map(|v| v.get(mask_candidate).copied().unwrap_or(DVec3::ZERO)).collect();
+        Self { truth, error, floor, mask_values, coverage, quads }
+    }
+
+    /// [`Self::scaled_error`], in a frame at reduced resolution `r` that refines the pixels `mask` holds: those
+    /// take the full-resolution error and its margin, the others their reduced error with [`REFINED_MARGIN`] in
+    /// place of [`REDUCED_MARGIN`].
+    fn refined_error(&self, r: usize, c: usize, p: usize, margin: f64, mask: Option<&[bool]>) -> DVec3 {
+        match mask {
+            Some(m) if r > 0 && m[p] => self.scaled_error(0, c, p, ERROR_MARGIN),
+            Some(_) if r > 0 => self.scaled_error(r, c, p, ERROR_MARGIN * REFINED_MARGIN),
+            _ => self.scaled_error(r, c, p, margin),
+        }
     }
 
     /// Candidate `c`'s error at pixel `p` and resolution `r`, the part beyond the shadow map's own error scaled by

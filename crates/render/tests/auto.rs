@@ -233,3 +233,28 @@ fn the_prediction_counts_the_shadow_maps_resolution() {
     assert!(coarse.is_finite() && fine.is_finite() && fine > 0.0, "{coarse} {fine}");
     assert!(coarse > 2.0 * fine, "a 128² map should predict far more error than a 2048² one: {coarse} {fine}");
 }
+
+#[test]
+fn a_tight_target_plans_edge_refinement_and_predict_agrees() {
+    // The benchmark scene at 256², target 0.3%: the plan draws the in-scattering reduced and refines its edges,
+    // predict() of the plan's options gives the plan's own prediction, and the frame renders.
+    let scene = load("benchmark");
+    let size = 256;
+    let camera = scene.camera.for_image(size, size);
+    let plan = shafts_render::auto::plan(&scene, &camera, size, size, &options(&scene), 0.003);
+    assert!(plan.met, "{}", plan.summary());
+    assert_ne!(plan.options.scatter_resolution, shafts_render::ScatterResolution::Full, "{}", plan.summary());
+    assert!(plan.options.refine_edges && plan.summary().contains(" refined"), "{}", plan.summary());
+    assert!(plan.lights.iter().all(|l| l.quality.method == Method::Raymarch), "{}", plan.summary());
+    let predicted = shafts_render::auto::predict(&scene, &camera, size, size, &plan.options);
+    assert!((predicted - plan.predicted_error).abs() <= 1e-9, "predict {predicted} against {}", plan.summary());
+    // Unrefined, the same options predict more error.
+    let unrefined = shafts_render::FrameOptions { refine_edges: false, ..plan.options.clone() };
+    let without = shafts_render::auto::predict(&scene, &camera, size, size, &unrefined);
+    assert!(without > predicted, "unrefined {without} against refined {predicted}");
+    let gpu = gpu();
+    let mut r = renderer(&gpu, &scene);
+    r.render(&camera, size, size, &plan.options).unwrap();
+    let scatter = r.read_scatter().unwrap();
+    assert!(scatter.iter().flatten().all(|v| v.is_finite()) && scatter.iter().any(|p| p[0] > 0.0));
+}
