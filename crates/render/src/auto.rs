@@ -2,8 +2,9 @@
 //!
 //! [`plan`] predicts the relative RMSE of I_s that each candidate setting gives on a scene, a camera and an image
 //! size, and picks the cheapest one that it predicts meets the target. A candidate is a scattering resolution for
-//! the frame and, per light, a method and its knob: the ray march with 8 to 256 steps, or the sampling planes
-//! (slab weights, 20×20 quads, as the scene spaces them) with 8 to 128 planes.
+//! the frame, at half or quarter resolution whether to refine its edges, and, per light, a method and its knob:
+//! the ray march with 8 to 256 steps, or the sampling planes (slab weights, 20×20 quads, as the scene spaces them)
+//! with 8 to 128 planes.
 //!
 //! # The prediction
 //!
@@ -40,7 +41,17 @@
 //!
 //! A model of the scattering passes' GPU time on lavapipe, from `shafts render benchmark --timings`: per pixel of
 //! the target a fixed cost for each ray-marched light, per covered pixel a cost per step or per plane, per quad a
-//! set-up cost, plus the planes' generation on the CPU and the down- and upsampling of a reduced resolution.
+//! set-up cost, plus the planes' generation on the CPU, the down- and upsampling of a reduced resolution, and for a
+//! refined frame its mask and, per reduced light, [`REFINE_COST_FACTOR`] times its full-resolution cost times the
+//! share of the image the pilot marks.
+//!
+//! # Refinement
+//!
+//! A refined frame marches again at full resolution the pixels whose four reduced texels disagree
+//! ([`shafts_composite::refine::needs_refinement`]), and only where every light drawn reduced is ray-marched. The
+//! pilot applies that rule to the four reduced texels around each of its pixels, with each reduced light's finest
+//! march standing for the reduced image; a marked pixel takes its full-resolution error, the others their reduced
+//! error with [`REFINED_MARGIN`] in place of [`REDUCED_MARGIN`].
 
 use crate::options::{FrameOptions, LightQuality, Method, ScatterResolution};
 use glam::{DVec3, Mat4, Vec2, Vec3};
@@ -107,7 +118,7 @@ const REFINE_MASK_PIXEL_NS: f64 = 10.0;
 /// A refined light's extra cost over its reduced one, as a multiple of its full-resolution cost times the share
 /// of the image refined: the early depth test skips work only in whole blocks of pixels, so the refinement
 /// costs more than the pixels it refines.
-const REFINE_COST_FACTOR: f64 = 1.5;
+pub const REFINE_COST_FACTOR: f64 = 1.5;
 /// The candidate whose values stand for a light in the refine mask: the finest march.
 const MASK_CANDIDATE: usize = MARCH_STEPS.len() - 1;
 
