@@ -88,7 +88,15 @@ fn clip(polygon: &[Vec3], plane: Vec4) -> Vec<Vec3> {
     if scale == 0.0 || !scale.is_finite() {
         return polygon.to_vec();
     }
-    let distance = |p: Vec3| (plane.truncate().dot(p) + plane.w) / scale;
+    clip_polygon(polygon, |p: Vec3| (plane.truncate().dot(p) + plane.w) / scale)
+}
+
+/// One Sutherland–Hodgman step: the part of a convex polygon (of points or homogeneous coordinates) where the
+/// signed `distance`, linear in the point, is ≥ 0.
+pub(crate) fn clip_polygon<P>(polygon: &[P], distance: impl Fn(P) -> f32) -> Vec<P>
+where
+    P: Copy + std::ops::Add<Output = P> + std::ops::Sub<Output = P> + std::ops::Mul<f32, Output = P>,
+{
     let mut out = Vec::with_capacity(polygon.len() + 2);
     for (i, &a) in polygon.iter().enumerate() {
         let b = polygon[(i + 1) % polygon.len()];

@@ -2,6 +2,7 @@
 //! and H looked up in it as the volume passes do. `shafts_render::auto` plans with it, so that its predicted error
 //! includes the map's resolution; `crates/shadow/tests/visibility.rs` holds it to the GPU's map.
 
+use crate::fit::clip_polygon;
 use crate::lookup::{filtered_tap, lookup};
 use crate::{DEPTH_BIAS, MapProjection, SLOPE_BIAS, layers_for};
 use glam::{DVec3, Mat4, Vec3, Vec4};
@@ -46,18 +47,7 @@ pub fn rasterize_layer(view_proj: &Mat4, triangles: &[[Vec3; 3]], resolution: u3
 fn clip_depth(triangle: &[Vec4; 3]) -> Vec<Vec4> {
     let mut polygon: Vec<Vec4> = triangle.to_vec();
     for plane in [|c: Vec4| c.z, |c: Vec4| c.w - c.z] {
-        let mut out = Vec::with_capacity(polygon.len() + 1);
-        for (i, &a) in polygon.iter().enumerate() {
-            let b = polygon[(i + 1) % polygon.len()];
-            let (da, db) = (plane(a), plane(b));
-            if da >= 0.0 {
-                out.push(a);
-            }
-            if (da >= 0.0) != (db >= 0.0) {
-                out.push(a + (b - a) * (da / (da - db)));
-            }
-        }
-        polygon = out;
+        polygon = clip_polygon(&polygon, plane);
         if polygon.is_empty() {
             break;
         }
