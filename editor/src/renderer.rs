@@ -5,7 +5,8 @@ use crate::viewport::{FrameStats, RenderedImage, SceneRenderer};
 use shafts_render::{FrameOptions, FrameReport, GpuContext, QualityPlan, Renderer};
 use shafts_scene::{Camera, LoadedScene, Quality};
 
-/// The format of the renderer's display image: sRGB RGBA8, which egui samples as it samples its own textures.
+/// The format of the renderer's display image: sRGB RGBA8, encoded on write; the viewport shows it through an
+/// `Rgba8Unorm` view, as egui shows its own textures (their bytes read as encoded values).
 pub const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 
 /// The viewport's HDR format: half floats blend faster than `Rgba32Float` and keep a 1920×1080 frame with a 2048²

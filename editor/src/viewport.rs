@@ -143,7 +143,12 @@ impl GpuViewport {
         if self.texture.is_some() && self.registered.as_ref() == Some(&texture) {
             return;
         }
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        // egui reads a native texture's bytes as sRGB-encoded values: through an sRGB view the sampler would
+        // decode them first and the image would show too dark. The display target allows the linear-format view.
+        let view = texture.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(texture.format().remove_srgb_suffix()),
+            ..Default::default()
+        });
         self.registered = Some(texture);
         let mut egui_renderer = self.render_state.renderer.write();
         match self.texture {
@@ -256,12 +261,15 @@ impl Viewport {
         self.size_px = [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
         let response = ui.allocate_rect(rect, egui::Sense::click_and_drag()).accessible_name("3D viewport");
         let painter = ui.painter_at(rect);
-        painter.rect_filled(rect, 0.0, Color32::from_gray(18));
+        // The rendered image is opaque and covers the rect: the background only shows without one (each full
+        // layer egui draws costs about 17 ms here at 960×540 on lavapipe).
         match self.gpu.as_ref().and_then(|g| g.texture) {
             Some(id) if self.error.is_none() || self.frames_rendered > 0 => {
                 painter.image(id, rect, Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)), Color32::WHITE);
             }
-            _ => {}
+            _ => {
+                painter.rect_filled(rect, 0.0, Color32::from_gray(18));
+            }
         }
         if self.gpu.is_none() {
             painter.text(

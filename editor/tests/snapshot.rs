@@ -29,7 +29,32 @@ fn viewport_snapshot_of_the_default_scene() {
     let spread = shafts_editor::save::luminance_spread(image.as_raw(), image.width() as usize, None);
     assert!(spread > 5.0, "luminance spread {spread}");
 
-    // Nothing changes: running again renders nothing new.
+    // The viewport shows the display image's encoded values as they are: egui's image of it has the display
+    // image's luminance, quartile by quartile (its thin handles leave them be). Sampled through an sRGB view, the
+    // values were decoded once more and the image showed far darker.
+    let (camera, size) = (harness.state().viewport.camera.to_scene_camera(), harness.state().viewport.size_px());
+    let display = match harness
+        .state_mut()
+        .viewport
+        .gpu
+        .as_mut()
+        .expect("a GPU viewport")
+        .renderer_mut()
+        .render_image(&camera, size, false)
+    {
+        Ok(shafts_editor::viewport::RenderedImage::Display { rgba, .. }) => rgba,
+        other => panic!("expected the display image, got {:?}", other.map(|_| "a linear image")),
+    };
+    let (shown, rendered) = (luminance_quartiles(image.as_raw()), luminance_quartiles(&display));
+    assert!(rendered[2] > 10.0, "the display image is not black: {rendered:?}");
+    for (s, r) in shown.iter().zip(&rendered) {
+        assert!(
+            (s - r).abs() <= 1.0 + 0.1 * r,
+            "the viewport shows luminance quartiles {shown:?}, the display image {rendered:?}"
+        );
+    }
+
+    // Nothing changes: running again renders nothing new (the renderer's own frames are not the viewport's).
     harness.run();
     assert_eq!(harness.state().viewport.frames_rendered, 1);
 
@@ -37,4 +62,14 @@ fn viewport_snapshot_of_the_default_scene() {
     // pixels (0.5 % of them), not a changed image.
     let options = SnapshotOptions::new().threshold(3.0).max_failed_pixels(384);
     harness.snapshot_options("viewport_default_scene", &options);
+}
+
+/// The lower quartile, median and upper quartile of the Rec. 709 luminance of RGBA8 pixels, in 0–255 encoded units.
+fn luminance_quartiles(rgba: &[u8]) -> [f64; 3] {
+    let mut l: Vec<f64> = rgba
+        .chunks_exact(4)
+        .map(|p| 0.2126 * f64::from(p[0]) + 0.7152 * f64::from(p[1]) + 0.0722 * f64::from(p[2]))
+        .collect();
+    l.sort_by(f64::total_cmp);
+    [1, 2, 3].map(|q| l.get(q * l.len() / 4).copied().unwrap_or(0.0))
 }

@@ -94,6 +94,8 @@ impl InstanceUniform {
 /// Draws lit surfaces into [`FrameTargets::surface`] and [`FrameTargets::depth`].
 #[derive(Debug)]
 pub struct SurfacePass {
+    /// Depth only: the nearest surface's depth, before any light is shaded.
+    depth_pipeline: wgpu::RenderPipeline,
     pipelines: [wgpu::RenderPipeline; 4],
     instance_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
@@ -169,11 +171,11 @@ impl SurfacePass {
                     vertex: "vs_main",
                     fragment: "fs_main",
                     buffers: &[Some(MeshVertex::LAYOUT)],
-                    // The first light's pass draws the nearest surface as usual (overdraw replaces); the others
-                    // add their light to that surface only, its depth already final.
+                    // The depth pass has drawn the nearest surface's depth: each light shades that surface only,
+                    // once a pixel (its clip position is `@invariant`, so the depths agree exactly).
                     depth: Some(wgpu::DepthStencilState {
                         format: DEPTH_FORMAT,
-                        depth_write_enabled: Some(first),
+                        depth_write_enabled: Some(false),
                         depth_compare: Some(wgpu::CompareFunction::LessEqual),
                         stencil: Default::default(),
                         bias: Default::default(),
@@ -184,6 +186,7 @@ impl SurfacePass {
                 },
             )
         });
+        let depth_pipeline = depth_pipeline(device, layouts, &instance_layout, &module);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("base colour"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -194,7 +197,7 @@ impl SurfacePass {
         });
         let white = SurfaceTexture { width: 1, height: 1, rgba8_srgb: vec![255; 4] };
         let white = upload_texture(device, queue, "white", &white);
-        Self { pipelines, instance_layout, sampler, white }
+        Self { depth_pipeline, pipelines, instance_layout, sampler, white }
     }
 
     /// The instances `descs`, whose textures index `textures`; an index past its end draws untextured.
@@ -274,8 +277,10 @@ impl SurfacePass {
         SurfaceInstances { groups, draws }
     }
 
-    /// Records one pass per light (the first clears the targets), adding each light's contribution. With no
-    /// lights it still clears, so the depth buffer is valid. Returns the number of draws.
+    /// Records the depth pass, which clears the depth and draws the nearest surface's, then one pass per light
+    /// (the first clears the colour) adding that light's contribution to the nearest surface alone: the costly
+    /// shading runs once a pixel and light, whatever the overdraw. With no lights it still clears, so both
+    /// targets are valid. Returns the number of draws.
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
@@ -285,10 +290,44 @@ impl SurfacePass {
         lights: &[(&LightBinding, &ShadowMap)],
         meshes: &[GpuMesh],
         instances: &SurfaceInstances,
-        mut timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
+        timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) -> u32 {
+        // The timestamps span every pass: the start of the depth pass to the end of the last light's.
+        let (start, end) = match timestamps {
+            Some(t) => (
+                Some(wgpu::RenderPassTimestampWrites {
+                    query_set: t.query_set,
+                    beginning_of_pass_write_index: t.beginning_of_pass_write_index,
+                    end_of_pass_write_index: None,
+                }),
+                Some(wgpu::RenderPassTimestampWrites {
+                    query_set: t.query_set,
+                    beginning_of_pass_write_index: None,
+                    end_of_pass_write_index: t.end_of_pass_write_index,
+                }),
+            ),
+            None => (None, None),
+        };
         let mut draws = 0;
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("surface depth"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &targets.depth.view,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: start,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.depth_pipeline);
+            pass.set_bind_group(0, &frame.bind_group, &[]);
+            draws += self.draw_instances(&mut pass, meshes, instances);
+        }
         let passes = lights.len().max(1);
+        let mut end = end;
         for i in 0..passes {
             let first = i == 0;
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -299,13 +338,10 @@ impl SurfacePass {
                 )],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &targets.depth.view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: if first { wgpu::LoadOp::Clear(1.0) } else { wgpu::LoadOp::Load },
-                        store: wgpu::StoreOp::Store,
-                    }),
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store }),
                     stencil_ops: None,
                 }),
-                timestamp_writes: if first { timestamps.take() } else { None },
+                timestamp_writes: if i + 1 == passes { end.take() } else { None },
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
@@ -316,26 +352,69 @@ impl SurfacePass {
             pass.set_bind_group(0, &frame.bind_group, &[]);
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);
-            let mut bound = None;
-            for &(mesh, group, index) in &instances.draws {
-                let (Some(mesh), Some(bind_group)) = (meshes.get(mesh), instances.groups.get(group)) else {
-                    continue;
-                };
-                if mesh.index_count == 0 {
-                    continue;
-                }
-                if bound != Some(group) {
-                    pass.set_bind_group(3, bind_group, &[]);
-                    bound = Some(group);
-                }
-                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..mesh.index_count, 0, index..index + 1);
-                draws += 1;
-            }
+            draws += self.draw_instances(&mut pass, meshes, instances);
         }
         draws
     }
+
+    /// Draws every instance into `pass`, its pipeline and groups 0–2 already set; returns the number of draws.
+    fn draw_instances(&self, pass: &mut wgpu::RenderPass<'_>, meshes: &[GpuMesh], instances: &SurfaceInstances) -> u32 {
+        let mut draws = 0;
+        let mut bound = None;
+        for &(mesh, group, index) in &instances.draws {
+            let (Some(mesh), Some(bind_group)) = (meshes.get(mesh), instances.groups.get(group)) else {
+                continue;
+            };
+            if mesh.index_count == 0 {
+                continue;
+            }
+            if bound != Some(group) {
+                pass.set_bind_group(3, bind_group, &[]);
+                bound = Some(group);
+            }
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..mesh.index_count, 0, index..index + 1);
+            draws += 1;
+        }
+        draws
+    }
+}
+
+/// The depth pass's pipeline: `vs_main` alone, with the frame in group 0 and the instances in group 3.
+fn depth_pipeline(
+    device: &wgpu::Device,
+    layouts: &SharedLayouts,
+    instance_layout: &wgpu::BindGroupLayout,
+    module: &wgpu::ShaderModule,
+) -> wgpu::RenderPipeline {
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("surface depth"),
+        bind_group_layouts: &[Some(&layouts.frame), None, None, Some(instance_layout)],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("surface depth"),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(MeshVertex::LAYOUT)],
+        },
+        primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: None,
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 /// A base-colour texture on the GPU, sRGB RGBA8 without mips, and its view.

@@ -25,7 +25,8 @@ override AMBIENT: f32 = 0.02;
 @group(3) @binding(3) var emissive_texture: texture_2d<f32>;
 
 struct VertexOut {
-    @builtin(position) clip: vec4<f32>,
+    // Invariant: the depth pass and the light passes compute the same depth, compared LessEqual.
+    @builtin(position) @invariant clip: vec4<f32>,
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,

@@ -27,8 +27,12 @@ pub struct Target {
 }
 
 impl Target {
-    /// A `width`×`height` 2D target of `format`, readable back and bindable.
+    /// A `width`×`height` 2D target of `format`, readable back and bindable. An sRGB target may also be viewed
+    /// as its linear twin (`Rgba8Unorm` for `Rgba8UnormSrgb`), which reads the encoded bytes as they are: egui
+    /// shows a native texture through such a view.
     pub fn new(device: &wgpu::Device, label: &str, width: u32, height: u32, format: wgpu::TextureFormat) -> Self {
+        let linear = format.remove_srgb_suffix();
+        let view_formats: &[wgpu::TextureFormat] = if linear == format { &[] } else { &[linear] };
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some(label),
             size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
@@ -39,7 +43,7 @@ impl Target {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
+            view_formats,
         });
         let view = texture.create_view(&Default::default());
         Self { texture, view }

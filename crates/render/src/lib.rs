@@ -73,7 +73,7 @@ pub struct FrameStats {
     pub shadow_maps_skipped: u32,
     /// Caster draws in shadow passes.
     pub shadow_draws: u32,
-    /// Surface draws.
+    /// Surface draws: the depth pass's and each light's.
     pub surface_draws: u32,
     /// Lights whose illumination map is fetched (the others use the shader variant without a fetch).
     pub map_fetches: u32,
@@ -141,6 +141,27 @@ struct GpuLight {
     stage: Option<shafts_planes::FragmentStage>,
     /// Distance beyond which the casters block the whole cone (from the shadow map), for culling.
     occlusion: Option<f32>,
+}
+
+/// `loaded`'s light, a uniform map folded into its colour: such a map needs no texture and no fetch.
+fn folded_light(loaded: &LoadedLight) -> Light {
+    let mut light = loaded.light;
+    if let Some(map) = loaded.map.as_ref().filter(|m| m.is_constant()) {
+        let [r, g, b] = map.texels()[0];
+        match &mut light {
+            Light::Spot(s) => s.color *= Vec3::new(r, g, b),
+            Light::Point(p) => p.color *= Vec3::new(r, g, b),
+            Light::Directional(d) => d.color *= Vec3::new(r, g, b),
+        }
+    }
+    light
+}
+
+impl GpuLight {
+    /// This light, kept on the GPU, for `loaded`, whose map equals its own.
+    fn updated(self, loaded: &LoadedLight) -> Self {
+        Self { loaded: loaded.clone(), light: folded_light(loaded), ..self }
+    }
 }
 
 struct GpuScene {
@@ -305,13 +326,24 @@ impl Renderer {
     pub fn set_scene(&mut self, scene: &LoadedScene) -> Result<(), RenderError> {
         let key = geometry_key(scene);
         let keep_geometry = self.scene.as_ref().is_some_and(|s| s.geometry_key == key);
-        let (meshes, instances, casters) = match self.scene.take() {
-            Some(old) if keep_geometry => (old.meshes, old.instances, old.casters),
-            _ => self.upload_geometry(scene)?,
+        let old = self.scene.take();
+        let (meshes, instances, casters, old_lights) = match old {
+            Some(old) if keep_geometry => (old.meshes, old.instances, old.casters, old.lights),
+            other => {
+                let (meshes, instances, casters) = self.upload_geometry(scene)?;
+                (meshes, instances, casters, other.map(|o| o.lights).unwrap_or_default())
+            }
         };
         let resolution = scene.render.shadow_map_resolution;
-        let lights =
-            scene.lights.iter().map(|loaded| self.upload_light(loaded, resolution)).collect::<Result<Vec<_>, _>>()?;
+        // A light whose map is unchanged keeps its map texture and its shadow map (which `render` draws again
+        // when the light or its casters moved): dragging a light re-uploads nothing.
+        let mut old_lights: Vec<Option<GpuLight>> = old_lights.into_iter().map(Some).collect();
+        let lights = (scene.lights.iter().enumerate())
+            .map(|(i, loaded)| match old_lights.get_mut(i).and_then(Option::take) {
+                Some(old) if old.loaded.map == loaded.map => Ok(old.updated(loaded)),
+                _ => self.upload_light(loaded, resolution),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         self.scene = Some(GpuScene {
             meshes,
             instances,
@@ -367,20 +399,8 @@ impl Renderer {
 
     fn upload_light(&self, loaded: &LoadedLight, resolution: u32) -> Result<GpuLight, RenderError> {
         let device = &self.gpu.device;
-        let mut light = loaded.light;
-        // A uniform map needs no texture and no fetch: fold it into the colour.
-        let map = match &loaded.map {
-            Some(map) if map.is_constant() => {
-                let [r, g, b] = map.texels()[0];
-                match &mut light {
-                    Light::Spot(s) => s.color *= Vec3::new(r, g, b),
-                    Light::Point(p) => p.color *= Vec3::new(r, g, b),
-                    Light::Directional(d) => d.color *= Vec3::new(r, g, b),
-                }
-                None
-            }
-            other => other.clone(),
-        };
+        let light = folded_light(loaded);
+        let map = loaded.map.clone().filter(|m| !m.is_constant());
         self.gpu
             .capture("uploading a light", || {
                 let binding = LightBinding::new(device, &self.gpu.queue, &self.layouts, map.as_ref());

@@ -108,3 +108,37 @@ fn timings_come_back_when_measured() {
         assert!(report.passes.is_empty() && report.gpu_ms().is_none(), "{:?}", report.passes);
     }
 }
+
+/// The editor sets the scene again on every frame of a drag. A light whose map is unchanged keeps its textures
+/// and its shadow map; the frame must still be the one a fresh renderer draws, after a move and after a new map.
+#[test]
+fn a_scene_set_again_renders_as_a_fresh_renderer_does() {
+    let gpu = gpu();
+    let first = load("default");
+    assert!(first.lights[0].map.as_ref().is_some_and(|m| !m.is_constant()), "the default scene's light has a map");
+    let camera = first.camera.for_image(SIZE, SIZE);
+    let options = options(&first);
+    let mut moved = first.clone();
+    let Light::Spot(s) = &mut moved.lights[0].light else {
+        panic!("the default scene's light is a spot");
+    };
+    s.position += Vec3::new(0.6, -0.4, 0.3);
+    let mut remapped = moved.clone();
+    remapped.lights[0].map = Some(shafts_model::IlluminationMap::from_fn(8, 8, |uv| {
+        let v = if (uv.x * 4.0).floor() as i32 % 2 == 0 { 1.0 } else { 0.25 };
+        [v, v, v]
+    }));
+    let mut kept = renderer(&gpu, &first);
+    kept.render(&camera, SIZE, SIZE, &options).unwrap();
+    let before = kept.read_linear().unwrap();
+    for (name, scene) in [("moved", &moved), ("a new map", &remapped)] {
+        kept.set_scene(scene).unwrap();
+        kept.render(&camera, SIZE, SIZE, &options).unwrap();
+        let mut fresh = renderer(&gpu, scene);
+        fresh.render(&camera, SIZE, SIZE, &options).unwrap();
+        let (again, new) = (kept.read_linear().unwrap(), fresh.read_linear().unwrap());
+        assert_ne!(again, before, "{name}: the frame changed");
+        assert_eq!(again, new, "{name}: the kept renderer's frame is the fresh renderer's");
+        assert_eq!(kept.read_scatter().unwrap(), fresh.read_scatter().unwrap(), "{name}: I_s");
+    }
+}
