@@ -326,17 +326,17 @@ impl Renderer {
     pub fn set_scene(&mut self, scene: &LoadedScene) -> Result<(), RenderError> {
         let key = geometry_key(scene);
         let keep_geometry = self.scene.as_ref().is_some_and(|s| s.geometry_key == key);
-        let old = self.scene.take();
-        let (meshes, instances, casters, old_lights) = match old {
+        // With the geometry kept, a light whose map is unchanged keeps its map texture and its shadow map, which
+        // `render` draws again when the light or its casters moved: dragging a light re-uploads nothing. New
+        // geometry takes new lights too, as a shadow map knows its casters by index and transform alone.
+        let (meshes, instances, casters, old_lights) = match self.scene.take() {
             Some(old) if keep_geometry => (old.meshes, old.instances, old.casters, old.lights),
-            other => {
+            _ => {
                 let (meshes, instances, casters) = self.upload_geometry(scene)?;
-                (meshes, instances, casters, other.map(|o| o.lights).unwrap_or_default())
+                (meshes, instances, casters, Vec::new())
             }
         };
         let resolution = scene.render.shadow_map_resolution;
-        // A light whose map is unchanged keeps its map texture and its shadow map (which `render` draws again
-        // when the light or its casters moved): dragging a light re-uploads nothing.
         let mut old_lights: Vec<Option<GpuLight>> = old_lights.into_iter().map(Some).collect();
         let lights = (scene.lights.iter().enumerate())
             .map(|(i, loaded)| match old_lights.get_mut(i).and_then(Option::take) {

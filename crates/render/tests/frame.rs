@@ -110,7 +110,8 @@ fn timings_come_back_when_measured() {
 }
 
 /// The editor sets the scene again on every frame of a drag. A light whose map is unchanged keeps its textures
-/// and its shadow map; the frame must still be the one a fresh renderer draws, after a move and after a new map.
+/// and its shadow map; the frame must still be the one a fresh renderer draws, after a move, after a new map and
+/// after new geometry.
 #[test]
 fn a_scene_set_again_renders_as_a_fresh_renderer_does() {
     let gpu = gpu();
@@ -128,10 +129,18 @@ fn a_scene_set_again_renders_as_a_fresh_renderer_does() {
         let v = if (uv.x * 4.0).floor() as i32 % 2 == 0 { 1.0 } else { 0.25 };
         [v, v, v]
     }));
+    // The same number of instances with the same transforms, all of the first one's mesh: a shadow map that
+    // knew its casters by index and transform alone would not see that the others are gone.
+    let mut reshaped = remapped.clone();
+    let first_mesh = reshaped.instances[0].mesh;
+    assert!(reshaped.instances.iter().any(|i| i.mesh != first_mesh), "the default scene has several meshes");
+    for instance in &mut reshaped.instances {
+        instance.mesh = first_mesh;
+    }
     let mut kept = renderer(&gpu, &first);
     kept.render(&camera, SIZE, SIZE, &options).unwrap();
     let before = kept.read_linear().unwrap();
-    for (name, scene) in [("moved", &moved), ("a new map", &remapped)] {
+    for (name, scene) in [("moved", &moved), ("a new map", &remapped), ("new geometry", &reshaped)] {
         kept.set_scene(scene).unwrap();
         kept.render(&camera, SIZE, SIZE, &options).unwrap();
         let mut fresh = renderer(&gpu, scene);
