@@ -20,30 +20,46 @@ fn linear_view_depth(depth: f32, depth_params: vec3<f32>) -> f32 {
     return depth_params.z;
 }
 
+// linear_view_depth of four depth-buffer values at once (view_depth of each, in Rust).
+fn linear_view_depths(depth: vec4<f32>, depth_params: vec3<f32>) -> vec4<f32> {
+    let denominator = depth + depth_params.x;
+    let drawn = depth < vec4<f32>(1.0) & denominator < vec4<f32>(0.0);
+    let far = vec4<f32>(depth_params.z);
+    return select(far, min(depth_params.y / denominator, far), drawn);
+}
+
+// `gather`: a clamp-to-edge sampler. The four reduced texels are gathered (one lookup a channel, where four texel
+// loads each cost more on lavapipe); clamped to the edge, they are the texels the Rust twin clamps its taps to.
 fn nearest_depth_upsample(
     pixel: vec2<i32>,
     full_depth: texture_depth_2d,
     reduced_depth: texture_depth_2d,
     reduced_color: texture_2d<f32>,
+    gather: sampler,
     depth_params: vec3<f32>,
 ) -> vec3<f32> {
-    let size = vec2<i32>(textureDimensions(reduced_color));
-    let scale = vec2<f32>(size) / vec2<f32>(textureDimensions(full_depth));
+    let size = vec2<f32>(textureDimensions(reduced_color));
+    let scale = size / vec2<f32>(textureDimensions(full_depth));
     let q = (vec2<f32>(pixel) + 0.5) * scale - 0.5;
     let q0 = floor(q);
     let f = q - q0;
-    let base = vec2<i32>(q0);
     let z = linear_view_depth(textureLoad(full_depth, pixel, 0), depth_params);
     let tolerance = NEAREST_DEPTH_TOLERANCE * z;
-    let weights = array<f32, 4>((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
+    let weights = vec4<f32>((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
+    // The texel corner shared by texels q0 and q0 + 1: a gather there returns them as (0, 1), (1, 1), (1, 0),
+    // (0, 0); swizzled to k = (k & 1, k >> 1).
+    let corner = (q0 + 1.0) / size;
+    let gaps = abs(linear_view_depths(textureGather(reduced_depth, gather, corner).wzxy, depth_params) - z);
+    let red = textureGather(0, reduced_color, gather, corner).wzxy;
+    let green = textureGather(1, reduced_color, gather, corner).wzxy;
+    let blue = textureGather(2, reduced_color, gather, corner).wzxy;
     var matched = vec3<f32>(0.0);
     var matched_weight = 0.0;
     var nearest = vec3<f32>(0.0);
     var nearest_gap = 3.4e38;
     for (var k = 0; k < 4; k++) {
-        let tap = clamp(base + vec2<i32>(k & 1, k >> 1u), vec2<i32>(0), size - 1);
-        let c = textureLoad(reduced_color, tap, 0).rgb;
-        let gap = abs(linear_view_depth(textureLoad(reduced_depth, tap, 0), depth_params) - z);
+        let c = vec3<f32>(red[k], green[k], blue[k]);
+        let gap = gaps[k];
         if gap <= tolerance {
             matched += weights[k] * c;
             matched_weight += weights[k];

@@ -18,7 +18,7 @@ struct TonemapParams {
 @group(0) @binding(1) var surface_color: texture_2d<f32>;
 @group(0) @binding(2) var scatter_color: texture_2d<f32>;
 @group(0) @binding(3) var bloom_color: texture_2d<f32>;
-@group(0) @binding(4) var linear_sampler: sampler;
+@group(0) @binding(4) var edge_sampler: sampler;
 @group(0) @binding(5) var full_depth: texture_depth_2d;
 @group(0) @binding(6) var reduced_depth: texture_depth_2d;
 @group(0) @binding(7) var reduced_color: texture_2d<f32>;
@@ -52,11 +52,11 @@ fn fs_tonemap(in: FullscreenOut) -> @location(0) vec4<f32> {
         let refined = params.inputs.z != 0.0
             && upsample_needs_refinement(pixel, vec2<i32>(textureDimensions(full_depth)), reduced_color);
         if !refined {
-            hdr += nearest_depth_upsample(pixel, full_depth, reduced_depth, reduced_color, params.depth.xyz);
+            hdr += nearest_depth_upsample(pixel, full_depth, reduced_depth, reduced_color, edge_sampler, params.depth.xyz);
         }
     }
     if params.settings.x > 0.0 {
-        let bloom = textureSampleLevel(bloom_color, linear_sampler, in.uv, 0.0).rgb * params.settings.y;
+        let bloom = textureSampleLevel(bloom_color, edge_sampler, in.uv, 0.0).rgb * params.settings.y;
         hdr = mix(hdr, bloom, params.settings.x);
     }
     var mapped = aces(max(hdr, vec3<f32>(0.0)));

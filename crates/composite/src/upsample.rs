@@ -95,6 +95,7 @@ pub struct UpsamplePass {
     /// zero.
     pipelines: [wgpu::RenderPipeline; 2],
     layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
 }
 
 impl UpsamplePass {
@@ -103,7 +104,17 @@ impl UpsamplePass {
         use crate::pipeline::{depth_texture_entry, float_texture_entry};
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("upsample"),
-            entries: &[depth_texture_entry(0), depth_texture_entry(1), float_texture_entry(2)],
+            entries: &[
+                depth_texture_entry(0),
+                depth_texture_entry(1),
+                float_texture_entry(2),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
+                    count: None,
+                },
+            ],
         });
         let module = crate::pipeline::module(device, "upsample", source());
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -128,7 +139,14 @@ impl UpsamplePass {
                 },
             )
         });
-        Self { pipelines, layout }
+        // nearest_depth_upsample gathers the reduced texels through it.
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("upsample gather"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            ..Default::default()
+        });
+        Self { pipelines, layout, sampler }
     }
 
     /// The layout of [`Self::bind_group`], which the refine mask ([`crate::refine::RefineMaskPass`]) reads too.
@@ -151,6 +169,7 @@ impl UpsamplePass {
                 wgpu::BindGroupEntry { binding: 0, resource: view(&targets.depth.view) },
                 wgpu::BindGroupEntry { binding: 1, resource: view(&reduced.depth.view) },
                 wgpu::BindGroupEntry { binding: 2, resource: view(&reduced.color.view) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(&self.sampler) },
             ],
         })
     }

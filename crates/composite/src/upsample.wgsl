@@ -6,6 +6,7 @@
 @group(3) @binding(0) var full_depth: texture_depth_2d;
 @group(3) @binding(1) var reduced_depth: texture_depth_2d;
 @group(3) @binding(2) var reduced_color: texture_2d<f32>;
+@group(3) @binding(3) var gather_sampler: sampler;
 
 override REFINE: bool = false;
 
@@ -16,6 +17,6 @@ fn fs_upsample(in: FullscreenOut) -> @location(0) vec4<f32> {
         return vec4<f32>(0.0, 0.0, 0.0, 1.0);
     }
     let depth_params = vec3<f32>(frame.depth_from_ndc.xy, frame.viewport.w);
-    let c = nearest_depth_upsample(pixel, full_depth, reduced_depth, reduced_color, depth_params);
+    let c = nearest_depth_upsample(pixel, full_depth, reduced_depth, reduced_color, gather_sampler, depth_params);
     return vec4<f32>(c, 1.0);
 }
