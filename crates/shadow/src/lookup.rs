@@ -1,5 +1,6 @@
 //! CPU twins of `visibility.wgsl`'s lookups into a spot or point light's map: which layer a point falls in, its
-//! map coordinates and reference depth, and the one hardware-filtered comparison the volume passes take.
+//! map coordinates and reference depth, the one hardware-filtered comparison the volume passes take, and the
+//! surfaces' percentage-closer filter.
 //! `crates/shadow/tests/visibility.rs` holds them to the WGSL on the GPU.
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
@@ -66,6 +67,22 @@ pub fn filtered_tap(layer_depths: &[f32], resolution: u32, at: &MapLookup) -> f3
     let top = lit(x0, y0) * (1.0 - fx) + lit(x0 + 1.0, y0) * fx;
     let bottom = lit(x0, y0 + 1.0) * (1.0 - fx) + lit(x0 + 1.0, y0 + 1.0) * fx;
     top * (1.0 - fy) + bottom * fy
+}
+
+/// The surfaces' percentage-closer filter (`shadow_visibility`): the mean of the (2r + 1)² [`filtered_tap`]s a
+/// texel apart around `at`, r = `radius`. The WGSL takes the same sum in (r + 1)² filtered taps.
+pub fn pcf_visibility(layer_depths: &[f32], resolution: u32, at: &MapLookup, radius: u32) -> f32 {
+    let r = radius as i32;
+    let texel = 1.0 / resolution.max(1) as f32;
+    let mut lit = 0.0;
+    for y in -r..=r {
+        for x in -r..=r {
+            let uv = at.uv + Vec2::new(x as f32, y as f32) * texel;
+            lit += filtered_tap(layer_depths, resolution, &MapLookup { uv, ..*at });
+        }
+    }
+    let taps = (2 * r + 1) as f32;
+    lit / (taps * taps)
 }
 
 #[cfg(test)]

@@ -80,7 +80,11 @@ fn shadow_tap_at(at: vec4<f32>) -> f32 {
     return textureSampleCompareLevel(shadow_map, shadow_sampler, at.xy, u32(at.w), at.z);
 }
 
-// (2r + 1)² filtered comparisons, r = params.y: what surfaces use.
+// The mean of (2r + 1)² filtered comparisons a texel apart around the point, r = params.y: what surfaces use
+// (shafts_shadow::lookup::pcf_visibility in Rust). Along each axis those taps weigh the 2r + 2 texels from
+// i − r to i + r + 1 by 1 − f, 1, …, 1, f (i + f the point's texel coordinate), so r + 1 filtered taps a side
+// take the same sum: one on the first two texels (weights 1 − f and 1), one on each later pair (1 and 1), the
+// last on the final two (1 and f), each placed between its texels in the ratio of their weights.
 fn shadow_visibility(world: vec3<f32>) -> f32 {
     if shadow.light.w == 0.0 {
         return 1.0;
@@ -89,22 +93,33 @@ fn shadow_visibility(world: vec3<f32>) -> f32 {
     if at.w < 0.0 {
         return 1.0;
     }
-    let uv = at.xy;
     let layer = u32(at.w);
     let depth = at.z;
-    // Radius 0 is the one tap at uv, in the same loop: a separate path for it would cost a tap more wherever a
-    // SIMD batch runs both (lavapipe).
     let radius = max(i32(shadow.params.y), 0);
+    let texel = at.xy / shadow.params.x - 0.5;
+    let first = floor(texel);
+    let f = texel - first;
+    // Per axis: the first tap's texel position past texel (first − r) and its weight, and the last's past texel
+    // (first + r). With r = 0 the one tap is both, at f with weight 1.
+    let lead = select(1.0 / (2.0 - f), f, radius == 0);
+    let lead_weight = select(2.0 - f, vec2<f32>(1.0), radius == 0);
+    let tail = f / (1.0 + f);
+    let tail_weight = 1.0 + f;
     var lit = 0.0;
-    var taps = 0.0;
-    for (var y = -radius; y <= radius; y++) {
-        for (var x = -radius; x <= radius; x++) {
-            let offset = vec2<f32>(f32(x), f32(y)) * shadow.params.x;
-            lit += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + offset, layer, depth);
-            taps += 1.0;
+    for (var y = 0; y <= radius; y++) {
+        for (var x = 0; x <= radius; x++) {
+            let k = vec2<i32>(x, y);
+            let is_first = k == vec2<i32>(0);
+            let is_last = k == vec2<i32>(radius) & !is_first;
+            let inside = select(vec2<f32>(0.5), lead, is_first);
+            let position = first - f32(radius) + 2.0 * vec2<f32>(k) + select(inside, tail, is_last);
+            let weight = select(select(vec2<f32>(2.0), lead_weight, is_first), tail_weight, is_last);
+            let uv = (position + 0.5) * shadow.params.x;
+            lit += weight.x * weight.y * textureSampleCompareLevel(shadow_map, shadow_sampler, uv, layer, depth);
         }
     }
-    return lit / taps;
+    let taps = f32(2 * radius + 1);
+    return lit / (taps * taps);
 }
 
 // Whether H can change anywhere on the straight stretch between two points of a one-layer map, given by their

@@ -350,8 +350,8 @@ fn the_depth_range_pyramid_and_its_segment_test_match_their_cpu_twins() {
     assert!(agree as f64 >= 0.995 * compared as f64, "{agree} of {compared} agree");
 }
 
-/// Each point's `shadow_lookup` (uv, depth, layer; layer −1 outside the map), `shadow_visibility_tap`, and
-/// `shadow_tap_at` of the lookup (the ray march's tap).
+/// Each point's `shadow_lookup` (uv, depth, layer; layer −1 outside the map), `shadow_visibility_tap`,
+/// `shadow_tap_at` of the lookup (the ray march's tap), and `shadow_visibility` (the surfaces' filter).
 const LOOKUP_PROBE: &str = r#"
 @group(0) @binding(0) var<storage, read> points: array<vec4<f32>>;
 @group(0) @binding(1) var<storage, read_write> results: array<f32>;
@@ -361,20 +361,28 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x < arrayLength(&points) {
         let world = points[id.x].xyz;
         let at = shadow_lookup(world);
-        results[6u * id.x] = at.x;
-        results[6u * id.x + 1u] = at.y;
-        results[6u * id.x + 2u] = at.z;
-        results[6u * id.x + 3u] = at.w;
-        results[6u * id.x + 4u] = shadow_visibility_tap(world);
-        results[6u * id.x + 5u] = shadow_tap_at(at);
+        results[7u * id.x] = at.x;
+        results[7u * id.x + 1u] = at.y;
+        results[7u * id.x + 2u] = at.z;
+        results[7u * id.x + 3u] = at.w;
+        results[7u * id.x + 4u] = shadow_visibility_tap(world);
+        results[7u * id.x + 5u] = shadow_tap_at(at);
+        results[7u * id.x + 6u] = shadow_visibility(world);
     }
 }
 "#;
 
 #[test]
 fn six_layer_lookups_and_taps_match_their_cpu_twins() {
-    use shafts_shadow::lookup::{filtered_tap, lookup};
     let gpu = gpu();
+    for pcf_radius in [0, 1, 2] {
+        check_lookups(&gpu, pcf_radius);
+    }
+}
+
+/// [`six_layer_lookups_and_taps_match_their_cpu_twins`] with the surfaces' filter of radius `pcf_radius`.
+fn check_lookups(gpu: &GpuContext, pcf_radius: u32) {
+    use shafts_shadow::lookup::{filtered_tap, lookup, pcf_visibility};
     let pass = ShadowPass::new(&gpu.device);
     let position = Vec3::new(0.3, 2.0, -0.2);
     let light = Light::Point(PointLight { position, ..PointLight::default() });
@@ -387,7 +395,7 @@ fn six_layer_lookups_and_taps_match_their_cpu_twins() {
         .enumerate()
         .map(|(i, c)| ShadowCaster { mesh: &sphere, transform: Mat4::from_translation(*c), id: i as u64 })
         .collect();
-    let settings = ShadowSettings { resolution: 128, ..Default::default() };
+    let settings = ShadowSettings { resolution: 128, pcf_radius };
     let mut map = pass.create_map(&gpu.device, &gpu.queue, &light, settings);
     let plan = pass.prepare(&gpu.device, &gpu.queue, &mut map, &light, &casters, &[]);
     assert!(plan.render && plan.draws >= 6, "{plan:?}");
@@ -406,15 +414,16 @@ fn six_layer_lookups_and_taps_match_their_cpu_twins() {
         let d = Vec3::new(r * (golden * k as f32).cos(), y, r * (golden * k as f32).sin());
         points.extend([0.6f32, 1.6, 2.5, 3.5].map(|t| position + d * t));
     }
-    let got = run_probe(&gpu, &pass, &map, LOOKUP_PROBE, &points, 6 * points.len());
+    let got = run_probe(gpu, &pass, &map, LOOKUP_PROBE, &points, 7 * points.len());
     let layers: Vec<Vec<f32>> = (0..6)
         .map(|l| shafts_gpu::read_depth32_layer(&gpu.device, &gpu.queue, map.texture(), l).expect("the map reads back"))
         .collect();
     let resolution = map.settings().resolution;
 
     let (mut compared, mut far_off, mut total_difference) = (0usize, 0usize, 0.0f64);
+    let (mut filtered_far_off, mut filtered_difference, mut partly_lit) = (0usize, 0.0f64, 0usize);
     let mut lit_per_layer = [[0usize; 2]; 6];
-    for (p, g) in points.iter().zip(got.chunks_exact(6)) {
+    for (p, g) in points.iter().zip(got.chunks_exact(7)) {
         assert_eq!(g[5], g[4], "{p}: shadow_tap_at of the lookup is shadow_visibility_tap");
         // Directions on a face's edge may go to either face in f32: leave them out.
         let mut a = (*p - position).abs().to_array();
@@ -426,6 +435,7 @@ fn six_layer_lookups_and_taps_match_their_cpu_twins() {
         let Some(at) = cpu else {
             assert!(g[3] < 0.0, "{p}: outside the map on the CPU, inside on the GPU ({g:?})");
             assert_eq!(g[4], 1.0, "{p}: outside the map is lit");
+            assert_eq!(g[6], 1.0, "{p}: outside the map is lit to the filter too");
             continue;
         };
         assert_eq!(g[3], at.layer as f32, "{p}: the layer");
@@ -437,6 +447,11 @@ fn six_layer_lookups_and_taps_match_their_cpu_twins() {
         total_difference += difference;
         far_off += usize::from(difference > 1.0 / 16.0);
         lit_per_layer[at.layer as usize][usize::from(tap > 0.5)] += 1;
+        let filtered = pcf_visibility(&layers[at.layer as usize], resolution, &at, pcf_radius);
+        let difference = f64::from((g[6] - filtered).abs());
+        filtered_difference += difference;
+        filtered_far_off += usize::from(difference > 1.0 / 16.0);
+        partly_lit += usize::from(filtered > 0.05 && filtered < 0.95);
     }
     assert!(compared > 4000, "{compared} points compared");
     // lavapipe agrees to 1e-11 on average. Other hardware quantises its filter weights (Vulkan asks for 4 bits of
@@ -444,6 +459,10 @@ fn six_layer_lookups_and_taps_match_their_cpu_twins() {
     let mean = total_difference / compared as f64;
     assert!(mean < 1e-4, "mean |GPU − CPU| of the filtered tap {mean}");
     assert!(far_off * 500 <= compared, "{far_off} of {compared} taps differ by more than 1/16");
+    let mean = filtered_difference / compared as f64;
+    assert!(mean < 1e-4, "radius {pcf_radius}: mean |GPU − CPU| of the surfaces' filter {mean}");
+    assert!(filtered_far_off * 500 <= compared, "radius {pcf_radius}: {filtered_far_off} of {compared} differ by 1/16");
+    assert!(partly_lit > 40, "radius {pcf_radius}: {partly_lit} points on a filtered shadow edge");
     for (layer, [shadowed, lit]) in lit_per_layer.iter().enumerate() {
         assert!(*shadowed >= 30 && *lit >= 30, "layer {layer}: {shadowed} shadowed and {lit} lit points");
     }
