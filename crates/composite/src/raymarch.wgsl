@@ -98,6 +98,31 @@ fn view_ray(pixel: vec2<f32>) -> ViewRay {
     return ViewRay(dir, span.x, span.y);
 }
 
+// A fog volume as a spot or point light's march sees it, set up once per pixel: its density, the view ray's
+// interval in it, and the ray and the light in its unit box.
+struct MarchVolume {
+    view_in: vec2<f32>,
+    weight: f32,
+    origin: vec3<f32>,
+    step: vec3<f32>,
+    light: vec3<f32>,
+}
+
+fn march_volume(k: u32, camera: vec3<f32>, dir: vec3<f32>) -> MarchVolume {
+    let v = frame.volumes[k];
+    return MarchVolume(fog_interval(k, camera, dir), v.center.w, fog_to_unit(k, camera - v.center.xyz),
+        fog_to_unit(k, dir), fog_to_unit(k, light.position.xyz - v.center.xyz));
+}
+
+// The volume's share at ray parameter t, r from the light: its density there (fog_density) and its part of τ
+// along the view ray to t and from the light (fog_optical_length, fog_transmittance_between).
+fn march_volume_at(v: MarchVolume, t: f32, r: f32) -> vec2<f32> {
+    let density = select(0.0, v.weight, t >= v.view_in.x && t <= v.view_in.y);
+    let o = v.origin + t * v.step;
+    let tau = v.weight * (max(min(v.view_in.y, t) - max(v.view_in.x, 0.0), 0.0) + r * fog_unit_extent(o, v.light - o, 1.0));
+    return vec2<f32>(density, tau);
+}
+
 // A spot or point light's march.
 @fragment
 fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
@@ -154,18 +179,15 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     // view ray at any t), and the ray and the light in its unit box (τ from the light by the slab method). The
     // per-step sums are fog_density, fog_optical_length and fog_transmittance_between on these.
     var count = 0u;
-    var view_in: array<vec2<f32>, 8>;
-    var unit_origin: array<vec3<f32>, 8>;
-    var unit_step: array<vec3<f32>, 8>;
-    var unit_light: array<vec3<f32>, 8>;
+    // The first volume in variables of its own, the others in an array: on lavapipe, indexing a function's array
+    // costs a gather per step, which the common case of one volume does without.
+    var first_volume: MarchVolume;
+    var more_volumes: array<MarchVolume, 7>;
     if BOUNDED_MEDIUM {
         count = u32(frame.fog.x);
-        for (var k = 0u; k < count; k++) {
-            let v = frame.volumes[k];
-            view_in[k] = fog_interval(k, camera, dir);
-            unit_origin[k] = fog_to_unit(k, camera - v.center.xyz);
-            unit_step[k] = fog_to_unit(k, dir);
-            unit_light[k] = fog_to_unit(k, light.position.xyz - v.center.xyz);
+        first_volume = march_volume(0u, camera, dir);
+        for (var k = 1u; k < count; k++) {
+            more_volumes[k - 1u] = march_volume(k, camera, dir);
         }
     }
     var sum = vec3<f32>(0.0);
@@ -190,19 +212,11 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         }
         var attenuation = exp(-sigma_t * (t + r));
         if BOUNDED_MEDIUM {
-            var density = 0.0;
-            var tau = 0.0;
-            for (var k = 0u; k < count; k++) {
-                let weight = frame.volumes[k].center.w;
-                let span = view_in[k];
-                if t >= span.x && t <= span.y {
-                    density += weight;
-                }
-                tau += weight * max(min(span.y, t) - max(span.x, 0.0), 0.0);
-                let o = unit_origin[k] + t * unit_step[k];
-                tau += weight * r * fog_unit_extent(o, unit_light[k] - o, 1.0);
+            var medium = march_volume_at(first_volume, t, r);
+            for (var k = 1u; k < count; k++) {
+                medium += march_volume_at(more_volumes[k - 1u], t, r);
             }
-            attenuation = density * exp(-sigma_t * tau);
+            attenuation = medium.x * exp(-sigma_t * medium.y);
         }
         let density = frame.medium.y * phase(cos_alpha) * attenuation * range_window(r)
             / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED);
@@ -226,10 +240,17 @@ fn fs_raymarch_directional(in: FullscreenOut) -> @location(0) vec4<f32> {
 // A directional light's march set up once per pixel, per fog volume: the view ray's interval in it (its density
 // and τ_view at any t), and the ray and the way to the sun in its unit box (τ_sun from the point at t by the slab
 // method). sun_step's sums are fog_density, fog_optical_length and fog_transmittance_from_infinity on these.
-var<private> sun_view_in: array<vec2<f32>, 8>;
-var<private> sun_unit_origin: array<vec3<f32>, 8>;
-var<private> sun_unit_step: array<vec3<f32>, 8>;
-var<private> sun_unit_sun: array<vec3<f32>, 8>;
+// The first volume apart from the others, as in fs_raymarch (MarchVolume, with `light` the way to the sun).
+var<private> sun_first_volume: MarchVolume;
+var<private> sun_more_volumes: array<MarchVolume, 7>;
+
+// The volume's share at ray parameter t of a directional light's march: its density there and its part of τ
+// along the view ray to t and towards the sun (fog_optical_length, fog_transmittance_from_infinity).
+fn sun_volume_at(v: MarchVolume, t: f32) -> vec2<f32> {
+    let density = select(0.0, v.weight, t >= v.view_in.x && t <= v.view_in.y);
+    let along = max(min(v.view_in.y, t) - max(v.view_in.x, 0.0), 0.0);
+    return vec2<f32>(density, v.weight * (along + fog_unit_extent(v.origin + t * v.step, v.light, 3.4e38)));
+}
 
 // One step of a directional light's march at ray parameter t: the map lookup, H and the integrand
 // density · e^{−σ_t (τ_view + τ_sun)}.
@@ -246,18 +267,14 @@ fn sun_step(t: f32, clip_origin: vec4<f32>, clip_step: vec4<f32>, shadows: bool)
         out.h = shadow_tap_at(out.at);
     }
     let count = u32(frame.fog.x);
-    var density = 0.0;
-    var tau = 0.0;
-    for (var k = 0u; k < count; k++) {
-        let weight = frame.volumes[k].center.w;
-        let span = sun_view_in[k];
-        if t >= span.x && t <= span.y {
-            density += weight;
-        }
-        tau += weight * max(min(span.y, t) - max(span.x, 0.0), 0.0);
-        tau += weight * fog_unit_extent(sun_unit_origin[k] + t * sun_unit_step[k], sun_unit_sun[k], 3.4e38);
+    var medium = vec2<f32>(0.0);
+    if count > 0u {
+        medium = sun_volume_at(sun_first_volume, t);
     }
-    out.f = density * exp(-frame.medium.x * tau);
+    for (var k = 1u; k < count; k++) {
+        medium += sun_volume_at(sun_more_volumes[k - 1u], t);
+    }
+    out.f = medium.x * exp(-frame.medium.x * medium.y);
     if count == 0u {
         // A medium that fills space: no light arrives from the sun through it unless it does not attenuate
         // (fog_transmittance_from_infinity).
@@ -289,10 +306,13 @@ fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f3
     let clip_origin = shadow.view_proj[0] * vec4<f32>(camera, 1.0);
     let clip_step = shadow.view_proj[0] * vec4<f32>(dir, 0.0);
     for (var k = 0u; k < u32(frame.fog.x); k++) {
-        sun_view_in[k] = fog_interval(k, camera, dir);
-        sun_unit_origin[k] = fog_to_unit(k, camera - frame.volumes[k].center.xyz);
-        sun_unit_step[k] = fog_to_unit(k, dir);
-        sun_unit_sun[k] = -fog_to_unit(k, travel);
+        var v = march_volume(k, camera, dir);
+        v.light = -fog_to_unit(k, travel);
+        if k == 0u {
+            sun_first_volume = v;
+        } else {
+            sun_more_volumes[k - 1u] = v;
+        }
     }
     var sum = 0.0;
     var first = SunStep(vec4<f32>(0.0), 0.0, 0.0);

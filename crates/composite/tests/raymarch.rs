@@ -40,3 +40,55 @@ fn raymarch_converges_to_the_reference() {
     }
     assert!(errors.last().unwrap().1 < 0.01, "{errors:?}");
 }
+
+/// A spot, a point light and the sun in a medium bounded by two overlapping fog volumes (one rotated, densities 1
+/// and 2): the march, whose first volume and the others take separate paths, converges to the reference.
+#[test]
+fn raymarch_in_fog_volumes_converges_to_the_reference() {
+    use shafts_model::{DirectionalLight, FogVolume, FogVolumes, PointLight};
+    let gpu = gpu();
+    let (width, height) = (24u32, 24u32);
+    let camera = camera(Vec3::new(0.0, 1.5, 6.0), Vec3::new(0.0, 1.2, 0.0), 1.0);
+    let volumes = FogVolumes::new(&[
+        FogVolume::from_corners(Vec3::new(-2.0, 0.0, -2.0), Vec3::new(1.5, 3.0, 2.0)),
+        FogVolume {
+            center: Vec3::new(1.0, 2.0, -1.0),
+            orientation: glam::Quat::from_rotation_y(0.5),
+            half_extents: Vec3::new(1.0, 1.5, 1.2),
+            density: 2.0,
+        },
+    ])
+    .unwrap();
+    let medium = Medium::uniform(0.3).within(volumes);
+    let phase = Phase::HenyeyGreenstein { g: 0.3 };
+    let lights = [
+        ("spot", Light::Spot(SpotLight::pointing(Vec3::new(0.0, 2.5, 0.0), Vec3::NEG_Y, 40f32.to_radians()))),
+        ("point", Light::Point(PointLight { position: Vec3::new(0.5, 1.5, 0.5), ..PointLight::default() })),
+        (
+            "sun",
+            Light::Directional(DirectionalLight {
+                orientation: shafts_model::light::orientation_towards(Vec3::new(0.4, -1.0, -0.3)),
+                illuminance: 4.0,
+                color: Vec3::ONE,
+            }),
+        ),
+    ];
+    let settings = ReferenceSettings { rel_tol: 1e-7, ..ReferenceSettings::default() };
+    for (name, light) in &lights {
+        let lit = LitMedium { light, map: None, medium, phase };
+        let mut want = Vec::new();
+        for y in 0..height {
+            for x in 0..width {
+                let ray = pixel_ray(&camera, x, y, width, height);
+                want.push(in_scattering_unshadowed(&ray, &lit, &settings).unwrap().value.x);
+            }
+        }
+        assert!(want.iter().filter(|v| **v > 0.0).count() > 100, "{name}: the volumes should cover the image");
+        let params = FrameParams { medium, phase, exposure: 4.0, ..FrameParams::default() };
+        let image = raymarch_image(&gpu, light, None, &params, 512, &camera, (width, height));
+        let got: Vec<f64> = image.iter().map(|p| f64::from(p[0])).collect();
+        let error = relative_rmse(&got, &want);
+        eprintln!("{name}: 512 steps in two fog volumes, I_s relative RMSE {:.3}%", 100.0 * error);
+        assert!(error < 0.005, "{name}: {error}");
+    }
+}
