@@ -174,6 +174,10 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     let shadows = light_casts_volumetric_shadows() && shadow.light.w != 0.0;
     let clip_origin = shadow.view_proj[0] * vec4<f32>(camera, 1.0);
     let clip_step = shadow.view_proj[0] * vec4<f32>(dir, 0.0);
+    var cube: ShadowCubeRay;
+    if CUBE_SHADOWS {
+        cube = shadow_cube_ray(camera, dir);
+    }
     let sigma_t = frame.medium.x;
     // With fog volumes, per volume and once per pixel: the view ray's interval in it (its density and τ along the
     // view ray at any t), and the ray and the light in its unit box (τ from the light by the slab method). The
@@ -197,7 +201,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         if shadows {
             var at: vec4<f32>;
             if CUBE_SHADOWS {
-                at = shadow_lookup(camera + dir * t);
+                at = shadow_cube_ray_lookup(cube, w + dir * t, t);
             } else {
                 at = shadow_lookup_clip(clip_origin + t * clip_step, 0u);
             }

@@ -54,6 +54,35 @@ fn shadow_lookup_clip(clip: vec4<f32>, layer: u32) -> vec4<f32> {
     return vec4<f32>(uv, min(ndc.z, 0.999999), f32(layer));
 }
 
+// A ray's clip coordinates in each of a point light's six maps, of its origin and of its direction, so that a
+// march along it steps them as a spot's one map is stepped (shadow_lookup_clip). Its faces are picked by
+// selection: on lavapipe an index that differs between invocations, into an array or into the six
+// view-projections, costs a gather.
+struct ShadowCubeRay {
+    origin0: vec4<f32>, origin1: vec4<f32>, origin2: vec4<f32>,
+    origin3: vec4<f32>, origin4: vec4<f32>, origin5: vec4<f32>,
+    step0: vec4<f32>, step1: vec4<f32>, step2: vec4<f32>,
+    step3: vec4<f32>, step4: vec4<f32>, step5: vec4<f32>,
+}
+
+fn shadow_cube_ray(origin: vec3<f32>, dir: vec3<f32>) -> ShadowCubeRay {
+    let p = vec4<f32>(origin, 1.0);
+    let d = vec4<f32>(dir, 0.0);
+    let m = shadow.view_proj;
+    return ShadowCubeRay(m[0] * p, m[1] * p, m[2] * p, m[3] * p, m[4] * p, m[5] * p,
+        m[0] * d, m[1] * d, m[2] * d, m[3] * d, m[4] * d, m[5] * d);
+}
+
+// shadow_lookup of the ray's point at parameter t, whose offset from the light is `from_light`.
+fn shadow_cube_ray_lookup(ray: ShadowCubeRay, from_light: vec3<f32>, t: f32) -> vec4<f32> {
+    let face = shadow_cube_face(from_light);
+    let origin = select(select(select(select(select(ray.origin5, ray.origin4, face == 4u), ray.origin3, face == 3u),
+        ray.origin2, face == 2u), ray.origin1, face == 1u), ray.origin0, face == 0u);
+    let step = select(select(select(select(select(ray.step5, ray.step4, face == 4u), ray.step3, face == 3u),
+        ray.step2, face == 2u), ray.step1, face == 1u), ray.step0, face == 0u);
+    return shadow_lookup_clip(origin + t * step, face);
+}
+
 // One hardware-filtered comparison (2×2 bilinear PCF): what the volume passes use, since the many planes or
 // steps along a ray already average the shadow edge.
 fn shadow_visibility_tap(world: vec3<f32>) -> f32 {

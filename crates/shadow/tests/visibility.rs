@@ -351,7 +351,8 @@ fn the_depth_range_pyramid_and_its_segment_test_match_their_cpu_twins() {
 }
 
 /// Each point's `shadow_lookup` (uv, depth, layer; layer −1 outside the map), `shadow_visibility_tap`,
-/// `shadow_tap_at` of the lookup (the ray march's tap), and `shadow_visibility` (the surfaces' filter).
+/// `shadow_tap_at` of the lookup (the ray march's tap), `shadow_visibility` (the surfaces' filter), and
+/// `shadow_cube_ray_lookup` of the point on a ray to it from a fixed origin (the point light's march).
 const LOOKUP_PROBE: &str = r#"
 @group(0) @binding(0) var<storage, read> points: array<vec4<f32>>;
 @group(0) @binding(1) var<storage, read_write> results: array<f32>;
@@ -361,13 +362,21 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x < arrayLength(&points) {
         let world = points[id.x].xyz;
         let at = shadow_lookup(world);
-        results[7u * id.x] = at.x;
-        results[7u * id.x + 1u] = at.y;
-        results[7u * id.x + 2u] = at.z;
-        results[7u * id.x + 3u] = at.w;
-        results[7u * id.x + 4u] = shadow_visibility_tap(world);
-        results[7u * id.x + 5u] = shadow_tap_at(at);
-        results[7u * id.x + 6u] = shadow_visibility(world);
+        results[11u * id.x] = at.x;
+        results[11u * id.x + 1u] = at.y;
+        results[11u * id.x + 2u] = at.z;
+        results[11u * id.x + 3u] = at.w;
+        results[11u * id.x + 4u] = shadow_visibility_tap(world);
+        results[11u * id.x + 5u] = shadow_tap_at(at);
+        results[11u * id.x + 6u] = shadow_visibility(world);
+        let origin = vec3<f32>(-1.3, 0.4, 2.1);
+        let t = length(world - origin);
+        let ray = shadow_cube_ray(origin, (world - origin) / t);
+        let along = shadow_cube_ray_lookup(ray, world - shadow.light.xyz, t);
+        results[11u * id.x + 7u] = along.x;
+        results[11u * id.x + 8u] = along.y;
+        results[11u * id.x + 9u] = along.z;
+        results[11u * id.x + 10u] = along.w;
     }
 }
 "#;
@@ -414,7 +423,7 @@ fn check_lookups(gpu: &GpuContext, pcf_radius: u32) {
         let d = Vec3::new(r * (golden * k as f32).cos(), y, r * (golden * k as f32).sin());
         points.extend([0.6f32, 1.6, 2.5, 3.5].map(|t| position + d * t));
     }
-    let got = run_probe(gpu, &pass, &map, LOOKUP_PROBE, &points, 7 * points.len());
+    let got = run_probe(gpu, &pass, &map, LOOKUP_PROBE, &points, 11 * points.len());
     let layers: Vec<Vec<f32>> = (0..6)
         .map(|l| shafts_gpu::read_depth32_layer(&gpu.device, &gpu.queue, map.texture(), l).expect("the map reads back"))
         .collect();
@@ -422,8 +431,9 @@ fn check_lookups(gpu: &GpuContext, pcf_radius: u32) {
 
     let (mut compared, mut far_off, mut total_difference) = (0usize, 0usize, 0.0f64);
     let (mut filtered_far_off, mut filtered_difference, mut partly_lit) = (0usize, 0.0f64, 0usize);
+    let (mut marched_compared, mut marched_other_face) = (0usize, 0usize);
     let mut lit_per_layer = [[0usize; 2]; 6];
-    for (p, g) in points.iter().zip(got.chunks_exact(7)) {
+    for (p, g) in points.iter().zip(got.chunks_exact(11)) {
         assert_eq!(g[5], g[4], "{p}: shadow_tap_at of the lookup is shadow_visibility_tap");
         // Directions on a face's edge may go to either face in f32: leave them out.
         let mut a = (*p - position).abs().to_array();
@@ -432,6 +442,14 @@ fn check_lookups(gpu: &GpuContext, pcf_radius: u32) {
             continue;
         }
         let cpu = lookup(map.view_projections(), Some(position), *p);
+        // The march's lookup along a ray: the same layer, and the same place up to its rounding.
+        if g[10] != g[3] {
+            marched_other_face += 1;
+        } else if g[3] >= 0.0 {
+            marched_compared += 1;
+            let near = (g[7] - g[0]).abs() < 2e-5 && (g[8] - g[1]).abs() < 2e-5 && (g[9] - g[2]).abs() < 2e-6;
+            assert!(near, "{p}: the march's lookup {:?} against shadow_lookup's {:?}", &g[7..11], &g[0..4]);
+        }
         let Some(at) = cpu else {
             assert!(g[3] < 0.0, "{p}: outside the map on the CPU, inside on the GPU ({g:?})");
             assert_eq!(g[4], 1.0, "{p}: outside the map is lit");
@@ -463,6 +481,10 @@ fn check_lookups(gpu: &GpuContext, pcf_radius: u32) {
     assert!(mean < 1e-4, "radius {pcf_radius}: mean |GPU − CPU| of the surfaces' filter {mean}");
     assert!(filtered_far_off * 500 <= compared, "radius {pcf_radius}: {filtered_far_off} of {compared} differ by 1/16");
     assert!(partly_lit > 40, "radius {pcf_radius}: {partly_lit} points on a filtered shadow edge");
+    assert!(
+        marched_compared > 4000 && marched_other_face == 0,
+        "{marched_compared}, {marched_other_face} on another face"
+    );
     for (layer, [shadowed, lit]) in lit_per_layer.iter().enumerate() {
         assert!(*shadowed >= 30 && *lit >= 30, "layer {layer}: {shadowed} shadowed and {lit} lit points");
     }
