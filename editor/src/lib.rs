@@ -15,6 +15,7 @@ pub mod plots;
 pub mod renderer;
 pub mod save;
 pub mod viewport;
+pub mod viewport_image;
 
 pub use app::{EditorApp, EditorOptions, Prefs};
 pub use automation::Automation;

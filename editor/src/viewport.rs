@@ -1,5 +1,5 @@
-//! The 3D viewport: camera navigation, the light handles, and the live render shown as a texture registered with
-//! egui's wgpu renderer.
+//! The 3D viewport: camera navigation, the light handles, and the live render, drawn into egui's render pass by a
+//! paint callback ([`crate::viewport_image`]).
 //!
 //! The renderer sits behind [`SceneRenderer`], so that the viewport knows nothing of its passes. The viewport renders
 //! only when something changed: the document's generation, the view, or the viewport's size in pixels.
@@ -116,8 +116,9 @@ impl DeviceHealth {
 pub struct GpuViewport {
     render_state: egui_wgpu::RenderState,
     renderer: Box<dyn SceneRenderer>,
-    texture: Option<egui::TextureId>,
-    registered: Option<wgpu::Texture>,
+    image: crate::viewport_image::ViewportImagePass,
+    /// The display texture the image is bound to, and its bind group.
+    bound: Option<(wgpu::Texture, wgpu::BindGroup)>,
     /// Set when the renderer panicked: it is not called again.
     broken: Option<String>,
     /// The device's error callbacks.
@@ -128,7 +129,8 @@ impl GpuViewport {
     /// Wraps a renderer on `render_state`'s device.
     pub fn new(render_state: egui_wgpu::RenderState, renderer: Box<dyn SceneRenderer>) -> Self {
         let health = DeviceHealth::watch(&render_state.device);
-        Self { render_state, renderer, texture: None, registered: None, broken: None, health }
+        let image = crate::viewport_image::ViewportImagePass::new(&render_state.device, render_state.target_format);
+        Self { render_state, renderer, image, bound: None, broken: None, health }
     }
 
     /// The renderer.
@@ -136,44 +138,19 @@ impl GpuViewport {
         self.renderer.as_mut()
     }
 
-    /// Points egui's texture at the renderer's display texture, when that texture is new (the first frame, a
-    /// resize).
-    fn register_display(&mut self) {
+    /// Binds the image to the renderer's display texture, when that texture is new (the first frame, a resize).
+    fn bind_display(&mut self) {
         let Some(texture) = self.renderer.display() else { return };
-        if self.texture.is_some() && self.registered.as_ref() == Some(&texture) {
+        if self.bound.as_ref().is_some_and(|(bound, _)| *bound == texture) {
             return;
         }
-        // egui reads a native texture's bytes as sRGB-encoded values: through an sRGB view the sampler would
-        // decode them first and the image would show too dark. The display target allows the linear-format view.
-        let view = texture.create_view(&wgpu::TextureViewDescriptor {
-            format: Some(texture.format().remove_srgb_suffix()),
-            ..Default::default()
-        });
-        self.registered = Some(texture);
-        let mut egui_renderer = self.render_state.renderer.write();
-        match self.texture {
-            Some(id) => egui_renderer.update_egui_texture_from_wgpu_texture(
-                &self.render_state.device,
-                &view,
-                wgpu::FilterMode::Linear,
-                id,
-            ),
-            None => {
-                self.texture = Some(egui_renderer.register_native_texture(
-                    &self.render_state.device,
-                    &view,
-                    wgpu::FilterMode::Linear,
-                ))
-            }
-        }
+        let group = self.image.bind(&self.render_state.device, &texture);
+        self.bound = Some((texture, group));
     }
-}
 
-impl Drop for GpuViewport {
-    fn drop(&mut self) {
-        if let Some(id) = self.texture.take() {
-            self.render_state.renderer.write().free_texture(&id);
-        }
+    /// The paint callback that draws the last render over `rect`, once there is one.
+    fn image_callback(&self, rect: Rect) -> Option<egui::PaintCallback> {
+        self.bound.as_ref().map(|(_, group)| self.image.callback(rect, group))
     }
 }
 
@@ -263,9 +240,9 @@ impl Viewport {
         let painter = ui.painter_at(rect);
         // The rendered image is opaque and covers the rect: the background only shows without one (each full
         // layer egui draws costs about 17 ms here at 960×540 on lavapipe).
-        match self.gpu.as_ref().and_then(|g| g.texture) {
-            Some(id) if self.error.is_none() || self.frames_rendered > 0 => {
-                painter.image(id, rect, Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)), Color32::WHITE);
+        match self.gpu.as_ref().and_then(|g| g.image_callback(rect)) {
+            Some(image) if self.error.is_none() || self.frames_rendered > 0 => {
+                painter.add(image);
             }
             _ => {
                 painter.rect_filled(rect, 0.0, Color32::from_gray(18));
@@ -443,7 +420,7 @@ impl Viewport {
                 self.stats = Some(stats);
                 self.error = None;
                 self.frames_rendered += 1;
-                gpu.register_display();
+                gpu.bind_display();
             }
             Ok(stats) => {
                 self.stats = Some(stats);

@@ -29,7 +29,7 @@ fn viewport_snapshot_of_the_default_scene() {
     let spread = shafts_editor::save::luminance_spread(image.as_raw(), image.width() as usize, None);
     assert!(spread > 5.0, "luminance spread {spread}");
 
-    // The viewport shows the display image's encoded values as they are: egui's image of it has the display
+    // The viewport shows the display image's encoded values as they are: it has the display
     // image's luminance, quartile by quartile (its thin handles leave them be). Sampled through an sRGB view, the
     // values were decoded once more and the image showed far darker.
     let (camera, size) = (harness.state().viewport.camera.to_scene_camera(), harness.state().viewport.size_px());
@@ -53,6 +53,28 @@ fn viewport_snapshot_of_the_default_scene() {
             "the viewport shows luminance quartiles {shown:?}, the display image {rendered:?}"
         );
     }
+
+    // Pixel by pixel: the viewport is the display image's bytes, copied (the paint callback of
+    // shafts_editor::viewport_image), except under the handles and the hint drawn over it.
+    let rect = harness.state().viewport.rect();
+    let (x0, y0) = (rect.min.x.round() as usize, rect.min.y.round() as usize);
+    let [w, h] = size.map(|v| v as usize);
+    assert_eq!((rect.width().round() as usize, rect.height().round() as usize), (w, h), "one pixel a point");
+    let shown = image.as_raw();
+    let row = image.width() as usize * 4;
+    // Black stays black through any encoding: the pixels that are not show it.
+    let lit: Vec<usize> = (0..w * h).filter(|&i| display[4 * i..4 * i + 3].iter().any(|&v| v >= 8)).collect();
+    let same = lit
+        .iter()
+        .filter(|&&i| {
+            let (x, y) = (i % w, i / w);
+            let at = (y0 + y) * row + (x0 + x) * 4;
+            shown[at..at + 3] == display[4 * i..4 * i + 3]
+        })
+        .count();
+    assert!(lit.len() * 4 >= w * h, "{} of {} pixels lit", lit.len(), w * h);
+    eprintln!("{same} of {} lit viewport pixels are the display image's", lit.len());
+    assert!(same * 5 >= 4 * lit.len(), "{same} of {} lit viewport pixels are the display image's", lit.len());
 
     // Nothing changes: running again renders nothing new (the renderer's own frames are not the viewport's).
     harness.run();
