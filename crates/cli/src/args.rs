@@ -237,7 +237,7 @@ pub struct NewArgs {
 /// `shafts bench`.
 #[derive(Clone, Debug, Args)]
 pub struct BenchArgs {
-    /// A reduced sweep at a quarter of each scene's resolution (under two minutes on lavapipe, 2 cores).
+    /// A reduced sweep at a quarter of each scene's resolution (every sample scene: 4–6 min on lavapipe, 2 cores).
     #[arg(long)]
     pub quick: bool,
     /// Where to write bench.csv, bench.json, pareto.png and bench.md.
