@@ -9,6 +9,11 @@
 
 const SHADER: &str = include_str!("viewport_image.wgsl");
 
+/// The pass's WGSL: the composite passes' full-screen triangle and the copy.
+pub fn shader_source() -> String {
+    shafts_gpu::compose_wgsl(&[shafts_composite::FULLSCREEN_WGSL, SHADER])
+}
+
 /// The pipeline for egui's target format, and what each display texture is bound with.
 #[derive(Debug)]
 pub struct ViewportImagePass {
@@ -44,7 +49,7 @@ impl ViewportImagePass {
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("viewport image"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+            source: wgpu::ShaderSource::Wgsl(shader_source().into()),
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("viewport image"),
@@ -56,7 +61,7 @@ impl ViewportImagePass {
             layout: Some(&pipeline_layout),
             vertex: wgpu::VertexState {
                 module: &module,
-                entry_point: Some("vs_image"),
+                entry_point: Some("vs_fullscreen"),
                 buffers: &[],
                 compilation_options: Default::default(),
             },
@@ -131,5 +136,13 @@ impl egui_wgpu::CallbackTrait for ViewportImage {
         render_pass.set_pipeline(&self.pipeline);
         render_pass.set_bind_group(0, &self.group, &[]);
         render_pass.draw(0..3, 0..1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_shader_validates() {
+        assert_eq!(shafts_gpu::validate_wgsl(&super::shader_source()), Ok(()));
     }
 }
