@@ -111,16 +111,7 @@ impl SurfacePass {
         shadow: &ShadowPass,
         hdr: wgpu::TextureFormat,
     ) -> Self {
-        let texture_entry = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
+        let texture_entry = |binding| shafts_gpu::filterable_texture_entry(binding, wgpu::ShaderStages::FRAGMENT);
         let instance_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("surface instance"),
             entries: &[

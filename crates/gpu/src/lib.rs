@@ -198,11 +198,20 @@ pub fn capture<T>(device: &wgpu::Device, during: &str, f: impl FnOnce() -> T) ->
 
 /// The layout entry of a `texture_2d<f32>` read with `textureLoad` only (a float texture that is not filtered).
 pub fn unfilterable_texture_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    texture_2d_entry(binding, visibility, false)
+}
+
+/// The layout entry of a `texture_2d<f32>` sampled through a filtering sampler.
+pub fn filterable_texture_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    texture_2d_entry(binding, visibility, true)
+}
+
+fn texture_2d_entry(binding: u32, visibility: wgpu::ShaderStages, filterable: bool) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility,
         ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            sample_type: wgpu::TextureSampleType::Float { filterable },
             view_dimension: wgpu::TextureViewDimension::D2,
             multisampled: false,
         },
