@@ -56,9 +56,15 @@ struct Light {
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(1) @binding(0) var<uniform> light: Light;
 @group(1) @binding(1) var light_map: texture_2d<f32>;
+// Trilinear and clamped to the edges where FILTERED_MAP, nearest (and unused) otherwise.
+@group(1) @binding(2) var map_sampler: sampler;
 
 // The shader variant without an illumination map never fetches one (a uniform map is folded into the emission).
 override USE_MAP: bool = true;
+// Whether the map is filtered by map_sampler, one textureSampleLevel a lookup, or by four textureLoads a level
+// where the device cannot filter Rgba32Float (shafts_composite::uniforms::SharedLayouts::filtered_maps). Both are
+// shafts_model::IlluminationMap::sample_lod.
+override FILTERED_MAP: bool = true;
 // Whether the fog-volume and directional-light terms are compiled into the hot functions (sample_weight_density,
 // the planes' geometry factor): the planes' pass leaves them out for a positional light in a medium that fills
 // space, where they would cost registers in its inner loops.
@@ -207,10 +213,13 @@ fn map_uv(local: vec3<f32>) -> vec3<f32> {
 }
 
 // Bilinear sample with texel centres at (i + ½)/size, clamped to the edge inside [0, 1]², zero outside
-// (shafts_model::IlluminationMap::sample). Four loads, so no filtering feature is needed and the weights are exact.
+// (shafts_model::IlluminationMap::sample): one filtered lookup where FILTERED_MAP, four loads otherwise.
 fn sample_map(uv: vec2<f32>) -> vec3<f32> {
     if !(uv.x >= 0.0 && uv.x <= 1.0 && uv.y >= 0.0 && uv.y <= 1.0) {
         return vec3<f32>(0.0);
+    }
+    if FILTERED_MAP {
+        return textureSampleLevel(light_map, map_sampler, uv, 0.0).rgb;
     }
     let size = vec2<i32>(textureDimensions(light_map));
     let p = uv * vec2<f32>(size) - 0.5;
@@ -247,10 +256,16 @@ fn sample_map_level(uv: vec2<f32>, level: i32) -> vec3<f32> {
 }
 
 // Trilinear: levels ⌊lod⌋ and ⌊lod⌋ + 1 mixed by the fraction, lod clamped to the pyramid
-// (shafts_model::IlluminationMap::sample_lod).
+// (shafts_model::IlluminationMap::sample_lod): one filtered lookup where FILTERED_MAP, eight loads otherwise.
 fn sample_map_lod(uv: vec2<f32>, lod: f32) -> vec3<f32> {
     let last = f32(textureNumLevels(light_map)) - 1.0;
     let l = clamp(lod, 0.0, last);
+    if FILTERED_MAP {
+        if !(uv.x >= 0.0 && uv.x <= 1.0 && uv.y >= 0.0 && uv.y <= 1.0) {
+            return vec3<f32>(0.0);
+        }
+        return textureSampleLevel(light_map, map_sampler, uv, l).rgb;
+    }
     let l0 = floor(l);
     let f = l - l0;
     let a = sample_map_level(uv, i32(l0));

@@ -39,6 +39,8 @@ pub struct RaymarchPass {
     layout: wgpu::PipelineLayout,
     hdr: wgpu::TextureFormat,
     depth_layout: wgpu::BindGroupLayout,
+    /// [`SharedLayouts::map_filtering_constant`].
+    map_filtering: (&'static str, f64),
 }
 
 /// The shader variants by light: a spot light (one-layer map) or a point light (six layers), each in a medium that
@@ -83,7 +85,8 @@ impl RaymarchPass {
             immediate_size: 0,
         });
         let pipelines = std::array::from_fn(|_| std::array::from_fn(|_| std::array::from_fn(|_| Default::default())));
-        Self { pipelines, device: device.clone(), module, layout, hdr, depth_layout }
+        let map_filtering = layouts.map_filtering_constant();
+        Self { pipelines, device: device.clone(), module, layout, hdr, depth_layout, map_filtering }
     }
 
     /// The pipeline of `kind`, with or without a map, for every pixel or for those of the refine mask, compiled on
@@ -97,6 +100,7 @@ impl RaymarchPass {
             };
             let constants = [
                 ("USE_MAP", f64::from(u8::from(use_map))),
+                self.map_filtering,
                 ("EDGE_BISECTIONS", f64::from(EDGE_BISECTIONS)),
                 ("STRETCH_TAPS", f64::from(STRETCH_TAPS)),
                 ("BOUNDED_MEDIUM", f64::from(u8::from(bounded))),

@@ -118,6 +118,8 @@ pub struct ScatterPass {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     hdr: wgpu::TextureFormat,
+    /// [`SharedLayouts::map_filtering_constant`].
+    map_filtering: (&'static str, f64),
 }
 
 impl ScatterPass {
@@ -132,7 +134,8 @@ impl ScatterPass {
             immediate_size: 0,
         });
         let pipelines = (0..VARIANTS).map(|_| std::sync::OnceLock::new()).collect();
-        Self { pipelines, device: device.clone(), module, layout, hdr }
+        let map_filtering = layouts.map_filtering_constant();
+        Self { pipelines, device: device.clone(), module, layout, hdr, map_filtering }
     }
 
     /// The pipeline of variant `index` ([`VARIANTS`]), compiled on first use.
@@ -147,6 +150,7 @@ impl ScatterPass {
                 ("FRAGMENT_WEIGHTS", f64::from(u8::from(fragment))),
                 ("GEOMETRY", f64::from(geometry)),
                 ("USE_MAP", f64::from(u8::from(use_map))),
+                self.map_filtering,
                 ("GENERIC_LIGHT", f64::from(u8::from(generic))),
                 ("CONE_EDGES", f64::from(u8::from(cone_edges))),
             ];

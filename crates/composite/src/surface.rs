@@ -150,6 +150,7 @@ impl SurfacePass {
         let pipelines = [(false, false), (false, true), (true, false), (true, true)].map(|(first, use_map)| {
             let constants = [
                 ("USE_MAP", f64::from(u8::from(use_map))),
+                layouts.map_filtering_constant(),
                 ("FIRST_LIGHT", f64::from(u8::from(first))),
                 ("AMBIENT", f64::from(shafts_model::surface::AMBIENT)),
             ];

@@ -241,13 +241,22 @@ impl LightUniform {
 pub struct SharedLayouts {
     /// Group 0: the `Frame` uniform.
     pub frame: wgpu::BindGroupLayout,
-    /// Group 1: the `Light` uniform and its map texture.
+    /// Group 1: the `Light` uniform, its map texture and the map's sampler.
     pub light: wgpu::BindGroupLayout,
+    filtered_maps: bool,
 }
 
 impl SharedLayouts {
-    /// Creates the layouts.
+    /// Creates the layouts, with [`Self::filtered_maps`] wherever the device can filter `Rgba32Float`
+    /// ([`wgpu::Features::FLOAT32_FILTERABLE`]).
     pub fn new(device: &wgpu::Device) -> Self {
+        Self::with_map_filtering(device, true)
+    }
+
+    /// Creates the layouts, with [`Self::filtered_maps`] if `filtered` is asked for and the device can filter
+    /// `Rgba32Float`.
+    pub fn with_map_filtering(device: &wgpu::Device, filtered: bool) -> Self {
+        let filtered_maps = filtered && device.features().contains(wgpu::Features::FLOAT32_FILTERABLE);
         let uniform = |binding, size: usize| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
@@ -270,15 +279,37 @@ impl SharedLayouts {
                     binding: 1,
                     visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
                     ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        sample_type: wgpu::TextureSampleType::Float { filterable: filtered_maps },
                         view_dimension: wgpu::TextureViewDimension::D2,
                         multisampled: false,
                     },
                     count: None,
                 },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Sampler(if filtered_maps {
+                        wgpu::SamplerBindingType::Filtering
+                    } else {
+                        wgpu::SamplerBindingType::NonFiltering
+                    }),
+                    count: None,
+                },
             ],
         });
-        Self { frame, light }
+        Self { frame, light, filtered_maps }
+    }
+
+    /// Whether illumination maps are looked up by the sampler, one trilinear `textureSampleLevel` a lookup, or
+    /// else by four `textureLoad`s a pyramid level. Both compute [`shafts_model::IlluminationMap::sample_lod`].
+    pub fn filtered_maps(&self) -> bool {
+        self.filtered_maps
+    }
+
+    /// The `FILTERED_MAP` override of `model.wgsl` that matches [`Self::filtered_maps`], for every pipeline
+    /// whose shader looks a map up.
+    pub fn map_filtering_constant(&self) -> (&'static str, f64) {
+        ("FILTERED_MAP", f64::from(u8::from(self.filtered_maps)))
     }
 }
 
@@ -382,12 +413,27 @@ impl LightBinding {
             wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         );
         let view = texture.create_view(&Default::default());
+        // Trilinear and clamped to the edges, as `IlluminationMap::sample_lod`; nearest where the layout cannot
+        // filter (the shader then filters by loads and never samples).
+        let filter = if layouts.filtered_maps() { wgpu::FilterMode::Linear } else { wgpu::FilterMode::Nearest };
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("illumination map"),
+            mag_filter: filter,
+            min_filter: filter,
+            mipmap_filter: if layouts.filtered_maps() {
+                wgpu::MipmapFilterMode::Linear
+            } else {
+                wgpu::MipmapFilterMode::Nearest
+            },
+            ..Default::default()
+        });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("light"),
             layout: &layouts.light,
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
             ],
         });
         Self { buffer, map: texture, has_map: map.is_some(), directional: false.into(), bind_group }

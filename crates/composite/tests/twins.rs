@@ -135,7 +135,9 @@ fn read_back(gpu: &shafts_gpu::GpuContext, source: &wgpu::Buffer) -> Vec<[f32; 4
     bytemuck::cast_slice::<u8, [f32; 4]>(&bytes).to_vec()
 }
 
-/// Runs `MODEL_PROBE` for one light and phase; returns 9 vec4 per input.
+/// Runs `MODEL_PROBE` for one light and phase, the map looked up by the sampler if `filtered_maps` (and the device
+/// can filter `Rgba32Float`) or by loads; returns 9 vec4 per input.
+#[allow(clippy::too_many_arguments)]
 fn run_model_probe(
     gpu: &shafts_gpu::GpuContext,
     light: &Light,
@@ -144,9 +146,10 @@ fn run_model_probe(
     medium: Medium,
     camera: Vec3,
     inputs: &[Input],
+    filtered_maps: bool,
 ) -> Vec<[f32; 4]> {
     let (device, queue) = (&gpu.device, &gpu.queue);
-    let layouts = SharedLayouts::new(device);
+    let layouts = SharedLayouts::with_map_filtering(device, filtered_maps);
     let frame = FrameBinding::new(device, &layouts);
     let frame_camera = common::camera(camera, light.position().unwrap_or(Vec3::ZERO), 1.0);
     let params = FrameParams { medium, phase, ..FrameParams::default() };
@@ -205,7 +208,7 @@ fn run_model_probe(
         bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.light), Some(&probe_layout)],
         immediate_size: 0,
     });
-    let constants = [("USE_MAP", f64::from(u8::from(map.is_some())))];
+    let constants = [("USE_MAP", f64::from(u8::from(map.is_some()))), layouts.map_filtering_constant()];
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("model probe"),
         layout: Some(&layout),
@@ -286,11 +289,17 @@ fn every_model_function_matches_its_rust_twin() {
     ];
     let medium = Medium { extinction: 0.3, scattering: 0.2, ..Medium::default() };
     let camera = Vec3::new(0.3, 1.2, 6.0);
+    // A map is looked up by the sampler where the device can filter `Rgba32Float`, and by loads where it cannot:
+    // both against the same twins.
+    let filtered_maps = gpu.device.features().contains(wgpu::Features::FLOAT32_FILTERABLE);
+    println!("map lookups by the sampler: {filtered_maps}");
     for (light_name, light, map) in &lights {
         let inputs = inputs(light);
-        for phase in phases {
-            let out = run_model_probe(&gpu, light, *map, phase, medium, camera, &inputs);
-            let tag = |f: &str| format!("{f} ({light_name}, {phase:?})");
+        let filterings: &[bool] = if map.is_some() { &[true, false] } else { &[true] };
+        for (phase, filtered) in phases.into_iter().flat_map(|phase| filterings.iter().map(move |f| (phase, *f))) {
+            let out = run_model_probe(&gpu, light, *map, phase, medium, camera, &inputs, filtered);
+            let lookups = if filtered && filtered_maps { "sampler" } else { "loads" };
+            let tag = |f: &str| format!("{f} ({light_name}, {phase:?}, map by {lookups})");
             let mut checks: Vec<Check> = [
                 "phase",
                 "range_window",
@@ -384,7 +393,7 @@ fn the_fog_volume_functions_match_their_rust_twins() {
         color: Vec3::new(1.0, 0.9, 0.7),
     });
     let inputs = inputs(&sun);
-    let out = run_model_probe(&gpu, &sun, None, Phase::Isotropic, medium, Vec3::new(0.3, 1.2, 6.0), &inputs);
+    let out = run_model_probe(&gpu, &sun, None, Phase::Isotropic, medium, Vec3::new(0.3, 1.2, 6.0), &inputs, true);
     let names = ["fog_density", "fog_optical_length", "fog_transmittance_from_infinity", "fog_transmittance_between"];
     let mut checks: Vec<Check> = names.map(Check::new).into_iter().collect();
     let mut span = Check::new("fog_span");
