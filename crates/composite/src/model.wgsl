@@ -51,6 +51,9 @@ struct Light {
     cone: vec4<f32>,
     // x: range (0 = none); y: radius²; z: 1 when the light casts volumetric shadows; w: bounding distance.
     extra: vec4<f32>,
+    // xyz: the camera's coordinates in the map's epipolar table, homogeneous (uv = xy / z); w: unused
+    // (shafts_model::EpipolarTable::epipole).
+    epipole: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -58,6 +61,11 @@ struct Light {
 @group(1) @binding(1) var light_map: texture_2d<f32>;
 // Trilinear and clamped to the edges where FILTERED_MAP, nearest (and unused) otherwise.
 @group(1) @binding(2) var map_sampler: sampler;
+// A spot map's integrals along the lines through the camera's image (shafts_model::EpipolarTable), which the planes
+// look up where EPIPOLAR_MAP: a line a texel row, its samples along it, the last line again before the first and
+// the first after the last; sampled bilinearly by map_sampler (clamped) where FILTERED_MAP, by four textureLoads
+// otherwise.
+@group(1) @binding(3) var epipolar_table: texture_2d<f32>;
 
 // The shader variant without an illumination map never fetches one (a uniform map is folded into the emission).
 override USE_MAP: bool = true;

@@ -105,13 +105,15 @@ fn pipeline_index(fragment_weights: bool, geometry: u32, use_map: bool) -> usize
 
 /// The shader variants: indexed by [`pipeline_index`], the first eight without the fog-volume and directional
 /// terms (`GENERIC_LIGHT`), the next eight with them; then the same sixteen for quads inside a spot's inner cone,
-/// without the cone-edge integration (`CONE_EDGES` false).
-const VARIANTS: usize = 32;
+/// without the cone-edge integration (`CONE_EDGES` false); then those thirty-two again for a map looked up by its
+/// epipolar table (`EPIPOLAR_MAP`).
+const VARIANTS: usize = 64;
 
 /// Draws sampling planes into a [`ScatterOutput`]: the scatter target, or a reduced one.
 #[derive(Debug)]
 pub struct ScatterPass {
-    /// Indexed by [`pipeline_index`] (+ 8 for `GENERIC_LIGHT`, + 16 without cone edges): (geometry 0, 1, 2) ×
+    /// Indexed by [`pipeline_index`] (+ 8 for `GENERIC_LIGHT`, + 16 without cone edges, + 32 with the epipolar
+    /// table): (geometry 0, 1, 2) ×
     /// (map or not) for vertex weights, then the two fragment-weight variants; each compiled on first use.
     pipelines: Vec<std::sync::OnceLock<wgpu::RenderPipeline>>,
     device: wgpu::Device,
@@ -141,7 +143,8 @@ impl ScatterPass {
     /// The pipeline of variant `index` ([`VARIANTS`]), compiled on first use.
     fn pipeline(&self, index: usize) -> &wgpu::RenderPipeline {
         self.pipelines[index].get_or_init(|| {
-            let cone_edges = index < 16;
+            let epipolar = index >= 32;
+            let cone_edges = index % 32 < 16;
             let generic = index % 16 >= 8;
             let base = index % 8;
             let (fragment, geometry) = if base >= 6 { (true, 0) } else { (false, (base / 2) as u32) };
@@ -153,6 +156,7 @@ impl ScatterPass {
                 self.map_filtering,
                 ("GENERIC_LIGHT", f64::from(u8::from(generic))),
                 ("CONE_EDGES", f64::from(u8::from(cone_edges))),
+                ("EPIPOLAR_MAP", f64::from(u8::from(epipolar))),
             ];
             crate::pipeline::render_pipeline(
                 &self.device,
@@ -214,7 +218,8 @@ impl ScatterPass {
             }
             let (fragment, geometry) = variant(&draw.stage);
             let generic = if draw.stage.needs_volumes() { 8 } else { 0 };
-            let index = generic + pipeline_index(fragment, geometry, draw.light.has_map());
+            let epipolar = if draw.light.has_map() && draw.light.has_epipolar() { 32 } else { 0 };
+            let index = epipolar + generic + pipeline_index(fragment, geometry, draw.light.has_map());
             pass.set_bind_group(1, &draw.light.bind_group, &[]);
             pass.set_bind_group(2, draw.shadow.bind_group(), &[]);
             pass.set_vertex_buffer(0, vertices.slice(..));

@@ -10,6 +10,103 @@ override GEOMETRY: u32 = 0u;
 // Whether slab fragments under a spot may need the cone-edge integration. The quads inside the inner cone
 // (shafts_planes::PlaneMesh::cone_split) are drawn without it: their fragments all take the plain path.
 override CONE_EDGES: bool = true;
+// Whether the light's map is looked up by its epipolar table (shafts_planes::PlaneMesh::epipolar), which the
+// renderer writes for a spot with a map under weights restored per fragment.
+override EPIPOLAR_MAP: bool = false;
+
+
+// T at map point uv, bilinear between the two nearest lines and samples along them; zero at the epipole
+// (shafts_model::EpipolarTable::cumulative).
+fn epipolar_cumulative(uv: vec2<f32>) -> vec3<f32> {
+    let e = light.epipole.xyz;
+    let m = clamp(uv, vec2<f32>(0.0), vec2<f32>(1.0));
+    var sign = 1.0;
+    if e.z < 0.0 {
+        sign = -1.0;
+    }
+    let delta = (m * e.z - e.xy) * sign;
+    if !(dot(delta, delta) > 1e-20) {
+        return vec3<f32>(0.0);
+    }
+    // The line m + λ δ through the unit square: where it enters (or the epipole, at λ = −1/|e.z|) and leaves.
+    var lo = -1e30;
+    var hi = 1e30;
+    var exit_face = 0u;
+    if delta.x != 0.0 {
+        let to0 = -m.x / delta.x;
+        let to1 = (1.0 - m.x) / delta.x;
+        if delta.x > 0.0 {
+            lo = max(lo, to0);
+            if to1 < hi { hi = to1; exit_face = 1u; }
+        } else {
+            lo = max(lo, to1);
+            if to0 < hi { hi = to0; exit_face = 3u; }
+        }
+    }
+    if delta.y != 0.0 {
+        let to0 = -m.y / delta.y;
+        let to1 = (1.0 - m.y) / delta.y;
+        if delta.y > 0.0 {
+            lo = max(lo, to0);
+            if to1 < hi { hi = to1; exit_face = 2u; }
+        } else {
+            lo = max(lo, to1);
+            if to0 < hi { hi = to0; exit_face = 0u; }
+        }
+    }
+    var at_epipole = -1e30;
+    if e.z != 0.0 {
+        at_epipole = -1.0 / abs(e.z);
+    }
+    let start = min(max(lo, at_epipole), 0.0);
+    let leave = max(hi, 0.0);
+    let exit = m + delta * leave;
+    var perimeter = 4.0 - exit.y;
+    if exit_face == 0u {
+        perimeter = exit.x;
+    } else if exit_face == 1u {
+        perimeter = 1.0 + exit.y;
+    } else if exit_face == 2u {
+        perimeter = 3.0 - exit.x;
+    }
+    perimeter = clamp(perimeter, 0.0, 4.0);
+    let length = leave - start;
+    var along = 1.0;
+    if length > 0.0 {
+        along = clamp(-start / length, 0.0, 1.0);
+    }
+    let size = vec2<f32>(textureDimensions(epipolar_table));
+    let rows = size.y - 2.0;
+    let columns = size.x;
+    let column = along * (columns - 1.0);
+    // Line k is texel row k + 1.
+    let row = perimeter / 4.0 * rows - 0.5;
+    if FILTERED_MAP {
+        let uv_table = vec2<f32>((column + 0.5) / columns, (row + 1.5) / (rows + 2.0));
+        return textureSampleLevel(epipolar_table, map_sampler, uv_table, 0.0).rgb;
+    }
+    let r0 = floor(row);
+    let c0 = min(floor(column), columns - 2.0);
+    let fr = row - r0;
+    let fc = column - c0;
+    let i0 = clamp(i32(r0) + 1, 0, i32(rows) + 1);
+    let i1 = min(i0 + 1, i32(rows) + 1);
+    let c = i32(c0);
+    let near = mix(textureLoad(epipolar_table, vec2<i32>(c, i0), 0).rgb,
+        textureLoad(epipolar_table, vec2<i32>(c + 1, i0), 0).rgb, fc);
+    let far = mix(textureLoad(epipolar_table, vec2<i32>(c, i1), 0).rgb,
+        textureLoad(epipolar_table, vec2<i32>(c + 1, i1), 0).rgb, fc);
+    return mix(near, far, fr);
+}
+
+// The map coordinates of world point p; the map's centre behind a spot, where no caller looks.
+fn map_uv_at(p: vec3<f32>) -> vec2<f32> {
+    let uv = map_uv(to_light_local(p - light.position.xyz));
+    if uv.z == 0.0 {
+        return vec2<f32>(0.5);
+    }
+    return uv.xy;
+}
 
 struct PlaneIn {
     @location(0) position: vec3<f32>,
@@ -98,6 +195,10 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
         }
         let a0 = atan((lo - g.x) / g.y);
         let a1 = atan((hi - g.x) / g.y);
+        if USE_MAP && EPIPOLAR_MAP {
+            sum += edge_piece_from_table(origin, d, g, a0, a1);
+            continue;
+        }
         // Equal sub-pieces of at most 0.16 rad: a stretch that passes the light turns the phase function's angle
         // through up to π, more than two nodes can follow under a forward lobe.
         // With a map, also at most light_edge_piece_texels() of it a sub-piece.
@@ -132,6 +233,45 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
     return out;
 }
 
+// ∫ I ξ dt over the angles [a0, a1] (seen from the light) of the view ray origin + t d, whose b and h' are g, in
+// equal pieces of at most 0.16 rad: on each, ξ per unit angle is taken linear through its values at the 2-point
+// Gauss–Legendre nodes, and weights the integrals of I from the epipolar table over EPIPOLAR_SUB_PIECES equal
+// sub-pieces at their middles (shafts_planes::eval::edge_piece_from_table).
+const EPIPOLAR_SUB_PIECES: f32 = 4.0;
+
+fn edge_piece_from_table(origin: vec3<f32>, d: vec3<f32>, g: vec2<f32>, a0: f32, a1: f32) -> vec3<f32> {
+    let pieces = clamp(ceil((a1 - a0) / EPIPOLAR_EDGE_PIECE_ANGLE), 1.0, 64.0);
+    let half = 0.5 * (a1 - a0) / pieces;
+    let sub = 2.0 * half / EPIPOLAR_SUB_PIECES;
+    var previous = epipolar_cumulative(map_uv_at(origin + d * (g.x + g.y * tan(a0))));
+    var sum = vec3<f32>(0.0);
+    for (var k = 0.0; k < pieces; k += 1.0) {
+        let mid = a0 + (2.0 * k + 1.0) * half;
+        // ξ per unit angle at the nodes: density × dt/da, dt = h' sec²a da.
+        var xi = vec2<f32>(0.0);
+        for (var i = 0; i < 2; i++) {
+            let tan_a = tan(mid + half * select(0.5773503, -0.5773503, i == 0));
+            xi[i] = sample_weight_density(origin + d * (g.x + g.y * tan_a)) * (g.y * (1.0 + tan_a * tan_a));
+        }
+        let mean = 0.5 * (xi.x + xi.y);
+        let slope = (xi.y - xi.x) / (1.1547006 * half);
+        let start = mid - half;
+        for (var j = 0.0; j < EPIPOLAR_SUB_PIECES; j += 1.0) {
+            let next = epipolar_cumulative(map_uv_at(origin + d * (g.x + g.y * tan(start + (j + 1.0) * sub))));
+            let weight = max(mean + (start + (j + 0.5) * sub - mid) * slope, 0.0);
+            sum += weight * abs(next - previous);
+            previous = next;
+        }
+    }
+    return light.emission.rgb * sum;
+}
+
+// The widest piece, in the angle seen from the light, over which stretch_intensity weights the mean of I from the
+// epipolar table by one value of the phase function, and the most pieces (shafts_planes::eval).
+const STRETCH_PIECE_ANGLE: f32 = 0.08;
+const EPIPOLAR_EDGE_PIECE_ANGLE: f32 = 0.16;
+const STRETCH_MAX_PIECES: f32 = 16.0;
+
 // I(θ,Φ) for the fragment at `world` standing for the stretch [t0, t1] of its view ray (unit direction d): the
 // map prefiltered over the stretch when it spans more than a texel, I towards `world` otherwise
 // (shafts_planes::eval::stretch_intensity): up to STRETCH_MAX_TAPS trilinear lookups at angles from the light
@@ -147,11 +287,38 @@ fn stretch_intensity(world: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32) -> vec3<f
     if !(texels > 1.0) {
         return intensity_towards(direction_from_light(world));
     }
-    let taps = min(ceil(texels), STRETCH_MAX_TAPS);
-    let lod = max(log2(texels / taps), 0.0);
     let g = ray_light_geometry(d);
     let a0 = atan((t0 - g.x) / g.y);
     let a1 = atan((t1 - g.x) / g.y);
+    if EPIPOLAR_MAP {
+        // Pieces of the stretch in the angle from the light, each I's exact integral over its part inside the
+        // outer cone from the table, weighted by the phase at its middle.
+        let clipped = clip_to_cone(origin, d, t0, t1, 0.0);
+        if !(clipped.y > clipped.x) {
+            return vec3<f32>(0.0);
+        }
+        let lo = atan((clipped.x - g.x) / g.y);
+        let hi = atan((clipped.y - g.x) / g.y);
+        let pieces = clamp(ceil((a1 - a0) / STRETCH_PIECE_ANGLE), 1.0, STRETCH_MAX_PIECES);
+        let width = (a1 - a0) / pieces;
+        var previous = epipolar_cumulative(map_uv_at(origin + d * (g.x + g.y * tan(clamp(a0, lo, hi)))));
+        var sum = vec3<f32>(0.0);
+        var weights = 0.0;
+        for (var k = 0.0; k < pieces; k += 1.0) {
+            let a = clamp(a0 + (k + 1.0) * width, lo, hi);
+            let next = epipolar_cumulative(map_uv_at(origin + d * (g.x + g.y * tan(a))));
+            let w = phase(-sin(a0 + (k + 0.5) * width));
+            sum += w * abs(next - previous);
+            weights += w * width;
+            previous = next;
+        }
+        if !(weights > 0.0) {
+            return vec3<f32>(0.0);
+        }
+        return light.emission.rgb * sum / weights;
+    }
+    let taps = min(ceil(texels), STRETCH_MAX_TAPS);
+    let lod = max(log2(texels / taps), 0.0);
     var sum = vec3<f32>(0.0);
     var weights = 0.0;
     for (var k = 0.0; k < taps; k += 1.0) {

@@ -241,7 +241,8 @@ impl LightUniform {
 pub struct SharedLayouts {
     /// Group 0: the `Frame` uniform.
     pub frame: wgpu::BindGroupLayout,
-    /// Group 1: the `Light` uniform, its map texture and the map's sampler.
+    /// Group 1: the `Light` uniform, its map texture, the map's sampler, and the map's epipolar table
+    /// ([`LightBinding::write_epipolar`]), which shares the sampler.
     pub light: wgpu::BindGroupLayout,
     filtered_maps: bool,
 }
@@ -274,7 +275,7 @@ impl SharedLayouts {
         let light = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("light"),
             entries: &[
-                uniform(0, std::mem::size_of::<LightUniform>()),
+                uniform(0, LIGHT_BUFFER_BYTES as usize),
                 wgpu::BindGroupLayoutEntry {
                     binding: 1,
                     visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
@@ -293,6 +294,16 @@ impl SharedLayouts {
                     } else {
                         wgpu::SamplerBindingType::NonFiltering
                     }),
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: filtered_maps },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
                     count: None,
                 },
             ],
@@ -352,12 +363,18 @@ impl FrameBinding {
     }
 }
 
-/// A light's uniform buffer, its illumination map texture and their bind group.
+/// The light's uniform buffer: [`LightUniform`], then the epipole of its map's table (`Light.epipole` in
+/// `model.wgsl`), which [`LightBinding::write_epipolar`] writes.
+const LIGHT_BUFFER_BYTES: u64 = std::mem::size_of::<LightUniform>() as u64 + 16;
+
+/// A light's uniform buffer, its illumination map texture, the map's epipolar table and their bind group.
 #[derive(Debug)]
 pub struct LightBinding {
     buffer: wgpu::Buffer,
     map: wgpu::Texture,
+    epipolar: wgpu::Texture,
     has_map: bool,
+    has_epipolar: std::sync::atomic::AtomicBool,
     directional: std::sync::atomic::AtomicBool,
     /// Group 1.
     pub bind_group: wgpu::BindGroup,
@@ -409,10 +426,25 @@ impl LightBinding {
             device,
             queue,
             "light",
-            &[0; std::mem::size_of::<LightUniform>()],
+            &[0; LIGHT_BUFFER_BYTES as usize],
             wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         );
         let view = texture.create_view(&Default::default());
+        // Room for the table of a spot light with this map ([`Self::write_epipolar`]): a line a texel row, its
+        // samples along it, with the last line again before the first and the first after the last, so that the
+        // clamping sampler wraps round the perimeter; one texel without a map.
+        let (rows, columns) = map.map_or((1, 1), shafts_model::EpipolarTable::dimensions);
+        let epipolar = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("epipolar table"),
+            size: wgpu::Extent3d { width: columns, height: rows + 2, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let epipolar_view = epipolar.create_view(&Default::default());
         // Trilinear and clamped to the edges, as `IlluminationMap::sample_lod`; nearest where the layout cannot
         // filter (the shader then filters by loads and never samples).
         let filter = if layouts.filtered_maps() { wgpu::FilterMode::Linear } else { wgpu::FilterMode::Nearest };
@@ -434,14 +466,29 @@ impl LightBinding {
                 wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view) },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&epipolar_view) },
             ],
         });
-        Self { buffer, map: texture, has_map: map.is_some(), directional: false.into(), bind_group }
+        let has_epipolar = false.into();
+        Self {
+            buffer,
+            map: texture,
+            epipolar,
+            has_map: map.is_some(),
+            has_epipolar,
+            directional: false.into(),
+            bind_group,
+        }
     }
 
     /// Whether a map texture is bound (and fetched).
     pub fn has_map(&self) -> bool {
         self.has_map
+    }
+
+    /// Whether the last [`Self::write_epipolar`] uploaded a table, which the planes then look the map up by.
+    pub fn has_epipolar(&self) -> bool {
+        self.has_epipolar.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Whether the light last written ([`Self::write`]) is a directional one.
@@ -455,11 +502,49 @@ impl LightBinding {
         queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(&LightUniform::new(light, params, self.has_map)));
     }
 
+    /// Uploads the epipolar table of this light's map for this frame's camera, or marks it absent, when the
+    /// planes look the map up without one. A table of another size than the map's is not uploaded (marked absent).
+    pub fn write_epipolar(&self, queue: &wgpu::Queue, table: Option<&shafts_model::EpipolarTable>) {
+        let fits = |t: &&shafts_model::EpipolarTable| {
+            (t.columns(), t.rows() + 2) == (self.epipolar.width(), self.epipolar.height())
+        };
+        let table = table.filter(fits);
+        self.has_epipolar.store(table.is_some(), std::sync::atomic::Ordering::Relaxed);
+        let Some(table) = table else {
+            return;
+        };
+        let e = table.epipole();
+        let (rows, columns) = (table.rows() as usize, table.columns() as usize);
+        let values = table.values();
+        let mut texels = Vec::with_capacity((rows + 2) * columns);
+        texels.extend_from_slice(&values[(rows - 1) * columns..]);
+        texels.extend_from_slice(values);
+        texels.extend_from_slice(&values[..columns]);
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.epipolar,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            bytemuck::cast_slice(&texels),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(16 * table.columns()),
+                rows_per_image: Some(table.rows() + 2),
+            },
+            wgpu::Extent3d { width: table.columns(), height: table.rows() + 2, depth_or_array_layers: 1 },
+        );
+        let epipole_offset = std::mem::size_of::<LightUniform>() as u64;
+        queue.write_buffer(&self.buffer, epipole_offset, bytemuck::cast_slice(&[e.x, e.y, e.z, 0.0]));
+    }
+
     /// Bytes of GPU memory held.
     pub fn memory_bytes(&self) -> u64 {
         let texels: u64 = (0..self.map.mip_level_count())
             .map(|l| u64::from((self.map.width() >> l).max(1)) * u64::from((self.map.height() >> l).max(1)))
             .sum();
-        texels * 16 + self.buffer.size()
+        let table = u64::from(self.epipolar.width()) * u64::from(self.epipolar.height());
+        (texels + table) * 16 + self.buffer.size()
     }
 }

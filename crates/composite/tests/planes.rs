@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use glam::{UVec2, Vec2, Vec3};
-use shafts_composite::uniforms::FrameParams;
+use shafts_composite::uniforms::{FrameParams, SharedLayouts};
 use shafts_model::reference::{LitMedium, ReferenceSettings, in_scattering_unshadowed};
 use shafts_model::{IlluminationMap, Light, Medium, Phase, SpotLight};
 use shafts_planes::{Camera, PlaneSettings, Spacing, WeightMode};
@@ -71,10 +71,20 @@ fn gpu_planes_match_the_cpu_evaluator() {
             PlaneSettings { weights, inverse_square_per_fragment: per_fragment, ..PlaneSettings::paper(weights) };
         let mesh = shafts_planes::generate(&camera, &lit, &settings).unwrap();
         assert!(!mesh.is_empty());
+        // A map under weights restored per fragment is looked up by its epipolar table.
+        assert_eq!(mesh.epipolar().is_some(), map.is_some() && per_fragment, "{weights:?} map={}", map.is_some());
         let params = FrameParams { medium, phase, exposure: 8.0, ..FrameParams::default() };
         let image = planes_image(&gpu, &light, map, &params, &camera, &mesh, SIZE, SIZE);
         let got: Vec<f64> = image.iter().map(|p| f64::from(p[0])).collect();
         let want = cpu_image(&mesh, &lit);
+        if mesh.epipolar().is_some() {
+            // The table by four loads, where the device cannot filter Rgba32Float, computes the same.
+            let loads = SharedLayouts::with_map_filtering(&gpu.device, false);
+            let image = planes_image_with(&gpu, &loads, &light, map, &params, &camera, &mesh, SIZE, SIZE);
+            let by_loads: Vec<f64> = image.iter().map(|p| f64::from(p[0])).collect();
+            let d = mean_relative_difference(&by_loads, &want);
+            assert!(d <= 1e-3, "{weights:?} by loads: mean relative difference {d}");
+        }
         assert!(want.iter().filter(|v| **v > 0.0).count() > 200, "the beam should cover the image");
         let d = mean_relative_difference(&got, &want);
         eprintln!(

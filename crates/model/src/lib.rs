@@ -3,6 +3,7 @@
 pub mod camera;
 pub mod closed_form;
 pub mod display;
+pub mod epipolar;
 pub mod light;
 pub mod map;
 pub mod medium;
@@ -16,6 +17,7 @@ pub mod visibility;
 pub mod volume;
 
 pub use camera::Camera;
+pub use epipolar::EpipolarTable;
 pub use light::{DirectionalLight, Light, PointLight, SpotLight};
 pub use map::IlluminationMap;
 pub use medium::Medium;

@@ -33,7 +33,7 @@ use crate::{Camera, PlaneMesh, WeightMode};
 use glam::{Vec2, Vec3};
 use shafts_model::reference::LitMedium;
 use shafts_model::terms::MIN_DISTANCE_SQUARED;
-use shafts_model::{FogVolumes, IlluminationMap, Light, Phase, Visibility, sample_weight};
+use shafts_model::{EpipolarTable, FogVolumes, IlluminationMap, Light, Phase, Visibility, sample_weight};
 
 /// The interpolated attributes of one fragment of one plane.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -323,11 +323,14 @@ pub struct FragmentSample {
 /// kinks), on equal sub-pieces of at most 0.16 rad (so that a forward phase lobe is followed where the stretch
 /// passes the light), with H at the part's midpoint. The cone's edge, which point sampling in depth would put at the nearest
 /// plane, stays where it is along each ray; near the apex, where a ray can cross the whole beam between two
-/// planes, this is what keeps the light.
+/// planes, this is what keeps the light. With the spot's map and its `epipolar` table (the mesh's
+/// [`PlaneMesh::epipolar`]), each sub-piece takes the mean of I over it from the table, times the Gauss–Legendre
+/// sum of ξ.
 pub fn fragment_sample(
     lit: &LitMedium<'_>,
     camera: &Camera,
     stage: &FragmentStage,
+    epipolar: Option<&EpipolarTable>,
     fragment: &Fragment,
 ) -> FragmentSample {
     let light = lit.light;
@@ -345,7 +348,7 @@ pub fn fragment_sample(
     let at_plane = |geometry: f32| FragmentSample {
         point: position,
         geometry,
-        intensity: stretch_intensity(lit, camera, stage, position, fragment.slab),
+        intensity: stretch_intensity(lit, camera, stage, epipolar, position, fragment.slab),
         replaces_weight: false,
     };
     let (Light::Spot(spot), WeightMode::Slab) = (light, stage.weights) else {
@@ -382,6 +385,10 @@ pub fn fragment_sample(
             continue;
         }
         let (a0, a1) = (((lo - b) / hp).atan(), ((hi - b) / hp).atan());
+        if let (Some(table), Some(_)) = (epipolar, lit.map) {
+            sum += edge_piece_from_table(lit, table, origin, d, (b, hp), [a0, a1]);
+            continue;
+        }
         // Equal sub-pieces of at most EDGE_PIECE_ANGLE: a stretch that passes the light turns the phase function's
         // angle through up to π, more than two nodes can follow under a forward lobe.
         // With a map, also at most `edge_piece_texels` of it a sub-piece.
@@ -412,6 +419,73 @@ pub fn fragment_sample(
 /// The widest sub-piece, in the angle seen from the light, of the cone-edge integration in [`fragment_sample`].
 const EDGE_PIECE_ANGLE: f32 = 0.16;
 
+/// ∫ I ξ dt over the angles [a0, a1] (seen from the light) of the view ray origin + t d, whose b and h' are
+/// `geometry`, in equal pieces of at most [`EDGE_PIECE_ANGLE`]: on each, ξ per unit angle is taken linear through
+/// its values at the 2-point Gauss–Legendre nodes, and weights the integrals of I from `table` over
+/// [`EPIPOLAR_SUB_PIECES`] equal sub-pieces at their middles (clamped at 0). `scatter.wgsl`'s
+/// `edge_piece_from_table` is the GPU twin.
+fn edge_piece_from_table(
+    lit: &LitMedium<'_>,
+    table: &EpipolarTable,
+    origin: Vec3,
+    d: Vec3,
+    (b, hp): (f32, f32),
+    [a0, a1]: [f32; 2],
+) -> Vec3 {
+    let light = lit.light;
+    let pieces = ((a1 - a0) / EDGE_PIECE_ANGLE).ceil().clamp(1.0, EDGE_MAX_PIECES);
+    let half = 0.5 * (a1 - a0) / pieces;
+    let sub = 2.0 * half / EPIPOLAR_SUB_PIECES;
+    let at = |a: f32| table.cumulative(map_uv_at(light, origin + d * (b + hp * a.tan())));
+    let mut previous = at(a0);
+    let mut sum = Vec3::ZERO;
+    let mut k = 0.0f32;
+    while k < pieces {
+        let mid = a0 + (2.0 * k + 1.0) * half;
+        // ξ per unit angle at the nodes: its density × dt/da, dt = h' sec²a da.
+        let xi = GAUSS_LEGENDRE_2.map(|(x, _)| {
+            let tan_a = (mid + half * x).tan();
+            sample_weight(
+                origin,
+                origin + d * (b + hp * tan_a),
+                light,
+                &lit.medium,
+                &lit.phase,
+                hp * (1.0 + tan_a * tan_a),
+            )
+        });
+        let mean = 0.5 * (xi[0] + xi[1]);
+        let slope = (xi[1] - xi[0]) / (1.154_700_6 * half);
+        let start = mid - half;
+        let mut j = 0.0f32;
+        while j < EPIPOLAR_SUB_PIECES {
+            let next = at(start + (j + 1.0) * sub);
+            let weight = (mean + (start + (j + 0.5) * sub - mid) * slope).max(0.0);
+            sum += weight * (next - previous).abs();
+            previous = next;
+            j += 1.0;
+        }
+        k += 1.0;
+    }
+    light.emission() * sum
+}
+
+/// The sub-pieces of each piece of [`edge_piece_from_table`].
+const EPIPOLAR_SUB_PIECES: f32 = 4.0;
+
+/// The map coordinates of the world point `p` as `light` sees it; the map's centre where it has none (behind a
+/// spot), which no caller reaches: they look up points inside the cone.
+fn map_uv_at(light: &Light, p: Vec3) -> Vec2 {
+    light.map_uv(light.orientation().inverse() * (p - crate::apex(light))).unwrap_or(Vec2::splat(0.5))
+}
+
+/// The widest piece, in the angle seen from the light, over which [`stretch_intensity`] weights the mean of I from
+/// an [`EpipolarTable`] by one value of the phase function.
+const STRETCH_PIECE_ANGLE: f32 = 0.08;
+
+/// The most such pieces along one stretch.
+const STRETCH_MAX_PIECES: f32 = 16.0;
+
 /// The most texels of a map one sub-piece of the cone-edge integration spans, where the map has detail at the
 /// texel scale.
 pub const EDGE_PIECE_TEXELS: f32 = 2.0;
@@ -441,11 +515,18 @@ pub const STRETCH_MAX_TAPS: f32 = 64.0;
 /// evenly spaced over the stretch (so that each stands for an equal share of ∫ dt / r², the slab weight's
 /// dominant factor), each trilinear at lod = log₂(L / K) in the map's pyramid
 /// ([`shafts_model::IlluminationMap::sample_lod`]), so that together they cover the stretch's footprint. The
-/// falloff is taken at each lookup. `scatter.wgsl`'s `stretch_intensity` is the GPU twin.
+/// falloff is taken at each lookup.
+///
+/// Under a spot light with its `epipolar` table, the stretch is cut into K = min(⌈(a₁ − a₀) /
+/// [`STRETCH_PIECE_ANGLE`]⌉, [`STRETCH_MAX_PIECES`]) equal pieces in the angle a seen from the light instead, and
+/// the mean is Σ F(α_k) ∫_k I da / Σ F(α_k) Δa: the integral of I over each piece (inside the outer cone) is exact
+/// from the table ([`EpipolarTable::integral_between`]), whatever the map's detail, and F is the phase at the
+/// piece's middle. `scatter.wgsl`'s `stretch_intensity` is the GPU twin.
 pub fn stretch_intensity(
     lit: &LitMedium<'_>,
     camera: &Camera,
     stage: &FragmentStage,
+    epipolar: Option<&EpipolarTable>,
     position: Vec3,
     slab: [f32; 2],
 ) -> Vec3 {
@@ -466,10 +547,31 @@ pub fn stretch_intensity(
     if !(texels > 1.0) {
         return intensity_at(lit, position);
     }
-    let taps = texels.ceil().min(STRETCH_MAX_TAPS);
-    let lod = (texels / taps).log2().max(0.0);
     let (b, hp) = ray_light_geometry(camera, light, stage, d);
     let (a0, a1) = (((t0 - b) / hp).atan(), ((t1 - b) / hp).atan());
+    if let Some(table) = epipolar {
+        let Some([c0, c1]) = clip_to_cone(light, origin, d, t0, t1, 0.0) else {
+            return Vec3::ZERO;
+        };
+        let (lo, hi) = (((c0 - b) / hp).atan(), ((c1 - b) / hp).atan());
+        let pieces = ((a1 - a0) / STRETCH_PIECE_ANGLE).ceil().clamp(1.0, STRETCH_MAX_PIECES);
+        let width = (a1 - a0) / pieces;
+        let at = |a: f32| table.cumulative(map_uv_at(light, origin + d * (b + hp * a.clamp(lo, hi).tan())));
+        let mut previous = at(a0);
+        let (mut sum, mut weights) = (Vec3::ZERO, 0.0f32);
+        let mut k = 0.0f32;
+        while k < pieces {
+            let next = at(a0 + (k + 1.0) * width);
+            let w = lit.phase.eval(-(a0 + (k + 0.5) * width).sin());
+            sum += w * (next - previous).abs();
+            weights += w * width;
+            previous = next;
+            k += 1.0;
+        }
+        return if weights > 0.0 { light.emission() * sum / weights } else { Vec3::ZERO };
+    }
+    let taps = texels.ceil().min(STRETCH_MAX_TAPS);
+    let lod = (texels / taps).log2().max(0.0);
     let (mut sum, mut weights) = (Vec3::ZERO, 0.0f32);
     let mut k = 0.0f32;
     while k < taps {
@@ -550,9 +652,15 @@ fn axis_and_sin2(light: &Light, angle: f32) -> (Vec3, f32) {
 /// The fragment shader's output for `fragment`, without visibility: I(θ,Φ)·ξ per channel (steps 2 and 4 of the
 /// [module docs](self)), I(θ,Φ) taken at the [`fragment_sample`] point. This is the function a WGSL port must
 /// match.
-pub fn shade_fragment(lit: &LitMedium<'_>, camera: &Camera, stage: &FragmentStage, fragment: &Fragment) -> Vec3 {
+pub fn shade_fragment(
+    lit: &LitMedium<'_>,
+    camera: &Camera,
+    stage: &FragmentStage,
+    epipolar: Option<&EpipolarTable>,
+    fragment: &Fragment,
+) -> Vec3 {
     let light = lit.light;
-    let sample = fragment_sample(lit, camera, stage, fragment);
+    let sample = fragment_sample(lit, camera, stage, epipolar, fragment);
     let intensity = sample.intensity;
     let xi = match stage.weights {
         _ if sample.replaces_weight => 1.0,
@@ -631,11 +739,11 @@ impl PlaneMesh {
             let Some(fragment) = self.fragment(k, ndc) else {
                 continue;
             };
-            let sample = fragment_sample(lit, camera, &stage, &fragment);
+            let sample = fragment_sample(lit, camera, &stage, self.epipolar(), &fragment);
             if !visibility.is_lit(sample.point.as_dvec3()) {
                 continue;
             }
-            sum += shade_fragment(lit, camera, &stage, &fragment);
+            sum += shade_fragment(lit, camera, &stage, self.epipolar(), &fragment);
         }
         sum
     }

@@ -8,7 +8,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{DVec3, Vec3};
 use shafts_model::reference::LitMedium;
 use shafts_model::terms::MIN_DISTANCE_SQUARED;
-use shafts_model::{Light, Phase};
+use shafts_model::{EpipolarTable, Light, Phase};
 
 /// One vertex of a sampling plane, as uploaded to the GPU: 32 bytes, `#[repr(C)]`, no implicit padding.
 ///
@@ -184,6 +184,8 @@ pub struct PlaneMesh {
     cone_split_indices: Vec<u32>,
     /// ... and how many indices those are; `None` when every quad takes the plain path.
     cone_split_inner: Option<usize>,
+    /// [`PlaneMesh::epipolar`].
+    epipolar: Option<EpipolarTable>,
     scratch: Scratch,
 }
 
@@ -229,6 +231,13 @@ impl PlaneMesh {
     /// The weight mode the mesh was made with, if any.
     pub fn weight_mode(&self) -> Option<WeightMode> {
         self.stage.map(|s| s.weights)
+    }
+
+    /// The light's map integrated along the lines through the camera's image, for the fragments' prefiltered
+    /// lookups ([`crate::eval::stretch_intensity`]): made for a spot light with a map under slab or point weights
+    /// restored per fragment; `None` otherwise.
+    pub fn epipolar(&self) -> Option<&EpipolarTable> {
+        self.epipolar.as_ref()
     }
 
     /// What the fragment shader needs to know about the mesh's weights, if it has been generated.
@@ -287,6 +296,7 @@ impl PlaneMesh {
         self.stats = PlaneStats::default();
         self.camera = None;
         self.stage = None;
+        self.epipolar = None;
         self.cone_split_inner = None;
         camera.validate()?;
         settings.validate()?;
@@ -304,6 +314,12 @@ impl PlaneMesh {
             volumes: lit.medium.volumes,
             directional: lit.light.is_directional(),
         });
+        self.epipolar = match (lit.map, self.stage) {
+            (Some(map), Some(stage)) if stage.inverse_square_per_fragment => {
+                EpipolarTable::new(lit.light, map, camera.position)
+            }
+            _ => None,
+        };
 
         let view = View::new(camera);
         let light_pos = crate::apex(lit.light).as_dvec3();

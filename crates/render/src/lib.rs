@@ -611,6 +611,7 @@ impl Renderer {
                     stats.quads_culled += s.quads_culled;
                     stats.plane_vertices += s.vertices;
                     light.planes.upload(&device, &queue, &mesh);
+                    light.binding.write_epipolar(&queue, mesh.epipolar());
                     light.stage = mesh.fragment_stage();
                     if let Some(stage) = light.stage {
                         light_params.min_ray_distance = stage.min_ray_distance;

@@ -100,22 +100,38 @@ pub fn planes_image(
     width: u32,
     height: u32,
 ) -> Vec<[f32; 4]> {
+    planes_image_with(gpu, &SharedLayouts::new(&gpu.device), light, map, params, camera, mesh, width, height)
+}
+
+/// [`planes_image`] with `layouts`, which choose how maps are filtered ([`SharedLayouts::with_map_filtering`]).
+#[allow(clippy::too_many_arguments)]
+pub fn planes_image_with(
+    gpu: &GpuContext,
+    layouts: &SharedLayouts,
+    light: &Light,
+    map: Option<&IlluminationMap>,
+    params: &FrameParams,
+    camera: &shafts_planes::Camera,
+    mesh: &shafts_planes::PlaneMesh,
+    width: u32,
+    height: u32,
+) -> Vec<[f32; 4]> {
     use shafts_composite::scatter::{PlaneBuffers, PlaneDraw, ScatterPass};
     let device = &gpu.device;
-    let layouts = SharedLayouts::new(device);
     let shadow = ShadowPass::new(device);
     let hdr = hdr_format(device);
-    let surface = SurfacePass::new(device, &gpu.queue, &layouts, &shadow, hdr);
-    let scatter = ScatterPass::new(device, &layouts, &shadow, hdr);
+    let surface = SurfacePass::new(device, &gpu.queue, layouts, &shadow, hdr);
+    let scatter = ScatterPass::new(device, layouts, &shadow, hdr);
     let targets = FrameTargets::new(device, width, height, hdr, true);
-    let frame = FrameBinding::new(device, &layouts);
+    let frame = FrameBinding::new(device, layouts);
     frame.write(&gpu.queue, &FrameUniform::new(&frame_camera(camera), params, width, height));
-    let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);
+    let light_binding = LightBinding::new(device, &gpu.queue, layouts, map);
     light_binding.write(&gpu.queue, light, &LightParams::default());
     let mut shadow_map = shadow.create_map(device, &gpu.queue, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
     shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[], &[]);
     let mut buffers = PlaneBuffers::default();
     buffers.upload(device, &gpu.queue, mesh);
+    light_binding.write_epipolar(&gpu.queue, mesh.epipolar());
     let stage = mesh.fragment_stage().expect("a generated mesh has a stage");
     light_binding.write(
         &gpu.queue,

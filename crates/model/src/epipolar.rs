@@ -1,0 +1,339 @@
+//! Integrals of a spot light's I(θ,Φ) along the lines of its map that pass through the camera's image, the
+//! epipole (`docs/model.md`, "Line integrals of the map").
+//!
+//! A view ray and the light span one plane, which meets the spot's map plane in a line through the epipole e, the
+//! camera's own map coordinates. Every stretch of every view ray in that plane maps onto that line. So the
+//! integral of the falloff × map over a stretch, taken in the angle a seen from the light, is the difference of
+//! one cumulative sum along the line at the stretch's two ends:
+//!
+//!   ∫ f(a) da over the stretch = T(uv₁) − T(uv₀),  T(uv) = ∫ from the line's start to uv of f da.
+//!
+//! [`EpipolarTable`] stores T for lines sampled by where they leave the map's unit square (its perimeter, four
+//! sides of `side` rows each), each sampled at `columns` points from where it enters the square (or from e, when e
+//! is inside) to where it leaves. Lookups are bilinear in (line, position along it). The falloff is the spot's, the
+//! map the pyramid level whose larger side is at most [`MAX_SIDE`] texels, sampled bilinearly.
+
+use crate::{IlluminationMap, Light};
+use glam::{Vec2, Vec3};
+
+/// The most texels across of the map level a table samples: larger maps are sampled at the pyramid level of this
+/// size, which keeps a table at most 1024 lines of 364 samples (5.8 MiB on the GPU).
+pub const MAX_SIDE: u32 = 256;
+
+/// Cumulative integrals of a spot light's falloff × map along the lines of its map through the epipole: see the
+/// [module docs](self).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpipolarTable {
+    rows: u32,
+    columns: u32,
+    /// The camera's map coordinates, homogeneous: e = xy / z (z = 0: e is at infinity).
+    epipole: Vec3,
+    /// Row-major, `rows` × `columns`: T per channel (w unused), in radians × map value.
+    values: Vec<[f32; 4]>,
+}
+
+/// Where a map point's line leaves the square and where the point lies along it: [`EpipolarTable::locate`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinePosition {
+    /// The perimeter coordinate of the exit point in [0, 4): side 0 is v = 0 (u from 0 to 1), side 1 u = 1, side 2
+    /// v = 1, side 3 u = 0, going round.
+    pub perimeter: f32,
+    /// The point's position along the line, 0 at its start and 1 at its exit.
+    pub along: f32,
+}
+
+impl EpipolarTable {
+    /// The table for `light` with `map`, seen from `camera` (world space); `None` unless the light is a spot and the
+    /// camera is away from its apex.
+    pub fn new(light: &Light, map: &IlluminationMap, camera: Vec3) -> Option<Self> {
+        let Light::Spot(spot) = light else {
+            return None;
+        };
+        let local = spot.orientation.inverse() * (camera - spot.position);
+        let tan_outer = spot.outer_angle.tan();
+        let epipole = homogeneous_uv(local, tan_outer);
+        if !(epipole.length_squared() > 0.0 && epipole.is_finite()) {
+            return None;
+        }
+        let level = sampled_level(map);
+        let (rows, columns) = Self::dimensions(map);
+        let mut table = Self { rows, columns, epipole, values: vec![[0.0; 4]; (rows * columns) as usize] };
+        let direction = |m: Vec2| Vec3::new((2.0 * m.x - 1.0) * tan_outer, (1.0 - 2.0 * m.y) * tan_outer, -1.0);
+        for row in 0..rows {
+            let exit = perimeter_point(4.0 * (row as f32 + 0.5) / rows as f32);
+            let Some(line) = table.line_through(exit) else {
+                continue;
+            };
+            // Only lines that leave the square at this row's point: the others meet it there on the way in.
+            if line.exit_lambda > 1e-4 {
+                continue;
+            }
+            let start = exit + line.delta * line.start_lambda;
+            let (d0, d1) = (direction(start), direction(exit) - direction(start));
+            let rate = d0.cross(d1).length();
+            let step = 1.0 / (columns - 1) as f32;
+            let integrand = |s: f32| {
+                let dir = d0 + d1 * s;
+                let m = start + (exit - start) * s;
+                let factor = light.angular_factor(dir);
+                if factor <= 0.0 {
+                    return Vec3::ZERO;
+                }
+                level.sample(m) * (factor * rate / dir.length_squared())
+            };
+            let base = (row * columns) as usize;
+            let (mut sum, mut previous) = (Vec3::ZERO, integrand(0.0));
+            for k in 1..columns {
+                let next = integrand(k as f32 * step);
+                sum += (previous + next) * (0.5 * step);
+                table.values[base + k as usize] = [sum.x, sum.y, sum.z, 0.0];
+                previous = next;
+            }
+        }
+        Some(table)
+    }
+
+    /// The number of lines and of samples along each of the table for `map`: 4 s lines (s texels a side of the
+    /// sampled level, so that the lines are at most a texel apart where they leave the square) of ⌈√2 s⌉ + 2
+    /// samples (at most a texel apart along the diagonal).
+    pub fn dimensions(map: &IlluminationMap) -> (u32, u32) {
+        let level = sampled_level(map);
+        let side = level.width().max(level.height()).max(1);
+        (4 * side, (std::f32::consts::SQRT_2 * side as f32).ceil() as u32 + 2)
+    }
+
+    /// The number of lines.
+    pub fn rows(&self) -> u32 {
+        self.rows
+    }
+
+    /// The number of samples along each line.
+    pub fn columns(&self) -> u32 {
+        self.columns
+    }
+
+    /// The camera's map coordinates, homogeneous (uv = xy / z).
+    pub fn epipole(&self) -> Vec3 {
+        self.epipole
+    }
+
+    /// The cumulative integrals, row-major (`rows` × `columns`; w unused).
+    pub fn values(&self) -> &[[f32; 4]] {
+        &self.values
+    }
+
+    /// The line through the map point `uv` and where `uv` lies on it; `None` at the epipole.
+    pub fn locate(&self, uv: Vec2) -> Option<LinePosition> {
+        let m = uv.clamp(Vec2::ZERO, Vec2::ONE);
+        let line = self.line_through(m)?;
+        let exit = m + line.delta * line.exit_lambda;
+        let perimeter = match line.exit_face {
+            0 => exit.x,
+            1 => 1.0 + exit.y,
+            2 => 3.0 - exit.x,
+            _ => 4.0 - exit.y,
+        };
+        let length = line.exit_lambda - line.start_lambda;
+        let along = if length > 0.0 { (-line.start_lambda / length).clamp(0.0, 1.0) } else { 1.0 };
+        Some(LinePosition { perimeter: perimeter.clamp(0.0, 4.0), along })
+    }
+
+    /// T at the map point `uv`, bilinear between the two nearest lines and the two nearest samples along them;
+    /// zero at the epipole. `model.wgsl`'s `epipolar_cumulative` is the GPU twin.
+    pub fn cumulative(&self, uv: Vec2) -> Vec3 {
+        let Some(p) = self.locate(uv) else {
+            return Vec3::ZERO;
+        };
+        let row = p.perimeter / 4.0 * self.rows as f32 - 0.5;
+        let column = p.along * (self.columns - 1) as f32;
+        let (r0, c0) = (row.floor(), column.floor().min((self.columns - 2) as f32));
+        let (fr, fc) = (row - r0, column - c0);
+        let rows = self.rows as i64;
+        let at =
+            |r: i64, c: u32| Vec3::from_slice(&self.values[(r.rem_euclid(rows) as u32 * self.columns + c) as usize]);
+        let (r0, c0) = (r0 as i64, c0 as u32);
+        let near = at(r0, c0).lerp(at(r0, c0 + 1), fc);
+        let far = at(r0 + 1, c0).lerp(at(r0 + 1, c0 + 1), fc);
+        near.lerp(far, fr)
+    }
+
+    /// ∫ falloff × map da between the map points `a` and `b` of one line through the epipole: |T(b) − T(a)| per
+    /// channel.
+    pub fn integral_between(&self, a: Vec2, b: Vec2) -> Vec3 {
+        (self.cumulative(b) - self.cumulative(a)).abs()
+    }
+
+    /// The line through `m` away from the epipole, as m + λ δ, and where it starts and leaves the unit square.
+    fn line_through(&self, m: Vec2) -> Option<Line> {
+        let e = self.epipole;
+        // δ = (m − e)·|e.z| without dividing by e.z, which vanishes when e is at infinity.
+        let sign = if e.z < 0.0 { -1.0 } else { 1.0 };
+        let delta = (m * e.z - e.truncate()) * sign;
+        if !delta.is_finite() || delta.length_squared() <= 1e-20 {
+            return None;
+        }
+        let (mut lo, mut hi, mut exit_face) = (f32::NEG_INFINITY, f32::INFINITY, 0u32);
+        for (axis, faces) in [(0usize, [3u32, 1]), (1, [0, 2])] {
+            let (p, d) = (m[axis], delta[axis]);
+            if d == 0.0 {
+                continue;
+            }
+            let (to0, to1) = (-p / d, (1.0 - p) / d);
+            let (near, far, far_face) = if d > 0.0 { (to0, to1, faces[1]) } else { (to1, to0, faces[0]) };
+            lo = lo.max(near);
+            if far < hi {
+                hi = far;
+                exit_face = far_face;
+            }
+        }
+        // The epipole is at λ = −1/|e.z|: the line starts there when that is inside the square.
+        let at_epipole = if e.z != 0.0 { -1.0 / e.z.abs() } else { f32::NEG_INFINITY };
+        Some(Line { delta, start_lambda: lo.max(at_epipole).min(0.0), exit_lambda: hi.max(0.0), exit_face })
+    }
+}
+
+struct Line {
+    delta: Vec2,
+    start_lambda: f32,
+    exit_lambda: f32,
+    exit_face: u32,
+}
+
+/// The pyramid level of `map` a table samples: the first whose larger side is at most [`MAX_SIDE`].
+fn sampled_level(map: &IlluminationMap) -> &IlluminationMap {
+    let level = (0..map.level_count()).map(|l| map.level(l)).find(|l| l.width().max(l.height()) <= MAX_SIDE);
+    level.unwrap_or_else(|| map.level(map.level_count() - 1))
+}
+
+/// The spot's map coordinates of the local-frame point `local`, homogeneous: uv = xy / z, with z = −local.z
+/// (the distance in front of the light), so that a point behind the light has z < 0.
+pub fn homogeneous_uv(local: Vec3, tan_outer: f32) -> Vec3 {
+    let forward = -local.z;
+    let half = 0.5 / tan_outer;
+    Vec3::new(0.5 * forward + half * local.x, 0.5 * forward - half * local.y, forward)
+}
+
+/// The point of the unit square's perimeter at perimeter coordinate `p` in [0, 4) ([`LinePosition::perimeter`]).
+fn perimeter_point(p: f32) -> Vec2 {
+    match p {
+        p if p < 1.0 => Vec2::new(p, 0.0),
+        p if p < 2.0 => Vec2::new(1.0, p - 1.0),
+        p if p < 3.0 => Vec2::new(3.0 - p, 1.0),
+        p => Vec2::new(0.0, 4.0 - p),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::SpotLight;
+    use glam::Quat;
+
+    fn spot() -> Light {
+        Light::Spot(SpotLight {
+            position: Vec3::new(0.0, 5.0, 0.0),
+            orientation: Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+            inner_angle: 24f32.to_radians(),
+            outer_angle: 30f32.to_radians(),
+            intensity: 100.0,
+            color: Vec3::ONE,
+            range: None,
+            radius: 0.0,
+        })
+    }
+
+    fn stripes() -> IlluminationMap {
+        IlluminationMap::from_fn(64, 64, |uv| {
+            let v = if ((uv.x * 16.0).floor() + (uv.y * 8.0).floor()) as i32 % 2 == 0 { 1.0 } else { 0.2 };
+            [v, 0.5 * v, 1.0]
+        })
+    }
+
+    /// ∫ falloff × map da along the world segment p0–p1, by fine midpoint steps in t.
+    fn brute_force(light: &Light, map: &IlluminationMap, p0: Vec3, p1: Vec3) -> Vec3 {
+        let Light::Spot(s) = light else { unreachable!() };
+        let to_local = s.orientation.inverse();
+        let n = 20_000;
+        let mut sum = Vec3::ZERO;
+        let mut previous = to_local * (p0 - s.position);
+        for k in 1..=n {
+            let local = to_local * (p0.lerp(p1, k as f32 / n as f32) - s.position);
+            let mid = (previous + local) * 0.5;
+            let da = previous.cross(local).length().atan2(previous.dot(local));
+            let factor = light.angular_factor(mid);
+            if let (true, Some(uv)) = (factor > 0.0, light.map_uv(mid)) {
+                sum += map.sample(uv) * (factor * da);
+            }
+            previous = local;
+        }
+        sum
+    }
+
+    #[test]
+    fn differences_of_the_table_are_the_integrals_along_view_rays() {
+        let light = spot();
+        let map = stripes();
+        let Light::Spot(s) = &light else { unreachable!() };
+        let to_local = s.orientation.inverse();
+        let mut checked = 0;
+        // From outside the cone, from inside it, and from behind the light's plane.
+        for camera in [Vec3::new(0.0, 1.6, 7.0), Vec3::new(0.3, 1.0, 0.4), Vec3::new(2.0, 6.0, 3.0)] {
+            let table = EpipolarTable::new(&light, &map, camera).expect("a spot away from the camera");
+            for target in [Vec3::new(0.0, 2.0, 0.0), Vec3::new(-1.2, 0.5, -0.8), Vec3::new(0.9, 3.0, -2.0)] {
+                let d = (target - camera).normalize();
+                let Some([t0, t1]) = clip_to_outer_cone(&light, camera, d) else {
+                    continue;
+                };
+                let (p0, p1) = (camera + d * t0, camera + d * t1);
+                let uv = |p: Vec3| light.map_uv(to_local * (p - s.position)).unwrap();
+                let expected = brute_force(&light, &map, p0, p1);
+                let got = table.integral_between(uv(p0), uv(p1));
+                let error = (got - expected).abs().max_element() / expected.max_element().max(1e-3);
+                assert!(error < 0.02, "camera {camera}, target {target}: {got} against {expected}");
+                checked += 1;
+            }
+        }
+        assert!(checked >= 7, "only {checked} rays crossed the cone");
+    }
+
+    /// The view ray camera + t d inside the spot's outer cone, by bisection on fine steps.
+    fn clip_to_outer_cone(light: &Light, camera: Vec3, d: Vec3) -> Option<[f32; 2]> {
+        let Light::Spot(s) = light else { unreachable!() };
+        let inside = |t: f32| light.angular_factor(s.orientation.inverse() * (camera + d * t - s.position)) > 0.0;
+        let steps: Vec<f32> = (0..4000).map(|k| k as f32 * 0.005).filter(|&t| inside(t)).collect();
+        Some([*steps.first()?, *steps.last()?])
+    }
+
+    #[test]
+    fn every_line_position_is_inside_the_square_and_the_epipole_has_none() {
+        let light = spot();
+        let map = IlluminationMap::uniform(1.0);
+        let table = EpipolarTable::new(&light, &map, Vec3::new(0.2, 2.0, 0.1)).unwrap();
+        let e = table.epipole();
+        assert_eq!(table.locate(e.truncate() / e.z), None);
+        for k in 0..200 {
+            let uv = Vec2::new((k % 20) as f32 / 19.0, (k / 20) as f32 / 9.0);
+            if let Some(p) = table.locate(uv) {
+                assert!((0.0..=4.0).contains(&p.perimeter) && (0.0..=1.0).contains(&p.along), "{uv}: {p:?}");
+            } else {
+                assert!((uv - e.truncate() / e.z).length() < 1e-3, "{uv} has no line");
+            }
+        }
+    }
+
+    #[test]
+    fn a_camera_at_the_apex_or_a_light_other_than_a_spot_has_no_table() {
+        let light = spot();
+        let map = stripes();
+        assert!(EpipolarTable::new(&light, &map, Vec3::new(0.0, 5.0, 0.0)).is_none());
+        let point = Light::Point(crate::PointLight {
+            position: Vec3::ZERO,
+            orientation: Quat::IDENTITY,
+            intensity: 1.0,
+            color: Vec3::ONE,
+            range: None,
+            radius: 0.0,
+        });
+        assert!(EpipolarTable::new(&point, &map, Vec3::ONE).is_none());
+    }
+}
