@@ -32,26 +32,28 @@ fn epipolar_cumulative(uv: vec2<f32>) -> vec3<f32> {
     var lo = -1e30;
     var hi = 1e30;
     var exit_face = 0u;
-    if delta.x != 0.0 {
-        let to0 = -m.x / delta.x;
-        let to1 = (1.0 - m.x) / delta.x;
-        if delta.x > 0.0 {
-            lo = max(lo, to0);
-            if to1 < hi { hi = to1; exit_face = 1u; }
-        } else {
-            lo = max(lo, to1);
-            if to0 < hi { hi = to0; exit_face = 3u; }
+    // Per axis: its faces at 0 and 1 (the perimeter's sides 3 and 1 for u, 0 and 2 for v).
+    let faces = array<vec2<u32>, 2>(vec2<u32>(3u, 1u), vec2<u32>(0u, 2u));
+    for (var axis = 0; axis < 2; axis++) {
+        let p = m[axis];
+        let d = delta[axis];
+        if d == 0.0 {
+            continue;
         }
-    }
-    if delta.y != 0.0 {
-        let to0 = -m.y / delta.y;
-        let to1 = (1.0 - m.y) / delta.y;
-        if delta.y > 0.0 {
-            lo = max(lo, to0);
-            if to1 < hi { hi = to1; exit_face = 2u; }
-        } else {
-            lo = max(lo, to1);
-            if to0 < hi { hi = to0; exit_face = 0u; }
+        let to0 = -p / d;
+        let to1 = (1.0 - p) / d;
+        var near = to1;
+        var far = to0;
+        var far_face = faces[axis].x;
+        if d > 0.0 {
+            near = to0;
+            far = to1;
+            far_face = faces[axis].y;
+        }
+        lo = max(lo, near);
+        if far < hi {
+            hi = far;
+            exit_face = far_face;
         }
     }
     var at_epipole = -1e30;

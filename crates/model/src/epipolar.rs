@@ -24,6 +24,10 @@ pub const MAX_SIDE: u32 = 256;
 /// [module docs](self).
 #[derive(Clone, Debug, PartialEq)]
 pub struct EpipolarTable {
+    /// What the table was made from ([`EpipolarTable::is_for`]): the spot's position, orientation and angles, the
+    /// camera's position, and the map.
+    inputs: (Vec3, glam::Quat, f32, f32, Vec3),
+    map: IlluminationMap,
     rows: u32,
     columns: u32,
     /// The camera's map coordinates, homogeneous: e = xy / z (z = 0: e is at infinity).
@@ -57,7 +61,9 @@ impl EpipolarTable {
         }
         let level = sampled_level(map);
         let (rows, columns) = Self::dimensions(map);
-        let mut table = Self { rows, columns, epipole, values: vec![[0.0; 4]; (rows * columns) as usize] };
+        let inputs = table_inputs(spot, camera);
+        let values = vec![[0.0; 4]; (rows * columns) as usize];
+        let mut table = Self { inputs, map: map.clone(), rows, columns, epipole, values };
         let direction = |m: Vec2| Vec3::new((2.0 * m.x - 1.0) * tan_outer, (1.0 - 2.0 * m.y) * tan_outer, -1.0);
         for row in 0..rows {
             let exit = perimeter_point(4.0 * (row as f32 + 0.5) / rows as f32);
@@ -100,6 +106,12 @@ impl EpipolarTable {
         let level = sampled_level(map);
         let side = level.width().max(level.height()).max(1);
         (4 * side, (std::f32::consts::SQRT_2 * side as f32).ceil() as u32 + 2)
+    }
+
+    /// Whether this is the table [`EpipolarTable::new`] makes for `light`, `map` and `camera`: the same spot
+    /// position, orientation and cone angles (its intensity and colour do not enter), camera position and map.
+    pub fn is_for(&self, light: &Light, map: &IlluminationMap, camera: Vec3) -> bool {
+        matches!(light, Light::Spot(spot) if table_inputs(spot, camera) == self.inputs) && *map == self.map
     }
 
     /// The number of lines.
@@ -197,6 +209,11 @@ struct Line {
     start_lambda: f32,
     exit_lambda: f32,
     exit_face: u32,
+}
+
+/// The inputs a table depends on, besides the map.
+fn table_inputs(spot: &crate::SpotLight, camera: Vec3) -> (Vec3, glam::Quat, f32, f32, Vec3) {
+    (spot.position, spot.orientation, spot.inner_angle, spot.outer_angle, camera)
 }
 
 /// The pyramid level of `map` a table samples: the first whose larger side is at most [`MAX_SIDE`].
@@ -319,6 +336,23 @@ mod tests {
                 assert!((uv - e.truncate() / e.z).length() < 1e-3, "{uv} has no line");
             }
         }
+    }
+
+    #[test]
+    fn a_table_is_for_its_own_inputs_only() {
+        let light = spot();
+        let map = stripes();
+        let camera = Vec3::new(0.0, 1.6, 7.0);
+        let table = EpipolarTable::new(&light, &map, camera).unwrap();
+        assert!(table.is_for(&light, &map, camera));
+        let Light::Spot(s) = light else { unreachable!() };
+        let brighter = Light::Spot(SpotLight { intensity: 5.0 * s.intensity, ..s });
+        assert!(table.is_for(&brighter, &map, camera), "intensity does not enter the table");
+        let wider = Light::Spot(SpotLight { outer_angle: s.outer_angle + 0.01, ..s });
+        assert!(!table.is_for(&wider, &map, camera));
+        assert!(!table.is_for(&light, &map, camera + Vec3::X * 1e-3));
+        let painted = IlluminationMap::from_fn(64, 64, |uv| if uv.x < 0.1 { [0.0; 3] } else { [1.0; 3] });
+        assert!(!table.is_for(&light, &painted, camera));
     }
 
     #[test]

@@ -186,6 +186,8 @@ pub struct PlaneMesh {
     cone_split_inner: Option<usize>,
     /// [`PlaneMesh::epipolar`].
     epipolar: Option<EpipolarTable>,
+    /// [`PlaneMesh::epipolar_rebuilt`].
+    epipolar_rebuilt: bool,
     scratch: Scratch,
 }
 
@@ -238,6 +240,12 @@ impl PlaneMesh {
     /// restored per fragment; `None` otherwise.
     pub fn epipolar(&self) -> Option<&EpipolarTable> {
         self.epipolar.as_ref()
+    }
+
+    /// Whether the last [`Self::regenerate`] built [`Self::epipolar`] anew: false when it kept the previous table,
+    /// made for the same spot geometry, map and camera position.
+    pub fn epipolar_rebuilt(&self) -> bool {
+        self.epipolar_rebuilt
     }
 
     /// What the fragment shader needs to know about the mesh's weights, if it has been generated.
@@ -296,7 +304,8 @@ impl PlaneMesh {
         self.stats = PlaneStats::default();
         self.camera = None;
         self.stage = None;
-        self.epipolar = None;
+        let previous = self.epipolar.take();
+        self.epipolar_rebuilt = false;
         self.cone_split_inner = None;
         camera.validate()?;
         settings.validate()?;
@@ -315,9 +324,13 @@ impl PlaneMesh {
             directional: lit.light.is_directional(),
         });
         self.epipolar = match (lit.map, self.stage) {
-            (Some(map), Some(stage)) if stage.inverse_square_per_fragment => {
-                EpipolarTable::new(lit.light, map, camera.position)
-            }
+            (Some(map), Some(stage)) if stage.inverse_square_per_fragment => match previous {
+                Some(table) if table.is_for(lit.light, map, camera.position) => Some(table),
+                _ => {
+                    self.epipolar_rebuilt = true;
+                    EpipolarTable::new(lit.light, map, camera.position)
+                }
+            },
             _ => None,
         };
 

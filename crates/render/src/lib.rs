@@ -137,6 +137,8 @@ struct GpuLight {
     binding: LightBinding,
     shadow: ShadowMap,
     planes: PlaneBuffers,
+    /// The last planes generated, regenerated in place each frame (their epipolar table kept while its inputs are).
+    mesh: shafts_planes::PlaneMesh,
     /// How the last uploaded planes store their weights.
     stage: Option<shafts_planes::FragmentStage>,
     /// Distance beyond which the casters block the whole cone (from the shadow map), for culling.
@@ -417,6 +419,7 @@ impl Renderer {
                     binding,
                     shadow,
                     planes: PlaneBuffers::default(),
+                    mesh: shafts_planes::PlaneMesh::default(),
                     stage: None,
                     occlusion: None,
                 }
@@ -603,15 +606,19 @@ impl Renderer {
             }
             match quality.method {
                 Method::Planes | Method::PlanesFragment => {
-                    let mesh = shafts_planes::generate(camera, &lit, &light_settings)?;
+                    light.mesh.regenerate(camera, &lit, &light_settings)?;
+                    let mesh = &light.mesh;
                     let s = mesh.stats();
                     stats.planes_drawn += s.planes;
                     stats.planes_skipped += s.planes_skipped;
                     stats.quads_drawn += s.quads;
                     stats.quads_culled += s.quads_culled;
                     stats.plane_vertices += s.vertices;
-                    light.planes.upload(&device, &queue, &mesh);
-                    light.binding.write_epipolar(&queue, mesh.epipolar());
+                    light.planes.upload(&device, &queue, mesh);
+                    // The table is on the GPU already when the mesh kept it and the binding holds one.
+                    if mesh.epipolar_rebuilt() || mesh.epipolar().is_some() != light.binding.has_epipolar() {
+                        light.binding.write_epipolar(&queue, mesh.epipolar());
+                    }
                     light.stage = mesh.fragment_stage();
                     if let Some(stage) = light.stage {
                         light_params.min_ray_distance = stage.min_ray_distance;

@@ -282,3 +282,27 @@ fn fragment_mode_matches_point_mode_at_the_vertices() {
     }
     assert!(compared > 5);
 }
+
+#[test]
+fn regenerating_keeps_the_epipolar_table_until_the_camera_or_the_map_changes() {
+    let light = bench_spot(None);
+    let map = shafts_model::IlluminationMap::from_fn(16, 16, |uv| [uv.x, 1.0, uv.y]);
+    let lit = LitMedium { map: Some(&map), ..lit(&light, 0.1, Phase::nishita_normalized()) };
+    let settings = PlaneSettings { inverse_square_per_fragment: true, ..PlaneSettings::paper(crate::WeightMode::Slab) };
+    let camera = bench_camera();
+    let mut mesh = crate::generate(&camera, &lit, &settings).unwrap();
+    assert!(mesh.epipolar().is_some() && mesh.epipolar_rebuilt());
+    mesh.regenerate(&camera, &lit, &settings).unwrap();
+    assert!(mesh.epipolar().is_some() && !mesh.epipolar_rebuilt(), "the same inputs keep the table");
+    let moved = Camera { position: camera.position + Vec3::X * 0.1, ..camera };
+    mesh.regenerate(&moved, &lit, &settings).unwrap();
+    assert!(mesh.epipolar_rebuilt(), "a moved camera rebuilds it");
+    assert!(mesh.epipolar().unwrap().is_for(&light, &map, moved.position));
+    let painted = shafts_model::IlluminationMap::from_fn(16, 16, |_| [0.5; 3]);
+    let repainted = LitMedium { map: Some(&painted), ..lit };
+    mesh.regenerate(&moved, &repainted, &settings).unwrap();
+    assert!(mesh.epipolar_rebuilt(), "a changed map rebuilds it");
+    let plain = PlaneSettings::paper(crate::WeightMode::Slab);
+    mesh.regenerate(&moved, &repainted, &PlaneSettings { inverse_square_per_fragment: false, ..plain }).unwrap();
+    assert!(mesh.epipolar().is_none(), "weights used as they are need no table");
+}
