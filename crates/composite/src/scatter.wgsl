@@ -270,7 +270,7 @@ fn edge_piece_from_table(origin: vec3<f32>, d: vec3<f32>, g: vec2<f32>, a0: f32,
 
 // The widest piece, in the angle seen from the light, over which stretch_intensity weights the mean of I from the
 // epipolar table by one value of the phase function, and the most pieces (shafts_planes::eval).
-const STRETCH_PIECE_ANGLE: f32 = 0.08;
+const STRETCH_PIECE_ANGLE: f32 = 0.04;
 const EPIPOLAR_EDGE_PIECE_ANGLE: f32 = 0.16;
 const STRETCH_MAX_PIECES: f32 = 16.0;
 

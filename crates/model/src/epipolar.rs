@@ -9,7 +9,7 @@
 //!   ∫ f(a) da over the stretch = T(uv₁) − T(uv₀),  T(uv) = ∫ from the line's start to uv of f da.
 //!
 //! [`EpipolarTable`] stores T for lines sampled by where they leave the map's unit square (its perimeter, four
-//! sides of `side` rows each), each sampled at `columns` points from where it enters the square (or from e, when e
+//! sides of 2 `side` rows each), each sampled at `columns` points from where it enters the square (or from e, when e
 //! is inside) to where it leaves. Lookups are bilinear in (line, position along it). The falloff is the spot's, the
 //! map the pyramid level whose larger side is at most [`MAX_SIDE`] texels, sampled bilinearly.
 
@@ -17,7 +17,7 @@ use crate::{IlluminationMap, Light};
 use glam::{Vec2, Vec3};
 
 /// The most texels across of the map level a table samples: larger maps are sampled at the pyramid level of this
-/// size, which keeps a table at most 1024 lines of 364 samples (5.8 MiB on the GPU).
+/// size, which keeps a table at most 2048 lines of 364 samples (11.4 MiB on the GPU, with two lines repeated).
 pub const MAX_SIDE: u32 = 256;
 
 /// Cumulative integrals of a spot light's falloff × map along the lines of its map through the epipole: see the
@@ -99,13 +99,13 @@ impl EpipolarTable {
         Some(table)
     }
 
-    /// The number of lines and of samples along each of the table for `map`: 4 s lines (s texels a side of the
-    /// sampled level, so that the lines are at most a texel apart where they leave the square) of ⌈√2 s⌉ + 2
+    /// The number of lines and of samples along each of the table for `map`: 8 s lines (s texels a side of the
+    /// sampled level, so that the lines are at most half a texel apart where they leave the square) of ⌈√2 s⌉ + 2
     /// samples (at most a texel apart along the diagonal).
     pub fn dimensions(map: &IlluminationMap) -> (u32, u32) {
         let level = sampled_level(map);
         let side = level.width().max(level.height()).max(1);
-        (4 * side, (std::f32::consts::SQRT_2 * side as f32).ceil() as u32 + 2)
+        (8 * side, (std::f32::consts::SQRT_2 * side as f32).ceil() as u32 + 2)
     }
 
     /// Whether this is the table [`EpipolarTable::new`] makes for `light`, `map` and `camera`: the same spot

@@ -481,7 +481,7 @@ fn map_uv_at(light: &Light, p: Vec3) -> Vec2 {
 
 /// The widest piece, in the angle seen from the light, over which [`stretch_intensity`] weights the mean of I from
 /// an [`EpipolarTable`] by one value of the phase function.
-pub const STRETCH_PIECE_ANGLE: f32 = 0.08;
+pub const STRETCH_PIECE_ANGLE: f32 = 0.04;
 
 /// The most such pieces along one stretch.
 pub const STRETCH_MAX_PIECES: f32 = 16.0;
