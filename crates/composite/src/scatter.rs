@@ -225,8 +225,9 @@ impl ScatterPass {
             pass.set_vertex_buffer(0, vertices.slice(..));
             pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
             // Slab weights restored per fragment: the quads inside the inner cone without the cone-edge code,
-            // which a fragment there would skip but a SIMD batch runs wherever any fragment needs it.
-            let inner = if geometry == 2 { draw.planes.inner_index_count } else { 0 };
+            // which a fragment there would skip but a SIMD batch runs wherever any fragment needs it. Under an
+            // epipolar table no fragment takes it, and one draw does.
+            let inner = if geometry == 2 && epipolar == 0 { draw.planes.inner_index_count } else { 0 };
             if inner > 0 {
                 pass.set_pipeline(self.pipeline(16 + index));
                 pass.draw_indexed(0..inner, 0, 0..1);

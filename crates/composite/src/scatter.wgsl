@@ -15,9 +15,24 @@ override CONE_EDGES: bool = true;
 override EPIPOLAR_MAP: bool = false;
 
 
-// T at map point uv, bilinear between the two nearest lines and samples along them; zero at the epipole
-// (shafts_model::EpipolarTable::cumulative).
-fn epipolar_cumulative(uv: vec2<f32>) -> vec3<f32> {
+// The line of the epipolar table through map point uv (clamped to the unit square) and the epipole, found once for
+// a view ray, all of whose points lie on it (shafts_model::EpipolarTable::line): `valid` false at the epipole.
+struct EpipolarLine {
+    origin: vec2<f32>,
+    // The light's local direction towards the line's start.
+    start_direction: vec3<f32>,
+    // δ / |δ|²: a point m of the line lies at λ = (m − origin) · step.
+    step: vec2<f32>,
+    // λ where it starts, and its length to where it leaves the square.
+    start: f32,
+    length: f32,
+    // The table's row coordinate of its exit point.
+    row: f32,
+    valid: bool,
+}
+
+fn epipolar_line(uv: vec2<f32>) -> EpipolarLine {
+    var out = EpipolarLine(vec2<f32>(0.0), vec3<f32>(0.0), vec2<f32>(0.0), 0.0, 0.0, 0.0, false);
     let e = light.epipole.xyz;
     let m = clamp(uv, vec2<f32>(0.0), vec2<f32>(1.0));
     var sign = 1.0;
@@ -26,7 +41,7 @@ fn epipolar_cumulative(uv: vec2<f32>) -> vec3<f32> {
     }
     let delta = (m * e.z - e.xy) * sign;
     if !(dot(delta, delta) > 1e-20) {
-        return vec3<f32>(0.0);
+        return out;
     }
     // The line m + λ δ through the unit square: where it enters (or the epipole, at λ = −1/|e.z|) and leaves.
     var lo = -1e30;
@@ -72,42 +87,75 @@ fn epipolar_cumulative(uv: vec2<f32>) -> vec3<f32> {
         perimeter = 3.0 - exit.x;
     }
     perimeter = clamp(perimeter, 0.0, 4.0);
-    let length = leave - start;
+    let rows = f32(textureDimensions(epipolar_table).y) - 2.0;
+    out.origin = m;
+    out.start_direction = map_direction(m + delta * start);
+    out.step = delta / dot(delta, delta);
+    out.start = start;
+    out.length = leave - start;
+    out.row = perimeter / 4.0 * rows - 0.5;
+    out.valid = true;
+    return out;
+}
+
+// The spot's local direction (not normalised) towards map point m: the inverse of map_uv.
+fn map_direction(m: vec2<f32>) -> vec3<f32> {
+    let tan_outer = light_tan_outer();
+    return vec3<f32>((2.0 * m.x - 1.0) * tan_outer, (1.0 - 2.0 * m.y) * tan_outer, -1.0);
+}
+
+// The angle seen from the light from the start of `line` to map point uv (shafts_model::EpipolarTable::angle_on).
+fn epipolar_angle(line: EpipolarLine, uv: vec2<f32>) -> f32 {
+    let d = map_direction(uv);
+    return atan2(length(cross(line.start_direction, d)), dot(line.start_direction, d));
+}
+
+// T (xyz) and its luminance's first moment M (w) at map point uv (clamped to the unit square) of `line`, bilinear
+// between the two nearest lines and samples along them (shafts_model::EpipolarTable::cumulative_on); zero on no
+// line.
+fn epipolar_cumulative_on(line: EpipolarLine, uv: vec2<f32>) -> vec4<f32> {
+    if !line.valid {
+        return vec4<f32>(0.0);
+    }
+    let lambda = dot(clamp(uv, vec2<f32>(0.0), vec2<f32>(1.0)) - line.origin, line.step);
     var along = 1.0;
-    if length > 0.0 {
-        along = clamp(-start / length, 0.0, 1.0);
+    if line.length > 0.0 {
+        along = clamp((lambda - line.start) / line.length, 0.0, 1.0);
     }
     let size = vec2<f32>(textureDimensions(epipolar_table));
     let rows = size.y - 2.0;
     let columns = size.x;
     let column = along * (columns - 1.0);
-    // Line k is texel row k + 1.
-    let row = perimeter / 4.0 * rows - 0.5;
+    let row = line.row;
     if FILTERED_MAP {
         let uv_table = vec2<f32>((column + 0.5) / columns, (row + 1.5) / (rows + 2.0));
-        return textureSampleLevel(epipolar_table, map_sampler, uv_table, 0.0).rgb;
+        return textureSampleLevel(epipolar_table, map_sampler, uv_table, 0.0);
     }
     let r0 = floor(row);
     let c0 = min(floor(column), columns - 2.0);
     let fr = row - r0;
     let fc = column - c0;
+    // Line k is texel row k + 1.
     let i0 = clamp(i32(r0) + 1, 0, i32(rows) + 1);
     let i1 = min(i0 + 1, i32(rows) + 1);
     let c = i32(c0);
-    let near = mix(textureLoad(epipolar_table, vec2<i32>(c, i0), 0).rgb,
-        textureLoad(epipolar_table, vec2<i32>(c + 1, i0), 0).rgb, fc);
-    let far = mix(textureLoad(epipolar_table, vec2<i32>(c, i1), 0).rgb,
-        textureLoad(epipolar_table, vec2<i32>(c + 1, i1), 0).rgb, fc);
+    let near = mix(textureLoad(epipolar_table, vec2<i32>(c, i0), 0),
+        textureLoad(epipolar_table, vec2<i32>(c + 1, i0), 0), fc);
+    let far = mix(textureLoad(epipolar_table, vec2<i32>(c, i1), 0),
+        textureLoad(epipolar_table, vec2<i32>(c + 1, i1), 0), fc);
     return mix(near, far, fr);
 }
 
-// The map coordinates of world point p; the map's centre behind a spot, where no caller looks.
+// A spot's map coordinates of world point p (map_uv's projective branch alone, which lavapipe would otherwise run
+// with the latitude–longitude one); the map's centre behind the spot, where no caller looks.
 fn map_uv_at(p: vec3<f32>) -> vec2<f32> {
-    let uv = map_uv(to_light_local(p - light.position.xyz));
-    if uv.z == 0.0 {
+    let local = to_light_local(p - light.position.xyz);
+    let forward = -local.z;
+    if !(forward > 0.0) {
         return vec2<f32>(0.5);
     }
-    return uv.xy;
+    let scale = 0.5 / (forward * light_tan_outer());
+    return vec2<f32>(0.5 + local.x * scale, 0.5 - local.y * scale);
 }
 
 struct PlaneIn {
@@ -130,7 +178,8 @@ struct PlaneOut {
 // I·ξ over the part inside, in place of the interpolated weight: 2-point Gauss–Legendre in the angle seen from
 // the light on sub-pieces of at most 0.16 rad, on either side of the inner cone's crossings, H at the part's
 // midpoint. The cone's edge stays where
-// it is along each ray, and a ray crossing the beam near its apex between two planes keeps its light.
+// it is along each ray, and a ray crossing the beam near its apex between two planes keeps its light. Under a spot
+// map's epipolar table every slab fragment takes table_stretch_intensity instead, H included.
 struct FragmentSample {
     point: vec3<f32>,
     g: f32,
@@ -159,6 +208,19 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
             out.g /= max(dot(to_light, to_light) + light_radius_squared(), MIN_DISTANCE_SQUARED);
         }
         out.intensity = stretch_intensity(world, d, t0, t1);
+        return out;
+    }
+    // A spot's map with its epipolar table: its integrals are exact across the cone's edge and its falloff, so
+    // every fragment takes the mean of I·H over its stretch, H along it.
+    if USE_MAP && EPIPOLAR_MAP {
+        let clipped = clip_to_cone(origin, d, t0, t1, 0.0);
+        if !(clipped.y > clipped.x) {
+            return out;
+        }
+        out.point = origin + d * (0.5 * (clipped.x + clipped.y));
+        out.g = 1.0;
+        out.intensity = table_stretch_intensity(origin, d, t0, t1, clipped, true, false);
+        out.replaces_weight = true;
         return out;
     }
     // Wholly inside the inner cone, where I(θ,Φ) has no falloff, the plane's point stands for the stretch.
@@ -197,10 +259,6 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
         }
         let a0 = atan((lo - g.x) / g.y);
         let a1 = atan((hi - g.x) / g.y);
-        if USE_MAP && EPIPOLAR_MAP {
-            sum += edge_piece_from_table(origin, d, g, a0, a1);
-            continue;
-        }
         // Equal sub-pieces of at most 0.16 rad: a stretch that passes the light turns the phase function's angle
         // through up to π, more than two nodes can follow under a forward lobe.
         // With a map, also at most light_edge_piece_texels() of it a sub-piece.
@@ -235,44 +293,10 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
     return out;
 }
 
-// ∫ I ξ dt over the angles [a0, a1] (seen from the light) of the view ray origin + t d, whose b and h' are g, in
-// equal pieces of at most 0.16 rad: on each, ξ per unit angle is taken linear through its values at the 2-point
-// Gauss–Legendre nodes, and weights the integrals of I from the epipolar table over EPIPOLAR_SUB_PIECES equal
-// sub-pieces at their middles (shafts_planes::eval::edge_piece_from_table).
-const EPIPOLAR_SUB_PIECES: f32 = 4.0;
-
-fn edge_piece_from_table(origin: vec3<f32>, d: vec3<f32>, g: vec2<f32>, a0: f32, a1: f32) -> vec3<f32> {
-    let pieces = clamp(ceil((a1 - a0) / EPIPOLAR_EDGE_PIECE_ANGLE), 1.0, 64.0);
-    let half = 0.5 * (a1 - a0) / pieces;
-    let sub = 2.0 * half / EPIPOLAR_SUB_PIECES;
-    var previous = epipolar_cumulative(map_uv_at(origin + d * (g.x + g.y * tan(a0))));
-    var sum = vec3<f32>(0.0);
-    for (var k = 0.0; k < pieces; k += 1.0) {
-        let mid = a0 + (2.0 * k + 1.0) * half;
-        // ξ per unit angle at the nodes: density × dt/da, dt = h' sec²a da.
-        var xi = vec2<f32>(0.0);
-        for (var i = 0; i < 2; i++) {
-            let tan_a = tan(mid + half * select(0.5773503, -0.5773503, i == 0));
-            xi[i] = sample_weight_density(origin + d * (g.x + g.y * tan_a)) * (g.y * (1.0 + tan_a * tan_a));
-        }
-        let mean = 0.5 * (xi.x + xi.y);
-        let slope = (xi.y - xi.x) / (1.1547006 * half);
-        let start = mid - half;
-        for (var j = 0.0; j < EPIPOLAR_SUB_PIECES; j += 1.0) {
-            let next = epipolar_cumulative(map_uv_at(origin + d * (g.x + g.y * tan(start + (j + 1.0) * sub))));
-            let weight = max(mean + (start + (j + 0.5) * sub - mid) * slope, 0.0);
-            sum += weight * abs(next - previous);
-            previous = next;
-        }
-    }
-    return light.emission.rgb * sum;
-}
-
-// The widest piece, in the angle seen from the light, over which stretch_intensity weights the mean of I from the
-// epipolar table by one value of the phase function, and the most pieces (shafts_planes::eval).
+// The widest piece, in the angle seen from the light, of table_stretch_intensity, and the most pieces
+// (shafts_planes::eval).
 const STRETCH_PIECE_ANGLE: f32 = 0.04;
-const EPIPOLAR_EDGE_PIECE_ANGLE: f32 = 0.16;
-const STRETCH_MAX_PIECES: f32 = 16.0;
+const STRETCH_MAX_PIECES: f32 = 64.0;
 
 // I(θ,Φ) for the fragment at `world` standing for the stretch [t0, t1] of its view ray (unit direction d): the
 // map prefiltered over the stretch when it spans more than a texel, I towards `world` otherwise
@@ -285,6 +309,13 @@ fn stretch_intensity(world: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32) -> vec3<f
         return intensity_towards(direction_from_light(world));
     }
     let origin = frame.camera.xyz;
+    if EPIPOLAR_MAP {
+        let clipped = clip_to_cone(origin, d, t0, t1, 0.0);
+        if !(clipped.y > clipped.x) {
+            return vec3<f32>(0.0);
+        }
+        return table_stretch_intensity(origin, d, t0, t1, clipped, false, true);
+    }
     let texels = footprint_texels(origin + d * t0, origin + d * t1);
     if !(texels > 1.0) {
         return intensity_towards(direction_from_light(world));
@@ -292,33 +323,6 @@ fn stretch_intensity(world: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32) -> vec3<f
     let g = ray_light_geometry(d);
     let a0 = atan((t0 - g.x) / g.y);
     let a1 = atan((t1 - g.x) / g.y);
-    if EPIPOLAR_MAP {
-        // Pieces of the stretch in the angle from the light, each I's exact integral over its part inside the
-        // outer cone from the table, weighted by the phase at its middle.
-        let clipped = clip_to_cone(origin, d, t0, t1, 0.0);
-        if !(clipped.y > clipped.x) {
-            return vec3<f32>(0.0);
-        }
-        let lo = atan((clipped.x - g.x) / g.y);
-        let hi = atan((clipped.y - g.x) / g.y);
-        let pieces = clamp(ceil((a1 - a0) / STRETCH_PIECE_ANGLE), 1.0, STRETCH_MAX_PIECES);
-        let width = (a1 - a0) / pieces;
-        var previous = epipolar_cumulative(map_uv_at(origin + d * (g.x + g.y * tan(clamp(a0, lo, hi)))));
-        var sum = vec3<f32>(0.0);
-        var weights = 0.0;
-        for (var k = 0.0; k < pieces; k += 1.0) {
-            let a = clamp(a0 + (k + 1.0) * width, lo, hi);
-            let next = epipolar_cumulative(map_uv_at(origin + d * (g.x + g.y * tan(a))));
-            let w = phase(-sin(a0 + (k + 0.5) * width));
-            sum += w * abs(next - previous);
-            weights += w * width;
-            previous = next;
-        }
-        if !(weights > 0.0) {
-            return vec3<f32>(0.0);
-        }
-        return light.emission.rgb * sum / weights;
-    }
     let taps = min(ceil(texels), STRETCH_MAX_TAPS);
     let lod = max(log2(texels / taps), 0.0);
     var sum = vec3<f32>(0.0);
@@ -339,6 +343,98 @@ fn stretch_intensity(world: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32) -> vec3<f
         return intensity_towards(direction_from_light(world));
     }
     return light.emission.rgb * sum / weights;
+}
+
+// Under a spot with its epipolar table, over the stretch [t0, t1] of the view ray origin + t d (unit d) whose part
+// inside the outer cone is `clipped` (shafts_planes::eval::table_stretch_intensity): with `mean` false, ∫ I ξ H dt
+// over it, H taken where `shadows`; with `mean`, the ξ-weighted mean of I, H left out. Pieces of at most
+// STRETCH_PIECE_ANGLE in the angle a from the light: on each, the exact integral of I over its part inside the
+// cone from the table, times ξ's density in a (times H) taken linear between the part's ends and read at the
+// centroid of its light, ΔM / ΔT_lum.
+const LUMINANCE: vec3<f32> = vec3<f32>(0.2126, 0.7152, 0.0722);
+
+fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, clipped: vec2<f32>,
+                           shadows: bool, mean: bool) -> vec3<f32> {
+    let line = epipolar_line(map_uv_at(origin + d * (0.5 * (clipped.x + clipped.y))));
+    if !line.valid {
+        return vec3<f32>(0.0);
+    }
+    let g = ray_light_geometry(d);
+    let tan0 = (t0 - g.x) / g.y;
+    let tan1 = (t1 - g.x) / g.y;
+    let a0 = atan(tan0);
+    let a1 = atan(tan1);
+    // The cone's crossings, where the pieces' parts inside it end (tan is increasing), and the table's angle
+    // there.
+    let tan_lo = (clipped.x - g.x) / g.y;
+    let tan_hi = (clipped.y - g.x) / g.y;
+    let a_lo = atan(tan_lo);
+    let a_hi = atan(tan_hi);
+    let angle_lo = epipolar_angle(line, map_uv_at(origin + d * (g.x + g.y * tan_lo)));
+    var turn = -1.0;
+    if epipolar_angle(line, map_uv_at(origin + d * (g.x + g.y * tan_hi))) >= angle_lo {
+        turn = 1.0;
+    }
+    let pieces = clamp(ceil((a1 - a0) / STRETCH_PIECE_ANGLE), 1.0, STRETCH_MAX_PIECES);
+    let width = (a1 - a0) / pieces;
+    // H by the spot's one map, from clip coordinates stepped along the ray.
+    let with_shadows = shadows && light_casts_volumetric_shadows() && shadow.light.w != 0.0;
+    let clip_origin = shadow.view_proj[0] * vec4<f32>(origin, 1.0);
+    let clip_step = shadow.view_proj[0] * vec4<f32>(d, 0.0);
+    var previous = vec4<f32>(0.0);
+    var previous_angle = 0.0;
+    var previous_lit = 0.0;
+    var previous_w = 0.0;
+    var sum = vec3<f32>(0.0);
+    var weights = 0.0;
+    for (var k = 0.0; k <= pieces; k += 1.0) {
+        // The end of piece k (its start for k = 0) and of its part inside the cone: T and M, the angle, w H; and
+        // w.
+        var a = a0 + k * width;
+        var tan_a = tan(a);
+        if k == 0.0 {
+            a = a0;
+            tan_a = tan0;
+        } else if k == pieces {
+            a = a1;
+            tan_a = tan1;
+        }
+        let tan_in = clamp(tan_a, tan_lo, tan_hi);
+        let t = g.x + g.y * tan_in;
+        let next = epipolar_cumulative_on(line, map_uv_at(origin + d * t));
+        let angle = angle_lo + turn * (clamp(a, a_lo, a_hi) - a_lo);
+        // ξ's density in a: dt/da = h' sec² a.
+        var lit_w = sample_weight_density(origin + d * t) * (g.y * (1.0 + tan_in * tan_in));
+        if with_shadows {
+            lit_w *= shadow_visibility_tap_clip(clip_origin + t * clip_step);
+        }
+        var w = 0.0;
+        if mean {
+            w = sample_weight_density(origin + d * (g.x + g.y * tan_a)) * (g.y * (1.0 + tan_a * tan_a));
+        }
+        if k > 0.0 {
+            let delta = next - previous;
+            let luminance = dot(delta.xyz, LUMINANCE);
+            let span = angle - previous_angle;
+            var phi = 0.5;
+            if abs(luminance) > 1e-20 && abs(span) > 1e-12 {
+                phi = clamp((delta.w / luminance - previous_angle) / span, 0.0, 1.0);
+            }
+            sum += ((1.0 - phi) * previous_lit + phi * lit_w) * abs(delta.xyz);
+            weights += 0.5 * (previous_w + w) * width;
+        }
+        previous = next;
+        previous_angle = angle;
+        previous_lit = lit_w;
+        previous_w = w;
+    }
+    if mean {
+        if !(weights > 0.0) {
+            return vec3<f32>(0.0);
+        }
+        sum /= weights;
+    }
+    return light.emission.rgb * sum;
 }
 
 // I(θ,Φ) towards p, a map looked up at `lod` of its pyramid.
@@ -486,7 +582,7 @@ fn fs_plane(in: PlaneOut) -> @location(0) vec4<f32> {
         }
     }
     var h = 1.0;
-    if light_casts_volumetric_shadows() {
+    if light_casts_volumetric_shadows() && !(USE_MAP && EPIPOLAR_MAP && GEOMETRY == 2u) {
         h = shadow_visibility_tap(point);
     }
     return vec4<f32>(intensity * (xi * h * light_volumetric_multiplier() * frame_exposure()), 1.0);

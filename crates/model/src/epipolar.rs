@@ -11,10 +11,12 @@
 //! [`EpipolarTable`] stores T for lines sampled by where they leave the map's unit square (its perimeter, four
 //! sides of 2 `side` rows each), each sampled at `columns` points from where it enters the square (or from e, when e
 //! is inside) to where it leaves. Lookups are bilinear in (line, position along it). The falloff is the spot's, the
-//! map the pyramid level whose larger side is at most [`MAX_SIDE`] texels, sampled bilinearly.
+//! map the pyramid level whose larger side is at most [`MAX_SIDE`] texels, sampled bilinearly. Beside T the table
+//! holds M = ∫ â f_lum dâ, the first moment of T's luminance in the angle â from the line's start, so that
+//! ΔM / ΔT_lum is where the light of a stretch lies along it ([`EpipolarTable::angle_on`]).
 
 use crate::{IlluminationMap, Light};
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 /// The most texels across of the map level a table samples: larger maps are sampled at the pyramid level of this
 /// size, which keeps a table at most 2048 lines of 364 samples (11.4 MiB on the GPU, with two lines repeated).
@@ -32,9 +34,14 @@ pub struct EpipolarTable {
     columns: u32,
     /// The camera's map coordinates, homogeneous: e = xy / z (z = 0: e is at infinity).
     epipole: Vec3,
-    /// Row-major, `rows` × `columns`: T per channel (w unused), in radians × map value.
+    tan_outer: f32,
+    /// Row-major, `rows` × `columns`: T per channel in radians × map value, and in w the first moment
+    /// M = ∫ â f_lum dâ of T's luminance ([`LUMINANCE`]) in the angle â from the line's start.
     values: Vec<[f32; 4]>,
 }
+
+/// The weights of the luminance whose first moment the table's w channel holds (Rec. 709).
+pub const LUMINANCE: Vec3 = Vec3::new(0.2126, 0.7152, 0.0722);
 
 /// Where a map point's line leaves the square and where the point lies along it: [`EpipolarTable::locate`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,8 +70,8 @@ impl EpipolarTable {
         let (rows, columns) = Self::dimensions(map);
         let inputs = table_inputs(spot, camera);
         let values = vec![[0.0; 4]; (rows * columns) as usize];
-        let mut table = Self { inputs, map: map.clone(), rows, columns, epipole, values };
-        let direction = |m: Vec2| Vec3::new((2.0 * m.x - 1.0) * tan_outer, (1.0 - 2.0 * m.y) * tan_outer, -1.0);
+        let mut table = Self { inputs, map: map.clone(), rows, columns, epipole, tan_outer, values };
+        let direction = |m: Vec2| map_direction(m, tan_outer);
         for row in 0..rows {
             let exit = perimeter_point(4.0 * (row as f32 + 0.5) / rows as f32);
             let Some(line) = table.line_through(exit) else {
@@ -78,22 +85,27 @@ impl EpipolarTable {
             let (d0, d1) = (direction(start), direction(exit) - direction(start));
             let rate = d0.cross(d1).length();
             let step = 1.0 / (columns - 1) as f32;
+            // f dâ/ds and dâ/ds at s.
             let integrand = |s: f32| {
                 let dir = d0 + d1 * s;
                 let m = start + (exit - start) * s;
+                let rate_at = rate / dir.length_squared();
                 let factor = light.angular_factor(dir);
                 if factor <= 0.0 {
-                    return Vec3::ZERO;
+                    return (Vec3::ZERO, rate_at);
                 }
-                level.sample(m) * (factor * rate / dir.length_squared())
+                (level.sample(m) * (factor * rate_at), rate_at)
             };
             let base = (row * columns) as usize;
-            let (mut sum, mut previous) = (Vec3::ZERO, integrand(0.0));
+            let (mut sum, mut moment, mut angle) = (Vec3::ZERO, 0.0f32, 0.0f32);
+            let mut previous = integrand(0.0);
             for k in 1..columns {
                 let next = integrand(k as f32 * step);
-                sum += (previous + next) * (0.5 * step);
-                table.values[base + k as usize] = [sum.x, sum.y, sum.z, 0.0];
-                previous = next;
+                let next_angle = angle + (previous.1 + next.1) * (0.5 * step);
+                sum += (previous.0 + next.0) * (0.5 * step);
+                moment += (angle * previous.0.dot(LUMINANCE) + next_angle * next.0.dot(LUMINANCE)) * (0.5 * step);
+                table.values[base + k as usize] = [sum.x, sum.y, sum.z, moment];
+                (previous, angle) = (next, next_angle);
             }
         }
         Some(table)
@@ -136,6 +148,13 @@ impl EpipolarTable {
 
     /// The line through the map point `uv` and where `uv` lies on it; `None` at the epipole.
     pub fn locate(&self, uv: Vec2) -> Option<LinePosition> {
+        Some(self.line(uv)?.position(uv))
+    }
+
+    /// The line through the map point `uv` (clamped to the unit square) and the epipole; `None` at the epipole.
+    /// Every point of one view ray maps onto one such line, so a march along the ray finds it once and then
+    /// looks its points up on it ([`EpipolarTable::cumulative_on`]).
+    pub fn line(&self, uv: Vec2) -> Option<EpipolarLine> {
         let m = uv.clamp(Vec2::ZERO, Vec2::ONE);
         let line = self.line_through(m)?;
         let exit = m + line.delta * line.exit_lambda;
@@ -145,28 +164,45 @@ impl EpipolarTable {
             2 => 3.0 - exit.x,
             _ => 4.0 - exit.y,
         };
-        let length = line.exit_lambda - line.start_lambda;
-        let along = if length > 0.0 { (-line.start_lambda / length).clamp(0.0, 1.0) } else { 1.0 };
-        Some(LinePosition { perimeter: perimeter.clamp(0.0, 4.0), along })
+        let start = m + line.delta * line.start_lambda;
+        Some(EpipolarLine {
+            origin: m,
+            start_direction: map_direction(start, self.tan_outer),
+            step: line.delta / line.delta.length_squared(),
+            start: line.start_lambda,
+            length: line.exit_lambda - line.start_lambda,
+            perimeter: perimeter.clamp(0.0, 4.0),
+        })
     }
 
-    /// T at the map point `uv`, bilinear between the two nearest lines and the two nearest samples along them;
-    /// zero at the epipole. `model.wgsl`'s `epipolar_cumulative` is the GPU twin.
-    pub fn cumulative(&self, uv: Vec2) -> Vec3 {
-        let Some(p) = self.locate(uv) else {
-            return Vec3::ZERO;
-        };
+    /// T (xyz) and its luminance's first moment M (w) at the map point `uv` (clamped to the unit square) of
+    /// `line`, bilinear between the two nearest lines and the two nearest samples along them. `scatter.wgsl`'s
+    /// `epipolar_cumulative_on` is the GPU twin.
+    pub fn cumulative_on(&self, line: &EpipolarLine, uv: Vec2) -> Vec4 {
+        let p = line.position(uv);
         let row = p.perimeter / 4.0 * self.rows as f32 - 0.5;
         let column = p.along * (self.columns - 1) as f32;
         let (r0, c0) = (row.floor(), column.floor().min((self.columns - 2) as f32));
         let (fr, fc) = (row - r0, column - c0);
         let rows = self.rows as i64;
-        let at =
-            |r: i64, c: u32| Vec3::from_slice(&self.values[(r.rem_euclid(rows) as u32 * self.columns + c) as usize]);
+        let at = |r: i64, c: u32| Vec4::from(self.values[(r.rem_euclid(rows) as u32 * self.columns + c) as usize]);
         let (r0, c0) = (r0 as i64, c0 as u32);
         let near = at(r0, c0).lerp(at(r0, c0 + 1), fc);
         let far = at(r0 + 1, c0).lerp(at(r0 + 1, c0 + 1), fc);
         near.lerp(far, fr)
+    }
+
+    /// T at the map point `uv`, bilinear between the two nearest lines and the two nearest samples along them;
+    /// zero at the epipole.
+    pub fn cumulative(&self, uv: Vec2) -> Vec3 {
+        self.line(uv).map_or(Vec3::ZERO, |line| self.cumulative_on(&line, uv).truncate())
+    }
+
+    /// The angle â, seen from the light, from the start of `line` to the map point `uv`: the variable of the
+    /// moment M. `scatter.wgsl`'s `epipolar_angle` is the GPU twin.
+    pub fn angle_on(&self, line: &EpipolarLine, uv: Vec2) -> f32 {
+        let d = map_direction(uv, self.tan_outer);
+        line.start_direction.cross(d).length().atan2(line.start_direction.dot(d))
     }
 
     /// ∫ falloff × map da between the map points `a` and `b` of one line through the epipole: |T(b) − T(a)| per
@@ -204,6 +240,32 @@ impl EpipolarTable {
     }
 }
 
+/// A line of the table through the epipole, found from one of its points: [`EpipolarTable::line`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpipolarLine {
+    /// The point it was found from, clamped to the unit square.
+    origin: Vec2,
+    /// The light's local direction towards the line's start.
+    start_direction: Vec3,
+    /// δ / |δ|², δ its direction away from the epipole (scaled as [`EpipolarTable`] finds it): a point m of the
+    /// line lies at λ = (m − origin) · step.
+    step: Vec2,
+    /// λ where the line starts (where it enters the square, or at the epipole) and its length to where it leaves.
+    start: f32,
+    length: f32,
+    /// [`LinePosition::perimeter`] of its exit point.
+    perimeter: f32,
+}
+
+impl EpipolarLine {
+    /// Where the map point `uv` (clamped to the unit square), taken to lie on the line, lies along it.
+    pub fn position(&self, uv: Vec2) -> LinePosition {
+        let lambda = (uv.clamp(Vec2::ZERO, Vec2::ONE) - self.origin).dot(self.step);
+        let along = if self.length > 0.0 { ((lambda - self.start) / self.length).clamp(0.0, 1.0) } else { 1.0 };
+        LinePosition { perimeter: self.perimeter, along }
+    }
+}
+
 struct Line {
     delta: Vec2,
     start_lambda: f32,
@@ -228,6 +290,11 @@ pub fn homogeneous_uv(local: Vec3, tan_outer: f32) -> Vec3 {
     let forward = -local.z;
     let half = 0.5 / tan_outer;
     Vec3::new(0.5 * forward + half * local.x, 0.5 * forward - half * local.y, forward)
+}
+
+/// The spot's local direction (not normalised) towards map point `m`: the inverse of the projective map.
+fn map_direction(m: Vec2, tan_outer: f32) -> Vec3 {
+    Vec3::new((2.0 * m.x - 1.0) * tan_outer, (1.0 - 2.0 * m.y) * tan_outer, -1.0)
 }
 
 /// The point of the unit square's perimeter at perimeter coordinate `p` in [0, 4) ([`LinePosition::perimeter`]).
@@ -311,6 +378,89 @@ mod tests {
             }
         }
         assert!(checked >= 7, "only {checked} rays crossed the cone");
+    }
+
+    #[test]
+    fn a_view_ray_is_looked_up_on_the_line_found_from_any_of_its_points() {
+        let light = spot();
+        let map = stripes();
+        let Light::Spot(s) = &light else { unreachable!() };
+        let to_local = s.orientation.inverse();
+        let mut checked = 0;
+        for camera in [Vec3::new(0.0, 1.6, 7.0), Vec3::new(0.3, 1.0, 0.4), Vec3::new(2.0, 6.0, 3.0)] {
+            let table = EpipolarTable::new(&light, &map, camera).expect("a spot away from the camera");
+            for target in [Vec3::new(0.0, 2.0, 0.0), Vec3::new(-1.2, 0.5, -0.8), Vec3::new(0.9, 3.0, -2.0)] {
+                let d = (target - camera).normalize();
+                let Some([t0, t1]) = clip_to_outer_cone(&light, camera, d) else {
+                    continue;
+                };
+                let uv = |t: f32| light.map_uv(to_local * (camera + d * t - s.position)).unwrap();
+                let line = table.line(uv(0.5 * (t0 + t1))).expect("a line through the cone");
+                for k in 0..=8 {
+                    let at = uv(t0 + (t1 - t0) * k as f32 / 8.0);
+                    let (on_line, own) = (table.cumulative_on(&line, at).truncate(), table.cumulative(at));
+                    let scale = table.cumulative(uv(t1)).max(table.cumulative(uv(t0))).max_element().max(1e-3);
+                    assert!(
+                        (on_line - own).abs().max_element() <= 1e-4 * scale,
+                        "camera {camera}, target {target}, point {k}: {on_line} on the line against {own}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 63, "only {checked} points checked");
+    }
+
+    #[test]
+    fn the_moment_places_the_light_of_a_stretch_at_its_centroid() {
+        let light = spot();
+        let map = stripes();
+        let Light::Spot(s) = &light else { unreachable!() };
+        let to_local = s.orientation.inverse();
+        let mut checked = 0;
+        for camera in [Vec3::new(0.0, 1.6, 7.0), Vec3::new(0.3, 1.0, 0.4), Vec3::new(2.0, 6.0, 3.0)] {
+            let table = EpipolarTable::new(&light, &map, camera).expect("a spot away from the camera");
+            for target in [Vec3::new(0.0, 2.0, 0.0), Vec3::new(-1.2, 0.5, -0.8), Vec3::new(0.9, 3.0, -2.0)] {
+                let d = (target - camera).normalize();
+                let Some([t0, t1]) = clip_to_outer_cone(&light, camera, d) else {
+                    continue;
+                };
+                let uv = |t: f32| light.map_uv(to_local * (camera + d * t - s.position)).unwrap();
+                let line = table.line(uv(0.5 * (t0 + t1))).expect("a line through the cone");
+                // Each third of the stretch: ΔM / ΔT_lum against the brute-force centroid in â.
+                for k in 0..3 {
+                    let (ta, tb) = (t0 + (t1 - t0) * k as f32 / 3.0, t0 + (t1 - t0) * (k + 1) as f32 / 3.0);
+                    let (a, b) = (table.cumulative_on(&line, uv(ta)), table.cumulative_on(&line, uv(tb)));
+                    let lum = (b.truncate() - a.truncate()).dot(LUMINANCE);
+                    if lum.abs() < 1e-3 {
+                        continue;
+                    }
+                    let centroid = (b.w - a.w) / lum;
+                    let (mut weighted, mut total) = (0.0f32, 0.0f32);
+                    let n = 4000;
+                    for j in 0..n {
+                        let t = ta + (tb - ta) * (j as f32 + 0.5) / n as f32;
+                        let local = to_local * (camera + d * t - s.position);
+                        let factor = light.angular_factor(local);
+                        let Some(m) = light.map_uv(local) else { continue };
+                        // da along the ray: |p × p'| / |p|² dt.
+                        let da = local.cross(to_local * d).length() / local.length_squared();
+                        let f = map.sample(m).dot(LUMINANCE) * factor * da;
+                        weighted += table.angle_on(&line, m) * f;
+                        total += f;
+                    }
+                    let expected = weighted / total;
+                    let span = (table.angle_on(&line, uv(tb)) - table.angle_on(&line, uv(ta))).abs();
+                    assert!(
+                        (centroid - expected).abs() <= 0.02 * span + 2e-3,
+                        "camera {camera}, target {target}, third {k}: centroid {centroid} against {expected} \
+                         (span {span})"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 15, "only {checked} stretches checked");
     }
 
     /// The view ray camera + t d inside the spot's outer cone, by bisection on fine steps.

@@ -17,7 +17,7 @@ pub mod visibility;
 pub mod volume;
 
 pub use camera::Camera;
-pub use epipolar::EpipolarTable;
+pub use epipolar::{EpipolarLine, EpipolarTable};
 pub use light::{DirectionalLight, Light, PointLight, SpotLight};
 pub use map::IlluminationMap;
 pub use medium::Medium;

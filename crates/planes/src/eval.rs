@@ -31,9 +31,10 @@
 
 use crate::{Camera, PlaneMesh, WeightMode};
 use glam::{Vec2, Vec3};
+use shafts_model::epipolar::LUMINANCE;
 use shafts_model::reference::LitMedium;
 use shafts_model::terms::MIN_DISTANCE_SQUARED;
-use shafts_model::{EpipolarTable, FogVolumes, IlluminationMap, Light, Phase, Visibility, sample_weight};
+use shafts_model::{EpipolarTable, FogVolumes, IlluminationMap, Light, Phase, Unoccluded, Visibility, sample_weight};
 
 /// The interpolated attributes of one fragment of one plane.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -311,6 +312,8 @@ pub struct FragmentSample {
     pub intensity: Vec3,
     /// Whether `intensity` is the whole integral, the interpolated vertex weight unused.
     pub replaces_weight: bool,
+    /// Whether `intensity` already holds H, taken along the stretch, so that none is taken at `point`.
+    pub visibility_included: bool,
 }
 
 /// Where and how a fragment samples I(θ,Φ) and H, and the geometry factor it restores. In general: I and H at
@@ -323,14 +326,18 @@ pub struct FragmentSample {
 /// kinks), on equal sub-pieces of at most 0.16 rad (so that a forward phase lobe is followed where the stretch
 /// passes the light), with H at the part's midpoint. The cone's edge, which point sampling in depth would put at the nearest
 /// plane, stays where it is along each ray; near the apex, where a ray can cross the whole beam between two
-/// planes, this is what keeps the light. With the spot's map and its `epipolar` table (the mesh's
-/// [`PlaneMesh::epipolar`]), each sub-piece takes the mean of I over it from the table, times the Gauss–Legendre
-/// sum of ξ.
-pub fn fragment_sample(
+/// planes, this is what keeps the light.
+///
+/// With the spot's map and its `epipolar` table (the mesh's [`PlaneMesh::epipolar`]) under slab weights, every
+/// fragment instead integrates I·ξ·H over its whole stretch by [`table_stretch_intensity`], H from `visibility`
+/// along it, in place of its interpolated weight: the table's integrals are exact across the cone's edge and its
+/// falloff, so no fragment needs the cone-edge integration.
+pub fn fragment_sample<V: Visibility + ?Sized>(
     lit: &LitMedium<'_>,
     camera: &Camera,
     stage: &FragmentStage,
     epipolar: Option<&EpipolarTable>,
+    visibility: &V,
     fragment: &Fragment,
 ) -> FragmentSample {
     let light = lit.light;
@@ -341,6 +348,7 @@ pub fn fragment_sample(
             geometry: 1.0,
             intensity: intensity_at(lit, position),
             replaces_weight: false,
+            visibility_included: false,
         };
     }
     // With the inverse square restored per fragment the slab's stretch of ray is known, and a map is looked up
@@ -350,6 +358,7 @@ pub fn fragment_sample(
         geometry,
         intensity: stretch_intensity(lit, camera, stage, epipolar, position, fragment.slab),
         replaces_weight: false,
+        visibility_included: false,
     };
     let (Light::Spot(spot), WeightMode::Slab) = (light, stage.weights) else {
         return at_plane(geometry_factor(camera, light, stage, position, fragment.slab));
@@ -363,6 +372,26 @@ pub fn fragment_sample(
     let d = v / t;
     let (t0, t1) = (fragment.slab[0] * stretch, fragment.slab[1] * stretch);
     let origin = camera.position;
+    if let (Some(table), Some(_)) = (epipolar, lit.map) {
+        let Some(clipped) = clip_to_cone(light, origin, d, t0, t1, 0.0) else {
+            return FragmentSample {
+                point: position,
+                geometry: 0.0,
+                intensity: Vec3::ZERO,
+                replaces_weight: false,
+                visibility_included: true,
+            };
+        };
+        let intensity =
+            table_stretch_intensity(lit, camera, stage, table, Some(visibility), false, d, [t0, t1], clipped);
+        return FragmentSample {
+            point: origin + d * (0.5 * (clipped[0] + clipped[1])),
+            geometry: 1.0,
+            intensity,
+            replaces_weight: true,
+            visibility_included: true,
+        };
+    }
     // Wholly inside the inner cone, where I(θ,Φ) has no falloff: the plane's point stands for the stretch.
     let (axis, inner_sin2) = axis_and_sin2(light, spot.inner_angle);
     let in_inner = |p: Vec3| in_cone(crate::apex(light), axis, inner_sin2, p);
@@ -370,7 +399,13 @@ pub fn fragment_sample(
         return at_plane(fog_slab_geometry(camera, light, stage, d, [t0, t1]));
     }
     let Some([c0, c1]) = clip_to_cone(light, origin, d, t0, t1, 0.0) else {
-        return FragmentSample { point: position, geometry: 0.0, intensity: Vec3::ZERO, replaces_weight: true };
+        return FragmentSample {
+            point: position,
+            geometry: 0.0,
+            intensity: Vec3::ZERO,
+            replaces_weight: true,
+            visibility_included: false,
+        };
     };
     let (b, hp) = ray_light_geometry(camera, light, stage, d);
     // The falloff between the inner and outer cones has kinks at both: integrate on either side of each.
@@ -385,10 +420,6 @@ pub fn fragment_sample(
             continue;
         }
         let (a0, a1) = (((lo - b) / hp).atan(), ((hi - b) / hp).atan());
-        if let (Some(table), Some(_)) = (epipolar, lit.map) {
-            sum += edge_piece_from_table(lit, table, origin, d, (b, hp), [a0, a1]);
-            continue;
-        }
         // Equal sub-pieces of at most EDGE_PIECE_ANGLE: a stretch that passes the light turns the phase function's
         // angle through up to π, more than two nodes can follow under a forward lobe.
         // With a map, also at most `edge_piece_texels` of it a sub-piece.
@@ -413,65 +444,17 @@ pub fn fragment_sample(
             k += 1.0;
         }
     }
-    FragmentSample { point: origin + d * (0.5 * (c0 + c1)), geometry: 1.0, intensity: sum, replaces_weight: true }
+    FragmentSample {
+        point: origin + d * (0.5 * (c0 + c1)),
+        geometry: 1.0,
+        intensity: sum,
+        replaces_weight: true,
+        visibility_included: false,
+    }
 }
 
 /// The widest sub-piece, in the angle seen from the light, of the cone-edge integration in [`fragment_sample`].
 const EDGE_PIECE_ANGLE: f32 = 0.16;
-
-/// ∫ I ξ dt over the angles [a0, a1] (seen from the light) of the view ray origin + t d, whose b and h' are
-/// `geometry`, in equal pieces of at most [`EDGE_PIECE_ANGLE`]: on each, ξ per unit angle is taken linear through
-/// its values at the 2-point Gauss–Legendre nodes, and weights the integrals of I from `table` over
-/// [`EPIPOLAR_SUB_PIECES`] equal sub-pieces at their middles (clamped at 0). `scatter.wgsl`'s
-/// `edge_piece_from_table` is the GPU twin.
-fn edge_piece_from_table(
-    lit: &LitMedium<'_>,
-    table: &EpipolarTable,
-    origin: Vec3,
-    d: Vec3,
-    (b, hp): (f32, f32),
-    [a0, a1]: [f32; 2],
-) -> Vec3 {
-    let light = lit.light;
-    let pieces = ((a1 - a0) / EDGE_PIECE_ANGLE).ceil().clamp(1.0, EDGE_MAX_PIECES);
-    let half = 0.5 * (a1 - a0) / pieces;
-    let sub = 2.0 * half / EPIPOLAR_SUB_PIECES;
-    let at = |a: f32| table.cumulative(map_uv_at(light, origin + d * (b + hp * a.tan())));
-    let mut previous = at(a0);
-    let mut sum = Vec3::ZERO;
-    let mut k = 0.0f32;
-    while k < pieces {
-        let mid = a0 + (2.0 * k + 1.0) * half;
-        // ξ per unit angle at the nodes: its density × dt/da, dt = h' sec²a da.
-        let xi = GAUSS_LEGENDRE_2.map(|(x, _)| {
-            let tan_a = (mid + half * x).tan();
-            sample_weight(
-                origin,
-                origin + d * (b + hp * tan_a),
-                light,
-                &lit.medium,
-                &lit.phase,
-                hp * (1.0 + tan_a * tan_a),
-            )
-        });
-        let mean = 0.5 * (xi[0] + xi[1]);
-        let slope = (xi[1] - xi[0]) / (1.154_700_6 * half);
-        let start = mid - half;
-        let mut j = 0.0f32;
-        while j < EPIPOLAR_SUB_PIECES {
-            let next = at(start + (j + 1.0) * sub);
-            let weight = (mean + (start + (j + 0.5) * sub - mid) * slope).max(0.0);
-            sum += weight * (next - previous).abs();
-            previous = next;
-            j += 1.0;
-        }
-        k += 1.0;
-    }
-    light.emission() * sum
-}
-
-/// The sub-pieces of each piece of [`edge_piece_from_table`].
-const EPIPOLAR_SUB_PIECES: f32 = 4.0;
 
 /// The map coordinates of the world point `p` as `light` sees it; the map's centre where it has none (behind a
 /// spot), which no caller reaches: they look up points inside the cone.
@@ -479,12 +462,107 @@ fn map_uv_at(light: &Light, p: Vec3) -> Vec2 {
     light.map_uv(light.orientation().inverse() * (p - crate::apex(light))).unwrap_or(Vec2::splat(0.5))
 }
 
-/// The widest piece, in the angle seen from the light, over which [`stretch_intensity`] weights the mean of I from
-/// an [`EpipolarTable`] by one value of the phase function.
+/// The widest piece, in the angle seen from the light, of [`table_stretch_intensity`].
 pub const STRETCH_PIECE_ANGLE: f32 = 0.04;
 
-/// The most such pieces along one stretch.
-pub const STRETCH_MAX_PIECES: f32 = 16.0;
+/// The most such pieces along one stretch (a stretch spans less than π).
+pub const STRETCH_MAX_PIECES: f32 = 64.0;
+
+/// Under a spot light with its `table`, over the stretch [t0, t1] of the view ray from the camera in the unit
+/// direction `d` whose part inside the outer cone is `clipped`: ∫ I ξ H dt over the stretch, with H from
+/// `visibility` (1 without), or with `mean` the ξ-weighted mean of I, ∫ I ξ dt / ∫ ξ dt.
+///
+/// The stretch is cut into K = min(⌈(a₁ − a₀) / [`STRETCH_PIECE_ANGLE`]⌉, [`STRETCH_MAX_PIECES`]) equal pieces in
+/// the angle a seen from the light (t = b + h′ tan a). Over each piece's part inside the cone, [a_k, a_k+1], the
+/// integral of I is exact from the table, whatever the map's detail: ΔT along the one line of the table that the
+/// whole view ray maps onto ([`EpipolarTable::line`]). Its light lies at the centroid ĉ = ΔM / ΔT_lum of the
+/// table's moment, and w H (w = ξ's density in a, [`sample_weight`] × dt/da) is taken linear between the part's
+/// ends and read there:
+///
+///   ∫ I ξ H dt ≈ Σ_k ((1 − φ_k) (w H)_k + φ_k (w H)_k+1) |ΔT_k|,   φ_k = (ĉ_k − â_k) / (â_k+1 − â_k),
+///
+/// â the table's angle along the line ([`EpipolarTable::angle_on`]), â = â(a_lo) ± (a − a_lo) along the ray.
+/// Where the map is uniform ĉ is the part's middle and this is the trapezoid rule; where it has detail the weight
+/// follows where the light falls. The mean divides by the trapezoid rule on w over the whole stretch.
+/// `scatter.wgsl`'s `table_stretch_intensity` is the GPU twin.
+#[allow(clippy::too_many_arguments)]
+pub fn table_stretch_intensity<V: Visibility + ?Sized>(
+    lit: &LitMedium<'_>,
+    camera: &Camera,
+    stage: &FragmentStage,
+    table: &EpipolarTable,
+    visibility: Option<&V>,
+    mean: bool,
+    d: Vec3,
+    [t0, t1]: [f32; 2],
+    [c0, c1]: [f32; 2],
+) -> Vec3 {
+    let light = lit.light;
+    let origin = camera.position;
+    let Some(line) = table.line(map_uv_at(light, origin + d * (0.5 * (c0 + c1)))) else {
+        return Vec3::ZERO;
+    };
+    let (b, hp) = ray_light_geometry(camera, light, stage, d);
+    let at = |tan_a: f32| origin + d * (b + hp * tan_a);
+    let (tan0, tan1) = ((t0 - b) / hp, (t1 - b) / hp);
+    let (a0, a1) = (tan0.atan(), tan1.atan());
+    // The cone's crossings, where the pieces' parts inside it end (tan is increasing), and the table's angle
+    // there.
+    let (tan_lo, tan_hi) = ((c0 - b) / hp, (c1 - b) / hp);
+    let (a_lo, a_hi) = (tan_lo.atan(), tan_hi.atan());
+    let angle_lo = table.angle_on(&line, map_uv_at(light, at(tan_lo)));
+    let turn = if table.angle_on(&line, map_uv_at(light, at(tan_hi))) >= angle_lo { 1.0 } else { -1.0 };
+    let pieces = ((a1 - a0) / STRETCH_PIECE_ANGLE).ceil().clamp(1.0, STRETCH_MAX_PIECES);
+    let width = (a1 - a0) / pieces;
+    // At the end of piece k (its start for k = 0) and of its part inside the cone: T and M, â, w H; and w.
+    let end = |k: f32| {
+        let (a, tan_a) = if k == 0.0 {
+            (a0, tan0)
+        } else if k == pieces {
+            (a1, tan1)
+        } else {
+            let a = a0 + k * width;
+            (a, a.tan())
+        };
+        let tan_in = tan_a.clamp(tan_lo, tan_hi);
+        let p = at(tan_in);
+        let cumulative = table.cumulative_on(&line, map_uv_at(light, p));
+        let angle = angle_lo + turn * (a.clamp(a_lo, a_hi) - a_lo);
+        let mut lit_w = sample_weight(origin, p, light, &lit.medium, &lit.phase, hp * (1.0 + tan_in * tan_in));
+        if let Some(v) = visibility
+            && !v.is_lit(p.as_dvec3())
+        {
+            lit_w = 0.0;
+        }
+        let w = if mean {
+            sample_weight(origin, at(tan_a), light, &lit.medium, &lit.phase, hp * (1.0 + tan_a * tan_a))
+        } else {
+            0.0
+        };
+        (cumulative, angle, lit_w, w)
+    };
+    let mut previous = end(0.0);
+    let (mut sum, mut weights) = (Vec3::ZERO, 0.0f32);
+    let mut k = 1.0f32;
+    while k <= pieces {
+        let next = end(k);
+        let delta = next.0 - previous.0;
+        let (luminance, span) = (delta.truncate().dot(LUMINANCE), next.1 - previous.1);
+        let phi = if luminance.abs() > 1e-20 && span.abs() > 1e-12 {
+            ((delta.w / luminance - previous.1) / span).clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
+        sum += ((1.0 - phi) * previous.2 + phi * next.2) * delta.truncate().abs();
+        weights += 0.5 * (previous.3 + next.3) * width;
+        previous = next;
+        k += 1.0;
+    }
+    if mean {
+        return if weights > 0.0 { light.emission() * sum / weights } else { Vec3::ZERO };
+    }
+    light.emission() * sum
+}
 
 /// The most texels of a map one sub-piece of the cone-edge integration spans, where the map has detail at the
 /// texel scale.
@@ -517,11 +595,8 @@ pub const STRETCH_MAX_TAPS: f32 = 64.0;
 /// ([`shafts_model::IlluminationMap::sample_lod`]), so that together they cover the stretch's footprint. The
 /// falloff is taken at each lookup.
 ///
-/// Under a spot light with its `epipolar` table, the stretch is cut into K = min(⌈(a₁ − a₀) /
-/// [`STRETCH_PIECE_ANGLE`]⌉, [`STRETCH_MAX_PIECES`]) equal pieces in the angle a seen from the light instead, and
-/// the mean is Σ F(α_k) ∫_k I da / Σ F(α_k) Δa: the integral of I over each piece (inside the outer cone) is exact
-/// from the table ([`EpipolarTable::integral_between`]), whatever the map's detail, and F is the phase at the
-/// piece's middle. `scatter.wgsl`'s `stretch_intensity` is the GPU twin.
+/// Under a spot light with its `epipolar` table, the mean is [`table_stretch_intensity`]'s, H left to the plane's
+/// point. `scatter.wgsl`'s `stretch_intensity` is the GPU twin.
 pub fn stretch_intensity(
     lit: &LitMedium<'_>,
     camera: &Camera,
@@ -542,6 +617,12 @@ pub fn stretch_intensity(
     let d = v / t;
     let (t0, t1) = (slab[0] * t / z, slab[1] * t / z);
     let origin = camera.position;
+    if let Some(table) = epipolar {
+        let Some(clipped) = clip_to_cone(light, origin, d, t0, t1, 0.0) else {
+            return Vec3::ZERO;
+        };
+        return table_stretch_intensity(lit, camera, stage, table, None::<&Unoccluded>, true, d, [t0, t1], clipped);
+    }
     let to_local = light.orientation().inverse();
     let texels = footprint_texels(light, map, origin + d * t0, origin + d * t1);
     if !(texels > 1.0) {
@@ -549,27 +630,6 @@ pub fn stretch_intensity(
     }
     let (b, hp) = ray_light_geometry(camera, light, stage, d);
     let (a0, a1) = (((t0 - b) / hp).atan(), ((t1 - b) / hp).atan());
-    if let Some(table) = epipolar {
-        let Some([c0, c1]) = clip_to_cone(light, origin, d, t0, t1, 0.0) else {
-            return Vec3::ZERO;
-        };
-        let (lo, hi) = (((c0 - b) / hp).atan(), ((c1 - b) / hp).atan());
-        let pieces = ((a1 - a0) / STRETCH_PIECE_ANGLE).ceil().clamp(1.0, STRETCH_MAX_PIECES);
-        let width = (a1 - a0) / pieces;
-        let at = |a: f32| table.cumulative(map_uv_at(light, origin + d * (b + hp * a.clamp(lo, hi).tan())));
-        let mut previous = at(a0);
-        let (mut sum, mut weights) = (Vec3::ZERO, 0.0f32);
-        let mut k = 0.0f32;
-        while k < pieces {
-            let next = at(a0 + (k + 1.0) * width);
-            let w = lit.phase.eval(-(a0 + (k + 0.5) * width).sin());
-            sum += w * (next - previous).abs();
-            weights += w * width;
-            previous = next;
-            k += 1.0;
-        }
-        return if weights > 0.0 { light.emission() * sum / weights } else { Vec3::ZERO };
-    }
     let taps = texels.ceil().min(STRETCH_MAX_TAPS);
     let lod = (texels / taps).log2().max(0.0);
     let (mut sum, mut weights) = (Vec3::ZERO, 0.0f32);
@@ -649,18 +709,22 @@ fn axis_and_sin2(light: &Light, angle: f32) -> (Vec3, f32) {
     (light.orientation() * Vec3::NEG_Z, one_minus_cos * (2.0 - one_minus_cos))
 }
 
-/// The fragment shader's output for `fragment`, without visibility: I(θ,Φ)·ξ per channel (steps 2 and 4 of the
-/// [module docs](self)), I(θ,Φ) taken at the [`fragment_sample`] point. This is the function a WGSL port must
-/// match.
-pub fn shade_fragment(
+/// The fragment shader's output for `fragment`: I(θ,Φ)·ξ·H per channel (steps 2 and 4 of the
+/// [module docs](self)), I(θ,Φ) taken as [`fragment_sample`] says, and H from `visibility` at its point unless it is
+/// already included. This is the function a WGSL port must match.
+pub fn shade_fragment<V: Visibility + ?Sized>(
     lit: &LitMedium<'_>,
     camera: &Camera,
     stage: &FragmentStage,
     epipolar: Option<&EpipolarTable>,
+    visibility: &V,
     fragment: &Fragment,
 ) -> Vec3 {
     let light = lit.light;
-    let sample = fragment_sample(lit, camera, stage, epipolar, fragment);
+    let sample = fragment_sample(lit, camera, stage, epipolar, visibility, fragment);
+    if !sample.visibility_included && !visibility.is_lit(sample.point.as_dvec3()) {
+        return Vec3::ZERO;
+    }
     let intensity = sample.intensity;
     let xi = match stage.weights {
         _ if sample.replaces_weight => 1.0,
@@ -739,11 +803,7 @@ impl PlaneMesh {
             let Some(fragment) = self.fragment(k, ndc) else {
                 continue;
             };
-            let sample = fragment_sample(lit, camera, &stage, self.epipolar(), &fragment);
-            if !visibility.is_lit(sample.point.as_dvec3()) {
-                continue;
-            }
-            sum += shade_fragment(lit, camera, &stage, self.epipolar(), &fragment);
+            sum += shade_fragment(lit, camera, &stage, self.epipolar(), visibility, &fragment);
         }
         sum
     }

@@ -3,6 +3,7 @@
 use super::*;
 use crate::{DepthRange, Fragment, PlaneMesh, Spacing, WeightMode, fragment_sample, generate, shade_fragment};
 use proptest::prelude::*;
+use shafts_model::Unoccluded;
 
 /// A small deterministic generator for sample positions.
 struct Lcg(u64);
@@ -56,13 +57,13 @@ fn assert_dropped_cells_are_dark(camera: &Camera, lit: &LitMedium<'_>, s: &Plane
                         let v = 1e-4 + (1.0 - 2e-4) * b as f32 / (n - 1) as f32;
                         let ndc = Vec2::new(xs[i] + u * (xs[i + 1] - xs[i]), ys[j] + v * (ys[j + 1] - ys[j]));
                         let f = full.fragment(k, ndc).unwrap();
-                        let value = shade_fragment(lit, camera, &stage, full.epipolar(), &f);
+                        let value = shade_fragment(lit, camera, &stage, full.epipolar(), &Unoccluded, &f);
                         if culled_cell {
                             assert_eq!(value, Vec3::ZERO, "plane {k} cell ({i}, {j}) at ({u}, {v}) was culled: {f:?}");
                         } else if let Some(c) = kept
                             && let Some(g) = culled.fragment(c, ndc)
                         {
-                            assert_eq!(shade_fragment(lit, camera, &stage, culled.epipolar(), &g), value);
+                            assert_eq!(shade_fragment(lit, camera, &stage, culled.epipolar(), &Unoccluded, &g), value);
                         }
                     }
                 }
@@ -308,7 +309,7 @@ fn the_quads_inside_the_inner_cone_need_no_cone_edges() {
                     slab: v.slab,
                     plane: v.plane,
                 };
-                let sample = fragment_sample(&lit, &camera, &stage, mesh.epipolar(), &fragment);
+                let sample = fragment_sample(&lit, &camera, &stage, mesh.epipolar(), &Unoccluded, &fragment);
                 if is_inner {
                     assert!(!sample.replaces_weight, "a fragment of an inner quad needs the cone edge: {fragment:?}");
                 } else {
