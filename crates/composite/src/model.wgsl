@@ -78,6 +78,10 @@ override FILTERED_MAP: bool = true;
 // space, where they would cost registers in its inner loops.
 override GENERIC_LIGHT: bool = true;
 
+// Whether the light's map is looked up by its epipolar table (shafts_model::EpipolarTable), which the renderer
+// writes for a spot with a map where the planes restore their weights per fragment or the ray march draws it.
+override EPIPOLAR_MAP: bool = false;
+
 const PI: f32 = 3.14159265358979;
 
 // The `Light` uniform's scalars by name (`uniforms::LightUniform` packs them into the vectors' spare lanes).
@@ -625,4 +629,151 @@ fn surface_reflectance(base: vec3<f32>, metallic: f32, roughness: f32, n: vec3<f
     let fresnel = f0 + (vec3<f32>(1.0) - f0) * schlick;
     let diffuse = (vec3<f32>(1.0) - fresnel) * (1.0 - metallic) * base / PI;
     return (diffuse + fresnel * distribution * visibility) * n_dot_l;
+}
+
+// The line of the epipolar table through map point uv (clamped to the unit square) and the epipole, found once for
+// a view ray, all of whose points lie on it (shafts_model::EpipolarTable::line): `valid` false at the epipole.
+struct EpipolarLine {
+    origin: vec2<f32>,
+    // The light's local direction towards the line's start.
+    start_direction: vec3<f32>,
+    // δ / |δ|²: a point m of the line lies at λ = (m − origin) · step.
+    step: vec2<f32>,
+    // λ where it starts, and its length to where it leaves the square.
+    start: f32,
+    length: f32,
+    // The table's row coordinate of its exit point.
+    row: f32,
+    valid: bool,
+}
+
+fn epipolar_line(uv: vec2<f32>) -> EpipolarLine {
+    var out = EpipolarLine(vec2<f32>(0.0), vec3<f32>(0.0), vec2<f32>(0.0), 0.0, 0.0, 0.0, false);
+    let e = light.epipole.xyz;
+    let m = clamp(uv, vec2<f32>(0.0), vec2<f32>(1.0));
+    var sign = 1.0;
+    if e.z < 0.0 {
+        sign = -1.0;
+    }
+    let delta = (m * e.z - e.xy) * sign;
+    if !(dot(delta, delta) > 1e-20) {
+        return out;
+    }
+    // The line m + λ δ through the unit square: where it enters (or the epipole, at λ = −1/|e.z|) and leaves.
+    var lo = -1e30;
+    var hi = 1e30;
+    var exit_face = 0u;
+    // Per axis: its faces at 0 and 1 (the perimeter's sides 3 and 1 for u, 0 and 2 for v).
+    let faces = array<vec2<u32>, 2>(vec2<u32>(3u, 1u), vec2<u32>(0u, 2u));
+    for (var axis = 0; axis < 2; axis++) {
+        let p = m[axis];
+        let d = delta[axis];
+        if d == 0.0 {
+            continue;
+        }
+        let to0 = -p / d;
+        let to1 = (1.0 - p) / d;
+        var near = to1;
+        var far = to0;
+        var far_face = faces[axis].x;
+        if d > 0.0 {
+            near = to0;
+            far = to1;
+            far_face = faces[axis].y;
+        }
+        lo = max(lo, near);
+        if far < hi {
+            hi = far;
+            exit_face = far_face;
+        }
+    }
+    var at_epipole = -1e30;
+    if e.z != 0.0 {
+        at_epipole = -1.0 / abs(e.z);
+    }
+    let start = min(max(lo, at_epipole), 0.0);
+    let leave = max(hi, 0.0);
+    let exit = m + delta * leave;
+    var perimeter = 4.0 - exit.y;
+    if exit_face == 0u {
+        perimeter = exit.x;
+    } else if exit_face == 1u {
+        perimeter = 1.0 + exit.y;
+    } else if exit_face == 2u {
+        perimeter = 3.0 - exit.x;
+    }
+    perimeter = clamp(perimeter, 0.0, 4.0);
+    let rows = f32(textureDimensions(epipolar_table).y) - 2.0;
+    out.origin = m;
+    out.start_direction = map_direction(m + delta * start);
+    out.step = delta / dot(delta, delta);
+    out.start = start;
+    out.length = leave - start;
+    out.row = perimeter / 4.0 * rows - 0.5;
+    out.valid = true;
+    return out;
+}
+
+// The spot's local direction (not normalised) towards map point m: the inverse of map_uv.
+fn map_direction(m: vec2<f32>) -> vec3<f32> {
+    let tan_outer = light_tan_outer();
+    return vec3<f32>((2.0 * m.x - 1.0) * tan_outer, (1.0 - 2.0 * m.y) * tan_outer, -1.0);
+}
+
+// The angle seen from the light from the start of `line` to map point uv (shafts_model::EpipolarTable::angle_on).
+fn epipolar_angle(line: EpipolarLine, uv: vec2<f32>) -> f32 {
+    let d = map_direction(uv);
+    return atan2(length(cross(line.start_direction, d)), dot(line.start_direction, d));
+}
+
+// T (xyz) and its luminance's first moment M (w) at map point uv (clamped to the unit square) of `line`, bilinear
+// between the two nearest lines and samples along them (shafts_model::EpipolarTable::cumulative_on); zero on no
+// line.
+fn epipolar_cumulative_on(line: EpipolarLine, uv: vec2<f32>) -> vec4<f32> {
+    if !line.valid {
+        return vec4<f32>(0.0);
+    }
+    let lambda = dot(clamp(uv, vec2<f32>(0.0), vec2<f32>(1.0)) - line.origin, line.step);
+    var along = 1.0;
+    if line.length > 0.0 {
+        along = clamp((lambda - line.start) / line.length, 0.0, 1.0);
+    }
+    let size = vec2<f32>(textureDimensions(epipolar_table));
+    let rows = size.y - 2.0;
+    let columns = size.x;
+    let column = along * (columns - 1.0);
+    let row = line.row;
+    if FILTERED_MAP {
+        let uv_table = vec2<f32>((column + 0.5) / columns, (row + 1.5) / (rows + 2.0));
+        return textureSampleLevel(epipolar_table, map_sampler, uv_table, 0.0);
+    }
+    let r0 = floor(row);
+    let c0 = min(floor(column), columns - 2.0);
+    let fr = row - r0;
+    let fc = column - c0;
+    // Line k is texel row k + 1.
+    let i0 = clamp(i32(r0) + 1, 0, i32(rows) + 1);
+    let i1 = min(i0 + 1, i32(rows) + 1);
+    let c = i32(c0);
+    let near = mix(textureLoad(epipolar_table, vec2<i32>(c, i0), 0),
+        textureLoad(epipolar_table, vec2<i32>(c + 1, i0), 0), fc);
+    let far = mix(textureLoad(epipolar_table, vec2<i32>(c, i1), 0),
+        textureLoad(epipolar_table, vec2<i32>(c + 1, i1), 0), fc);
+    return mix(near, far, fr);
+}
+
+// A spot's map coordinates of the light-frame point `local` (map_uv's projective branch alone, which lavapipe would
+// otherwise run with the latitude–longitude one); the map's centre behind the spot, where no caller looks.
+fn spot_map_uv(local: vec3<f32>) -> vec2<f32> {
+    let forward = -local.z;
+    if !(forward > 0.0) {
+        return vec2<f32>(0.5);
+    }
+    let scale = 0.5 / (forward * light_tan_outer());
+    return vec2<f32>(0.5 + local.x * scale, 0.5 - local.y * scale);
+}
+
+// spot_map_uv of world point p.
+fn map_uv_at(p: vec3<f32>) -> vec2<f32> {
+    return spot_map_uv(to_light_local(p - light.position.xyz));
 }

@@ -17,6 +17,15 @@ pub const EDGE_BISECTIONS: u32 = 4;
 /// (the shader's `STRETCH_TAPS`; the CPU twin uses it too).
 pub const STRETCH_TAPS: u32 = 8;
 
+/// How a pipeline looks the light's map up: not at all, per step in the map, or over each step from its epipolar
+/// table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum MapLookup {
+    None = 0,
+    Texels = 1,
+    Table = 2,
+}
+
 /// The WGSL of the pass, as compiled.
 pub fn source() -> String {
     shafts_gpu::compose_wgsl(&[
@@ -33,7 +42,7 @@ pub fn source() -> String {
 pub struct RaymarchPass {
     /// Indexed by [`Kind`], map (without, with) and refinement (every pixel, the refine mask's); each compiled on
     /// first use.
-    pipelines: [[[std::sync::OnceLock<wgpu::RenderPipeline>; 2]; 2]; Kind::COUNT],
+    pipelines: [[[std::sync::OnceLock<wgpu::RenderPipeline>; 2]; 3]; Kind::COUNT],
     device: wgpu::Device,
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
@@ -91,8 +100,9 @@ impl RaymarchPass {
 
     /// The pipeline of `kind`, with or without a map, for every pixel or for those of the refine mask, compiled on
     /// first use.
-    fn pipeline(&self, kind: Kind, use_map: bool, refine: bool) -> &wgpu::RenderPipeline {
-        self.pipelines[kind.index()][usize::from(use_map)][usize::from(refine)].get_or_init(|| {
+    fn pipeline(&self, kind: Kind, map: MapLookup, refine: bool) -> &wgpu::RenderPipeline {
+        self.pipelines[kind.index()][map as usize][usize::from(refine)].get_or_init(|| {
+            let (use_map, epipolar) = (map != MapLookup::None, map == MapLookup::Table);
             let (fragment, bounded, cube) = match kind {
                 Kind::Spot { bounded } => ("fs_raymarch", bounded, false),
                 Kind::Point { bounded } => ("fs_raymarch", bounded, true),
@@ -100,6 +110,7 @@ impl RaymarchPass {
             };
             let constants = [
                 ("USE_MAP", f64::from(u8::from(use_map))),
+                ("EPIPOLAR_MAP", f64::from(u8::from(epipolar))),
                 self.map_filtering,
                 ("EDGE_BISECTIONS", f64::from(EDGE_BISECTIONS)),
                 ("STRETCH_TAPS", f64::from(STRETCH_TAPS)),
@@ -181,7 +192,13 @@ impl RaymarchPass {
             } else {
                 Kind::Spot { bounded }
             };
-            pass.set_pipeline(self.pipeline(kind, light.has_map(), refine_mask.is_some()));
+            let map = match (light.has_map(), light.has_epipolar()) {
+                (false, _) => MapLookup::None,
+                // The table is a spot's: Kind::Spot is the only kind with one written.
+                (true, true) if matches!(kind, Kind::Spot { .. }) => MapLookup::Table,
+                (true, _) => MapLookup::Texels,
+            };
+            pass.set_pipeline(self.pipeline(kind, map, refine_mask.is_some()));
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);
             pass.draw(0..3, 0..1);

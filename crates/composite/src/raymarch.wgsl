@@ -194,6 +194,21 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
             more_volumes[k - 1u] = march_volume(k, camera, dir);
         }
     }
+    // With a spot's epipolar table, each step takes the exact integral of I over its stretch
+    // [t0 + i dt, t0 + (i + 1) dt] in the angle a = atan2(t + b, h) seen from the light, ΔT along the one line of
+    // the table the ray maps onto, and the step's density per unit angle, density · dt/da = density r² / h, whose
+    // 1/r² the angle absorbs; where the ray passes within twice the light's radius of its centre, the density
+    // times the mean ΔT / Δa (shafts_render::auto::ray_march).
+    var line = EpipolarLine(vec2<f32>(0.0), vec3<f32>(0.0), vec2<f32>(0.0), 0.0, 0.0, 0.0, false);
+    var previous_table = vec4<f32>(0.0);
+    var previous_angle = 0.0;
+    let h_ray = sqrt(h2);
+    let by_angle = h2 > 4.0 * max(light_radius_squared(), MIN_DISTANCE_SQUARED);
+    if USE_MAP && EPIPOLAR_MAP {
+        line = epipolar_line(spot_map_uv(local_origin + (0.5 * (t0 + t1)) * local_step));
+        previous_table = epipolar_cumulative_on(line, spot_map_uv(local_origin + t0 * local_step));
+        previous_angle = atan2(t0 + b, h_ray);
+    }
     var sum = vec3<f32>(0.0);
     for (var i = 0.0; i < steps; i += 1.0) {
         let t = t0 + (i + offset) * dt;
@@ -224,11 +239,25 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         }
         let density = frame.medium.y * phase(cos_alpha) * attenuation * range_window(r)
             / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED);
-        var local = local_origin + t * local_step;
-        if !(r > 0.0) {
-            local = vec3<f32>(0.0, 0.0, -1.0);
+        if USE_MAP && EPIPOLAR_MAP {
+            let end = t0 + (i + 1.0) * dt;
+            let next = epipolar_cumulative_on(line, spot_map_uv(local_origin + end * local_step));
+            let angle = atan2(end + b, h_ray);
+            let integral = abs(next.xyz - previous_table.xyz);
+            var per_step = density / max(angle - previous_angle, 1e-12);
+            if by_angle {
+                per_step = density * r2 / (h_ray * dt);
+            }
+            sum += per_step * light.emission.rgb * integral * h;
+            previous_table = next;
+            previous_angle = angle;
+        } else {
+            var local = local_origin + t * local_step;
+            if !(r > 0.0) {
+                local = vec3<f32>(0.0, 0.0, -1.0);
+            }
+            sum += density * intensity_towards_local(local) * h;
         }
-        sum += density * intensity_towards_local(local) * h;
     }
     return vec4<f32>(sum * dt * light_volumetric_multiplier() * frame_exposure(), 1.0);
 }

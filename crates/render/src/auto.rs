@@ -60,7 +60,8 @@ use shafts_composite::refine::{REFINE_ABSOLUTE_SPREAD, REFINE_RELATIVE_SPREAD};
 use shafts_gpu::MeshBounds;
 use shafts_model::reference::in_scattering;
 use shafts_model::reference::{LitMedium, ReferenceSettings};
-use shafts_model::{Light, Ray, Unoccluded, Visibility, sample_weight};
+use shafts_model::terms::MIN_DISTANCE_SQUARED;
+use shafts_model::{EpipolarTable, IlluminationMap, Light, Ray, Unoccluded, Visibility, sample_weight};
 use shafts_planes::{Camera, PlaneMesh};
 use shafts_scene::{LoadedScene, Quality};
 use shafts_shadow::{CasterBounds, CpuShadowMap};
@@ -842,6 +843,8 @@ impl LightPilot {
         mask_candidate: usize,
     ) -> Self {
         let bound = shafts_planes::influence_radius(lit, base.planes.intensity_cutoff);
+        let table = march_table(lit, pilot.camera.position);
+        let table = table.as_ref();
         let meshes: Vec<Option<PlaneMesh>> = candidates
             .iter()
             .map(|q| {
@@ -882,7 +885,7 @@ impl LightPilot {
                 .map(|(q, mesh)| {
                     let v = match mesh {
                         Some(mesh) => mesh.radiance(lit, position.ndc, position.depth, h),
-                        None => march(lit, origin, position, bound, q.raymarch_steps, h),
+                        None => march(lit, table, origin, position, bound, q.raymarch_steps, h),
                     };
                     v.as_dvec3() * f64::from(multiplier)
                 })
@@ -906,8 +909,8 @@ impl LightPilot {
             // What the map alone costs: one fine march with the map's H against the same march with exact H.
             let floor = match (&mapped, truth) {
                 (Some(map), Some(_)) => {
-                    let with_map = march(lit, origin, position, bound, FLOOR_STEPS, map);
-                    let exact = march(lit, origin, position, bound, FLOOR_STEPS, visibility(&shadow));
+                    let with_map = march(lit, table, origin, position, bound, FLOOR_STEPS, map);
+                    let exact = march(lit, table, origin, position, bound, FLOOR_STEPS, visibility(&shadow));
                     (with_map - exact).as_dvec3() * f64::from(multiplier)
                 }
                 _ => DVec3::ZERO,
@@ -1115,9 +1118,32 @@ fn clipped(lit: &LitMedium<'_>, camera: Vec3, position: &Position, bound: f64) -
     shafts_planes::clip_to_cone(lit.light, camera, dir, t0, t1, 0.01)
 }
 
-/// The ray march's midpoint sum of `steps` samples (the CPU twin of `raymarch.wgsl`, with `h` for its shadow map).
-fn march(lit: &LitMedium<'_>, camera: Vec3, position: &Position, bound: f64, steps: u32, h: &dyn Visibility) -> Vec3 {
-    ray_march(lit, camera, position.dir, position.length, bound, steps, h)
+/// The ray march's midpoint sum of `steps` samples (the CPU twin of `raymarch.wgsl`, with `h` for its shadow map
+/// and `table` for a spot map's epipolar table, used as the renderer uses it: [`marches_over_table`]).
+#[allow(clippy::too_many_arguments)]
+fn march(
+    lit: &LitMedium<'_>,
+    table: Option<&EpipolarTable>,
+    camera: Vec3,
+    position: &Position,
+    bound: f64,
+    steps: u32,
+    h: &dyn Visibility,
+) -> Vec3 {
+    let table = table.filter(|_| marches_over_table(lit.map, steps));
+    ray_march(lit, table, camera, position.dir, position.length, bound, steps, h)
+}
+
+/// The epipolar table the renderer gives a ray-marched light seen from `camera`: a spot's, for a map that is not
+/// uniform (a uniform one is folded into the light's colour).
+pub fn march_table(lit: &LitMedium<'_>, camera: Vec3) -> Option<EpipolarTable> {
+    lit.map.filter(|m| !m.is_constant()).and_then(|m| EpipolarTable::new(lit.light, m, camera))
+}
+
+/// Whether the renderer marches `steps` unjittered steps of a light with `map` over its epipolar table: while they
+/// are fewer than the map's larger side.
+pub fn marches_over_table(map: Option<&IlluminationMap>, steps: u32) -> bool {
+    map.is_some_and(|m| steps < m.width().max(m.height()))
 }
 
 /// The ray march's sum for the view ray from `camera` along the unit `dir` that ends at `length` (the surface or
@@ -1126,8 +1152,10 @@ fn march(lit: &LitMedium<'_>, camera: Vec3, position: &Position, bound: f64, ste
 /// directional light, as its march does, each change of visibility between two steps is placed by
 /// [`EDGE_BISECTIONS`] bisections, and each stretch between steps that agree (and the half-steps at the ends)
 /// where the visibility reports a transition, or cannot tell, is measured by [`STRETCH_TAPS`] taps.
+#[allow(clippy::too_many_arguments)]
 pub fn ray_march(
     lit: &LitMedium<'_>,
+    table: Option<&EpipolarTable>,
     camera: Vec3,
     dir: Vec3,
     length: f32,
@@ -1163,15 +1191,46 @@ pub fn ray_march(
     let stretch = |fraction: f32, ta: f32, tb: f32, boundary: f32, ha: f32, hb: f32| {
         (fraction * (tb - ta) - ha * (boundary - ta) - hb * (tb - boundary)) / dt
     };
+    // A spot's map with its table: each step takes the exact integral of I over its stretch
+    // [t0 + i dt, t0 + (i + 1) dt] in the angle a = atan2(t + b, h) from the light, ΔT along the ray's one line of
+    // the table, times the step's density per unit angle, density r² / h; within twice the light's radius of its
+    // centre, the density times the mean ΔT / Δa.
+    let on_table = match (table, light) {
+        (Some(table), Light::Spot(spot)) => {
+            let to_local = spot.orientation.inverse();
+            let w = camera - spot.position;
+            let uv = move |t: f32| light.map_uv(to_local * (w + dir * t)).unwrap_or(Vec2::splat(0.5));
+            let (b, h_ray) = (w.dot(dir), w.cross(dir).length());
+            table.line(uv(0.5 * (t0 + t1))).map(|line| (table, line, uv, b, h_ray))
+        }
+        _ => None,
+    };
+    let table_at = |t: f32| {
+        on_table.as_ref().map(|(table, line, uv, b, h_ray)| (table.cumulative_on(line, uv(t)), (t + b).atan2(*h_ray)))
+    };
+    let mut step_start = table_at(t0);
+    let (b_ray, h_ray) =
+        light.position().map_or((0.0, 0.0), |p| ((camera - p).dot(dir), (camera - p).cross(dir).length()));
+    let by_angle = h_ray * h_ray > 4.0 * (light.radius() * light.radius()).max(MIN_DISTANCE_SQUARED);
     let mut sum = Vec3::ZERO;
     let mut first: Option<(f32, bool, Vec3)> = None;
     let mut previous: Option<(f32, bool, Vec3)> = None;
     for i in 0..steps {
         let t = t0 + (i as f32 + 0.5) * dt;
         let point = camera + dir * t;
-        let (towards, _) = light.towards_f64(point.as_dvec3());
         let weight = sample_weight(camera, point, light, &lit.medium, &lit.phase, dt);
-        let c = light.intensity_towards(towards.as_vec3(), lit.map) * weight;
+        let intensity = match (step_start, table_at(t0 + (i + 1) as f32 * dt)) {
+            (Some((start, a0)), Some((end, a1))) => {
+                step_start = Some((end, a1));
+                let integral = (end.truncate() - start.truncate()).abs();
+                let along = t + b_ray;
+                let per_step =
+                    if by_angle { (along * along + h_ray * h_ray) / (h_ray * dt) } else { 1.0 / (a1 - a0).max(1e-12) };
+                light.emission() * integral * per_step
+            }
+            _ => light.intensity_towards(light.towards_f64(point.as_dvec3()).0.as_vec3(), lit.map),
+        };
+        let c = intensity * weight;
         let is_lit = lit_at(t);
         if is_lit {
             sum += c;

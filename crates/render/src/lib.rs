@@ -141,8 +141,21 @@ struct GpuLight {
     mesh: shafts_planes::PlaneMesh,
     /// How the last uploaded planes store their weights.
     stage: Option<shafts_planes::FragmentStage>,
+    /// The epipolar table of a ray-marched spot's map, kept while the spot, its map and the camera stay still.
+    march_table: Option<shafts_model::EpipolarTable>,
+    /// Whose table the binding holds.
+    table_in_binding: TableSource,
     /// Distance beyond which the casters block the whole cone (from the shadow map), for culling.
     occlusion: Option<f32>,
+}
+
+/// Which epipolar table a light's binding holds: none, its planes' ([`shafts_planes::PlaneMesh::epipolar`]) or its
+/// ray march's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum TableSource {
+    None,
+    Planes,
+    March,
 }
 
 /// `loaded`'s light, a uniform map folded into its colour: such a map needs no texture and no fetch.
@@ -420,6 +433,8 @@ impl Renderer {
                     shadow,
                     planes: PlaneBuffers::default(),
                     mesh: shafts_planes::PlaneMesh::default(),
+                    march_table: None,
+                    table_in_binding: TableSource::None,
                     stage: None,
                     occlusion: None,
                 }
@@ -615,9 +630,11 @@ impl Renderer {
                     stats.quads_culled += s.quads_culled;
                     stats.plane_vertices += s.vertices;
                     light.planes.upload(&device, &queue, mesh);
-                    // The table is on the GPU already when the mesh kept it and the binding holds one.
-                    if mesh.epipolar_rebuilt() || mesh.epipolar().is_some() != light.binding.has_epipolar() {
+                    // The table is on the GPU already when the mesh kept it and the binding holds it.
+                    let source = if mesh.epipolar().is_some() { TableSource::Planes } else { TableSource::None };
+                    if mesh.epipolar_rebuilt() || light.table_in_binding != source {
                         light.binding.write_epipolar(&queue, mesh.epipolar());
+                        light.table_in_binding = source;
                     }
                     light.stage = mesh.fragment_stage();
                     if let Some(stage) = light.stage {
@@ -628,6 +645,29 @@ impl Renderer {
                 Method::Raymarch => {
                     marched[i] = true;
                     active[i] = light_in_view(&light.light, bound, camera);
+                    // A spot's map is taken over each step from its epipolar table while the steps are coarser than
+                    // the map (fewer than its larger side: finer steps resolve it, and the table's own error, about
+                    // 0.3% on figure6c, would be the floor), unless they are jittered: a jittered step samples the
+                    // density at a random point of its stretch, and the map there.
+                    let map = (light.map.as_ref()).filter(|m| {
+                        matches!(light.light, Light::Spot(_))
+                            && !options.raymarch_jitter
+                            && auto::marches_over_table(Some(m), quality.raymarch_steps)
+                    });
+                    let kept = match (map, light.march_table.as_ref()) {
+                        (Some(map), Some(table)) => table.is_for(&light.light, map, camera.position),
+                        (None, None) => true,
+                        _ => false,
+                    };
+                    if !kept {
+                        light.march_table =
+                            map.and_then(|m| shafts_model::EpipolarTable::new(&light.light, m, camera.position));
+                    }
+                    let source = if light.march_table.is_some() { TableSource::March } else { TableSource::None };
+                    if !kept || light.table_in_binding != source {
+                        light.binding.write_epipolar(&queue, light.march_table.as_ref());
+                        light.table_in_binding = source;
+                    }
                 }
             }
             light.binding.write(&queue, &light.light, &light_params);

@@ -69,7 +69,9 @@ fn an_auto_plan_renders_what_it_chose() {
 
 #[test]
 fn the_ray_march_matches_its_cpu_twin_with_a_map() {
-    // Figure 6c's high-frequency map; no geometry, so every ray ends at the far plane and nothing casts shadows.
+    // Figure 6c's high-frequency map; no geometry, so every ray ends at the far plane and nothing casts shadows. The
+    // GPU and the twin both take each step's mean of the map from its epipolar table: at 4 steps a point lookup on
+    // either side alone would differ by far more than the bound.
     let mut scene = load("figure6c");
     scene.instances.clear();
     scene.meshes.clear();
@@ -156,12 +158,16 @@ fn against_the_march_twin(
     multiplier: f32,
 ) -> f64 {
     let (mut diff, mut total) = (0.0f64, 0.0f64);
+    // A spot's map is marched over its epipolar table, as the renderer does.
+    let table = shafts_render::auto::march_table(lit, camera.position)
+        .filter(|_| shafts_render::auto::marches_over_table(lit.map, steps));
     for y in 0..SIZE {
         for x in 0..SIZE {
             let ndc = shafts_planes::Camera::pixel_ndc(glam::Vec2::new(x as f32, y as f32), glam::UVec2::splat(SIZE));
             let ray = camera.ndc_direction(ndc);
             let want = shafts_render::auto::ray_march(
                 lit,
+                table.as_ref(),
                 camera.position,
                 ray.normalize(),
                 camera.far * ray.length(),

@@ -75,7 +75,7 @@ fn a_suns_shadow_edges_between_steps_are_placed_by_bisection() {
             let ray = Ray { origin: camera.as_dvec3(), direction: dir.as_dvec3(), length: f64::from(length) };
             let truth = in_scattering(&ray, &lit, &Band, &settings).unwrap().value.x;
             let bound = f64::INFINITY;
-            let march = shafts_render::auto::ray_march(&lit, camera, dir, length, bound, 8, &Band).x;
+            let march = shafts_render::auto::ray_march(&lit, None, camera, dir, length, bound, 8, &Band).x;
             plain += (f64::from(plain_midpoints(&lit, camera, dir, length, 8).x) - truth).abs();
             refined += (f64::from(march) - truth).abs();
             total += truth.abs();
