@@ -360,23 +360,15 @@ mod tests {
         let Light::Spot(s) = &light else { unreachable!() };
         let to_local = s.orientation.inverse();
         let mut checked = 0;
-        // From outside the cone, from inside it, and from behind the light's plane.
-        for camera in [Vec3::new(0.0, 1.6, 7.0), Vec3::new(0.3, 1.0, 0.4), Vec3::new(2.0, 6.0, 3.0)] {
-            let table = EpipolarTable::new(&light, &map, camera).expect("a spot away from the camera");
-            for target in [Vec3::new(0.0, 2.0, 0.0), Vec3::new(-1.2, 0.5, -0.8), Vec3::new(0.9, 3.0, -2.0)] {
-                let d = (target - camera).normalize();
-                let Some([t0, t1]) = clip_to_outer_cone(&light, camera, d) else {
-                    continue;
-                };
-                let (p0, p1) = (camera + d * t0, camera + d * t1);
-                let uv = |p: Vec3| light.map_uv(to_local * (p - s.position)).unwrap();
-                let expected = brute_force(&light, &map, p0, p1);
-                let got = table.integral_between(uv(p0), uv(p1));
-                let error = (got - expected).abs().max_element() / expected.max_element().max(1e-3);
-                assert!(error < 0.02, "camera {camera}, target {target}: {got} against {expected}");
-                checked += 1;
-            }
-        }
+        for_each_crossing_ray(&light, &map, |table, camera, target, d, [t0, t1]| {
+            let (p0, p1) = (camera + d * t0, camera + d * t1);
+            let uv = |p: Vec3| light.map_uv(to_local * (p - s.position)).unwrap();
+            let expected = brute_force(&light, &map, p0, p1);
+            let got = table.integral_between(uv(p0), uv(p1));
+            let error = (got - expected).abs().max_element() / expected.max_element().max(1e-3);
+            assert!(error < 0.02, "camera {camera}, target {target}: {got} against {expected}");
+            checked += 1;
+        });
         assert!(checked >= 7, "only {checked} rays crossed the cone");
     }
 
@@ -387,27 +379,20 @@ mod tests {
         let Light::Spot(s) = &light else { unreachable!() };
         let to_local = s.orientation.inverse();
         let mut checked = 0;
-        for camera in [Vec3::new(0.0, 1.6, 7.0), Vec3::new(0.3, 1.0, 0.4), Vec3::new(2.0, 6.0, 3.0)] {
-            let table = EpipolarTable::new(&light, &map, camera).expect("a spot away from the camera");
-            for target in [Vec3::new(0.0, 2.0, 0.0), Vec3::new(-1.2, 0.5, -0.8), Vec3::new(0.9, 3.0, -2.0)] {
-                let d = (target - camera).normalize();
-                let Some([t0, t1]) = clip_to_outer_cone(&light, camera, d) else {
-                    continue;
-                };
-                let uv = |t: f32| light.map_uv(to_local * (camera + d * t - s.position)).unwrap();
-                let line = table.line(uv(0.5 * (t0 + t1))).expect("a line through the cone");
-                for k in 0..=8 {
-                    let at = uv(t0 + (t1 - t0) * k as f32 / 8.0);
-                    let (on_line, own) = (table.cumulative_on(&line, at).truncate(), table.cumulative(at));
-                    let scale = table.cumulative(uv(t1)).max(table.cumulative(uv(t0))).max_element().max(1e-3);
-                    assert!(
-                        (on_line - own).abs().max_element() <= 1e-4 * scale,
-                        "camera {camera}, target {target}, point {k}: {on_line} on the line against {own}"
-                    );
-                    checked += 1;
-                }
+        for_each_crossing_ray(&light, &map, |table, camera, target, d, [t0, t1]| {
+            let uv = |t: f32| light.map_uv(to_local * (camera + d * t - s.position)).unwrap();
+            let line = table.line(uv(0.5 * (t0 + t1))).expect("a line through the cone");
+            for k in 0..=8 {
+                let at = uv(t0 + (t1 - t0) * k as f32 / 8.0);
+                let (on_line, own) = (table.cumulative_on(&line, at).truncate(), table.cumulative(at));
+                let scale = table.cumulative(uv(t1)).max(table.cumulative(uv(t0))).max_element().max(1e-3);
+                assert!(
+                    (on_line - own).abs().max_element() <= 1e-4 * scale,
+                    "camera {camera}, target {target}, point {k}: {on_line} on the line against {own}"
+                );
+                checked += 1;
             }
-        }
+        });
         assert!(checked >= 63, "only {checked} points checked");
     }
 
@@ -418,49 +403,60 @@ mod tests {
         let Light::Spot(s) = &light else { unreachable!() };
         let to_local = s.orientation.inverse();
         let mut checked = 0;
+        for_each_crossing_ray(&light, &map, |table, camera, target, d, [t0, t1]| {
+            let uv = |t: f32| light.map_uv(to_local * (camera + d * t - s.position)).unwrap();
+            let line = table.line(uv(0.5 * (t0 + t1))).expect("a line through the cone");
+            // Each third of the stretch: ΔM / ΔT_lum against the brute-force centroid in â.
+            for k in 0..3 {
+                let (ta, tb) = (t0 + (t1 - t0) * k as f32 / 3.0, t0 + (t1 - t0) * (k + 1) as f32 / 3.0);
+                let (a, b) = (table.cumulative_on(&line, uv(ta)), table.cumulative_on(&line, uv(tb)));
+                let lum = (b.truncate() - a.truncate()).dot(LUMINANCE);
+                if lum.abs() < 1e-3 {
+                    continue;
+                }
+                let centroid = (b.w - a.w) / lum;
+                let (mut weighted, mut total) = (0.0f32, 0.0f32);
+                let n = 4000;
+                for j in 0..n {
+                    let t = ta + (tb - ta) * (j as f32 + 0.5) / n as f32;
+                    let local = to_local * (camera + d * t - s.position);
+                    let factor = light.angular_factor(local);
+                    let Some(m) = light.map_uv(local) else { continue };
+                    // da along the ray: |p × p'| / |p|² dt.
+                    let da = local.cross(to_local * d).length() / local.length_squared();
+                    let f = map.sample(m).dot(LUMINANCE) * factor * da;
+                    weighted += table.angle_on(&line, m) * f;
+                    total += f;
+                }
+                let expected = weighted / total;
+                let span = (table.angle_on(&line, uv(tb)) - table.angle_on(&line, uv(ta))).abs();
+                assert!(
+                    (centroid - expected).abs() <= 0.02 * span + 2e-3,
+                    "camera {camera}, target {target}, third {k}: centroid {centroid} against {expected} \
+                     (span {span})"
+                );
+                checked += 1;
+            }
+        });
+        assert!(checked >= 15, "only {checked} stretches checked");
+    }
+
+    /// `f(table, camera, target, d, [t0, t1])` for each view ray from three cameras (outside the cone, inside it,
+    /// and behind the light's plane) towards three targets that crosses the cone, over [t0, t1].
+    fn for_each_crossing_ray(
+        light: &Light,
+        map: &IlluminationMap,
+        mut f: impl FnMut(&EpipolarTable, Vec3, Vec3, Vec3, [f32; 2]),
+    ) {
         for camera in [Vec3::new(0.0, 1.6, 7.0), Vec3::new(0.3, 1.0, 0.4), Vec3::new(2.0, 6.0, 3.0)] {
-            let table = EpipolarTable::new(&light, &map, camera).expect("a spot away from the camera");
+            let table = EpipolarTable::new(light, map, camera).expect("a spot away from the camera");
             for target in [Vec3::new(0.0, 2.0, 0.0), Vec3::new(-1.2, 0.5, -0.8), Vec3::new(0.9, 3.0, -2.0)] {
                 let d = (target - camera).normalize();
-                let Some([t0, t1]) = clip_to_outer_cone(&light, camera, d) else {
-                    continue;
-                };
-                let uv = |t: f32| light.map_uv(to_local * (camera + d * t - s.position)).unwrap();
-                let line = table.line(uv(0.5 * (t0 + t1))).expect("a line through the cone");
-                // Each third of the stretch: ΔM / ΔT_lum against the brute-force centroid in â.
-                for k in 0..3 {
-                    let (ta, tb) = (t0 + (t1 - t0) * k as f32 / 3.0, t0 + (t1 - t0) * (k + 1) as f32 / 3.0);
-                    let (a, b) = (table.cumulative_on(&line, uv(ta)), table.cumulative_on(&line, uv(tb)));
-                    let lum = (b.truncate() - a.truncate()).dot(LUMINANCE);
-                    if lum.abs() < 1e-3 {
-                        continue;
-                    }
-                    let centroid = (b.w - a.w) / lum;
-                    let (mut weighted, mut total) = (0.0f32, 0.0f32);
-                    let n = 4000;
-                    for j in 0..n {
-                        let t = ta + (tb - ta) * (j as f32 + 0.5) / n as f32;
-                        let local = to_local * (camera + d * t - s.position);
-                        let factor = light.angular_factor(local);
-                        let Some(m) = light.map_uv(local) else { continue };
-                        // da along the ray: |p × p'| / |p|² dt.
-                        let da = local.cross(to_local * d).length() / local.length_squared();
-                        let f = map.sample(m).dot(LUMINANCE) * factor * da;
-                        weighted += table.angle_on(&line, m) * f;
-                        total += f;
-                    }
-                    let expected = weighted / total;
-                    let span = (table.angle_on(&line, uv(tb)) - table.angle_on(&line, uv(ta))).abs();
-                    assert!(
-                        (centroid - expected).abs() <= 0.02 * span + 2e-3,
-                        "camera {camera}, target {target}, third {k}: centroid {centroid} against {expected} \
-                         (span {span})"
-                    );
-                    checked += 1;
+                if let Some(interval) = clip_to_outer_cone(light, camera, d) {
+                    f(&table, camera, target, d, interval);
                 }
             }
         }
-        assert!(checked >= 15, "only {checked} stretches checked");
     }
 
     /// The view ray camera + t d inside the spot's outer cone, by bisection on fine steps.
