@@ -51,6 +51,9 @@ struct Light {
     cone: vec4<f32>,
     // x: range (0 = none); y: radius²; z: 1 when the light casts volumetric shadows; w: bounding distance.
     extra: vec4<f32>,
+    // x: the widest piece, radians, of the planes' integration over a stretch under the map's epipolar table
+    // (shafts_planes::FragmentStage::piece_angle); yzw: unused.
+    planes: vec4<f32>,
     // xyz: the camera's coordinates in the map's epipolar table, homogeneous (uv = xy / z); w: unused
     // (shafts_model::EpipolarTable::epipole).
     epipole: vec4<f32>,
@@ -111,6 +114,10 @@ fn light_edge_piece_texels() -> f32 {
 }
 
 // The planes' minimum ray distance for the slab geometry factor.
+fn light_stretch_piece_angle() -> f32 {
+    return light.planes.x;
+}
+
 fn light_min_ray_distance() -> f32 {
     return light.to_local_y.w;
 }

@@ -47,7 +47,6 @@ pub struct RaymarchPass {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     hdr: wgpu::TextureFormat,
-    depth_layout: wgpu::BindGroupLayout,
     /// [`SharedLayouts::map_filtering_constant`].
     map_filtering: (&'static str, f64),
 }
@@ -78,10 +77,6 @@ impl RaymarchPass {
     /// The pass for `hdr` targets; its shader variants (per light kind and medium, with and without a map) are
     /// compiled when a draw first needs them.
     pub fn new(device: &wgpu::Device, layouts: &SharedLayouts, shadow: &ShadowPass, hdr: wgpu::TextureFormat) -> Self {
-        let depth_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("scene depth"),
-            entries: &[crate::pipeline::depth_texture_entry(0)],
-        });
         let module = crate::pipeline::module(device, "raymarch", source());
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("raymarch"),
@@ -89,13 +84,13 @@ impl RaymarchPass {
                 Some(&layouts.frame),
                 Some(&layouts.light),
                 Some(shadow.lookup_layout()),
-                Some(&depth_layout),
+                Some(&layouts.scene_depth),
             ],
             immediate_size: 0,
         });
         let pipelines = std::array::from_fn(|_| std::array::from_fn(|_| std::array::from_fn(|_| Default::default())));
         let map_filtering = layouts.map_filtering_constant();
-        Self { pipelines, device: device.clone(), module, layout, hdr, depth_layout, map_filtering }
+        Self { pipelines, device: device.clone(), module, layout, hdr, map_filtering }
     }
 
     /// The pipeline of `kind`, with or without a map, for every pixel or for those of the refine mask, compiled on
@@ -142,17 +137,7 @@ impl RaymarchPass {
         })
     }
 
-    /// The bind group that gives the pass the scene depth it marches to: the full-resolution depth, or the reduced
-    /// one ([`crate::targets::ReducedTargets::depth`]) when the in-scattering is drawn at a reduced resolution.
-    pub fn depth_bind_group(&self, device: &wgpu::Device, depth: &wgpu::TextureView) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("scene depth"),
-            layout: &self.depth_layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(depth) }],
-        })
-    }
-
-    /// Records one full-screen draw per light, added into `output`; `depth` ([`Self::depth_bind_group`]) must be
+    /// Records one full-screen draw per light, added into `output`; `depth` ([`SharedLayouts::scene_depth_bind_group`]) must be
     /// the scene depth at `output`'s resolution. With a `refine_mask` ([`crate::refine`], at `output`'s
     /// resolution) only the pixels it marks are marched.
     #[allow(clippy::too_many_arguments)]

@@ -10,7 +10,12 @@ const SHADER: &str = include_str!("scatter.wgsl");
 
 /// The WGSL of the pass, as compiled.
 pub fn source() -> String {
-    shafts_gpu::compose_wgsl(&[crate::MODEL_WGSL, shafts_shadow::VISIBILITY_WGSL, SHADER])
+    shafts_gpu::compose_wgsl(&[
+        crate::MODEL_WGSL,
+        shafts_shadow::VISIBILITY_WGSL,
+        crate::upsample::NEAREST_DEPTH_WGSL,
+        SHADER,
+    ])
 }
 
 /// [`PlaneVertex`] as a vertex buffer: position (0), weight (1), slab (2), plane (3).
@@ -132,7 +137,12 @@ impl ScatterPass {
         let module = crate::pipeline::module(device, "scatter", source());
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("scatter"),
-            bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.light), Some(shadow.lookup_layout())],
+            bind_group_layouts: &[
+                Some(&layouts.frame),
+                Some(&layouts.light),
+                Some(shadow.lookup_layout()),
+                Some(&layouts.scene_depth),
+            ],
             immediate_size: 0,
         });
         let pipelines = (0..VARIANTS).map(|_| std::sync::OnceLock::new()).collect();
@@ -182,12 +192,14 @@ impl ScatterPass {
         })
     }
 
-    /// Records the planes of every light into `output`, depth-tested against its depth. Returns the number of
-    /// draws (one per light with planes).
+    /// Records the planes of every light into `output`, depth-tested against its depth, which `depth`
+    /// ([`SharedLayouts::scene_depth_bind_group`] of `output.depth`) also gives the fragments that clip their
+    /// stretch to it. Returns the number of draws (one per light with planes).
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         output: ScatterOutput<'_>,
+        depth: &wgpu::BindGroup,
         frame: &FrameBinding,
         draws: &[PlaneDraw<'_>],
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
@@ -198,9 +210,10 @@ impl ScatterPass {
                 output.color,
                 output.clear.then_some(wgpu::Color::TRANSPARENT),
             )],
+            // Read-only, so that the fragments can read it too.
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: output.depth,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store }),
+                depth_ops: None,
                 stencil_ops: None,
             }),
             timestamp_writes: timestamps,
@@ -208,6 +221,7 @@ impl ScatterPass {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &frame.bind_group, &[]);
+        pass.set_bind_group(3, depth, &[]);
         let mut count = 0;
         for draw in draws {
             let (Some(vertices), Some(indices)) = (&draw.planes.vertices, &draw.planes.indices) else {

@@ -11,6 +11,10 @@ override GEOMETRY: u32 = 0u;
 // (shafts_planes::PlaneMesh::cone_split) are drawn without it: their fragments all take the plain path.
 override CONE_EDGES: bool = true;
 
+// The scene depth at the target's resolution, to which fragments under a spot map's epipolar table clip their
+// stretch. It is also the pass's depth attachment, read-only.
+@group(3) @binding(0) var scene_depth: texture_depth_2d;
+
 
 struct PlaneIn {
     @location(0) position: vec3<f32>,
@@ -42,7 +46,7 @@ struct FragmentSample {
     replaces_weight: bool,
 }
 
-fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
+fn fragment_sample(world: vec3<f32>, slab: vec2<f32>, pixel: vec2<f32>) -> FragmentSample {
     var out = FragmentSample(world, 0.0, vec3<f32>(0.0), false);
     let v = world - frame.camera.xyz;
     let t = length(v);
@@ -65,9 +69,12 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
         return out;
     }
     // A spot's map with its epipolar table: its integrals are exact across the cone's edge and its falloff, so
-    // every fragment takes the mean of I·H over its stretch, H along it.
+    // every fragment integrates I·ξ·H over its stretch, H along it, up to the scene's surface (its plane is at the
+    // slab's near end, so that the depth test keeps every slab that starts in front of it).
     if USE_MAP && EPIPOLAR_MAP {
-        let clipped = clip_to_cone(origin, d, t0, t1, 0.0);
+        let depth = textureLoad(scene_depth, vec2<i32>(pixel), 0);
+        let t_scene = linear_view_depth(depth, vec3<f32>(frame.depth_from_ndc.xy, frame.viewport.w)) * stretch;
+        let clipped = clip_to_cone(origin, d, t0, min(t1, t_scene), 0.0);
         if !(clipped.y > clipped.x) {
             return out;
         }
@@ -147,9 +154,7 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>) -> FragmentSample {
     return out;
 }
 
-// The widest piece, in the angle seen from the light, of table_stretch_intensity, and the most pieces
-// (shafts_planes::eval).
-const STRETCH_PIECE_ANGLE: f32 = 0.04;
+// The most pieces of table_stretch_intensity (shafts_planes::eval); the widest is light_stretch_piece_angle().
 const STRETCH_MAX_PIECES: f32 = 64.0;
 
 // I(θ,Φ) for the fragment at `world` standing for the stretch [t0, t1] of its view ray (unit direction d): the
@@ -202,9 +207,9 @@ fn stretch_intensity(world: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32) -> vec3<f
 // Under a spot with its epipolar table, over the stretch [t0, t1] of the view ray origin + t d (unit d) whose part
 // inside the outer cone is `clipped` (shafts_planes::eval::table_stretch_intensity): with `mean` false, ∫ I ξ H dt
 // over it, H taken where `shadows`; with `mean`, the ξ-weighted mean of I, H left out. Pieces of at most
-// STRETCH_PIECE_ANGLE in the angle a from the light: on each, the exact integral of I over its part inside the
-// cone from the table, times ξ's density in a (times H) taken linear between the part's ends and read at the
-// centroid of its light, ΔM / ΔT_lum.
+// light_stretch_piece_angle() in the angle a from the light over the part inside the cone (for the mean, the whole
+// stretch): on each, the exact integral of I from the table, times ξ's density in a (times H) at the centroid of
+// its light, ΔM / ΔT_lum.
 const LUMINANCE: vec3<f32> = vec3<f32>(0.2126, 0.7152, 0.0722);
 
 fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, clipped: vec2<f32>,
@@ -229,57 +234,82 @@ fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, cl
     if epipolar_angle(line, map_uv_at(origin + d * (g.x + g.y * tan_hi))) >= angle_lo {
         turn = 1.0;
     }
-    let pieces = clamp(ceil((a1 - a0) / STRETCH_PIECE_ANGLE), 1.0, STRETCH_MAX_PIECES);
-    let width = (a1 - a0) / pieces;
+    // The pieces span the part inside the cone, or for the mean the whole stretch, whose ξ it weighs by.
+    var span = vec2<f32>(a_lo, a_hi);
+    var span_tan = vec2<f32>(tan_lo, tan_hi);
+    if mean {
+        span = vec2<f32>(a0, a1);
+        span_tan = vec2<f32>(tan0, tan1);
+    }
+    let pieces = clamp(ceil((span.y - span.x) / light_stretch_piece_angle()), 1.0, STRETCH_MAX_PIECES);
+    let width = (span.y - span.x) / pieces;
+    // Along the ray, the light's frame is affine in t, and so is everything ξ's density needs (the ray march's
+    // set-up): r² = (t − b)² + h², cos α = −(t − b) / r.
+    let local_origin = to_light_local(origin - light.position.xyz);
+    let local_step = to_light_local(d);
+    let across = cross(light.position.xyz - origin, d);
+    let ray = RayWeight(g.x, dot(across, across));
     // H by the spot's one map, from clip coordinates stepped along the ray.
     let with_shadows = shadows && light_casts_volumetric_shadows() && shadow.light.w != 0.0;
     let clip_origin = shadow.view_proj[0] * vec4<f32>(origin, 1.0);
     let clip_step = shadow.view_proj[0] * vec4<f32>(d, 0.0);
     var previous = vec4<f32>(0.0);
     var previous_angle = 0.0;
-    var previous_lit = 0.0;
+    var previous_in = 0.0;
+    var previous_cs = vec2<f32>(1.0, 0.0);
     var previous_w = 0.0;
     var sum = vec3<f32>(0.0);
     var weights = 0.0;
+    // The pieces' ends by rotating (cos a, sin a) by the pieces' width, and each centroid by rotating its piece's
+    // start by a small angle (small_angle_cos_sin): on lavapipe a tan costs more than a table lookup.
+    let step = vec2<f32>(cos(width), sin(width));
+    var end_cs = vec2<f32>(1.0, span_tan.x) * inverseSqrt(1.0 + span_tan.x * span_tan.x);
     for (var k = 0.0; k <= pieces; k += 1.0) {
-        // The end of piece k (its start for k = 0) and of its part inside the cone: T and M, the angle, w H; and
-        // w.
-        var a = a0 + k * width;
-        var tan_a = tan(a);
+        // The end of piece k (its start for k = 0) and of its part inside the cone: T and M, â and a; and w.
+        var a = span.x + k * width;
+        var tan_a = end_cs.y / end_cs.x;
         if k == 0.0 {
-            a = a0;
-            tan_a = tan0;
+            a = span.x;
+            tan_a = span_tan.x;
         } else if k == pieces {
-            a = a1;
-            tan_a = tan1;
+            a = span.y;
+            tan_a = span_tan.y;
         }
+        end_cs = vec2<f32>(end_cs.x * step.x - end_cs.y * step.y, end_cs.y * step.x + end_cs.x * step.y);
+        let a_in = clamp(a, a_lo, a_hi);
         let tan_in = clamp(tan_a, tan_lo, tan_hi);
-        let t = g.x + g.y * tan_in;
-        let next = epipolar_cumulative_on(line, map_uv_at(origin + d * t));
-        let angle = angle_lo + turn * (clamp(a, a_lo, a_hi) - a_lo);
-        // ξ's density in a: dt/da = h' sec² a.
-        var lit_w = sample_weight_density(origin + d * t) * (g.y * (1.0 + tan_in * tan_in));
-        if with_shadows {
-            lit_w *= shadow_visibility_tap_clip(clip_origin + t * clip_step);
-        }
+        let in_cs = vec2<f32>(1.0, tan_in) * inverseSqrt(1.0 + tan_in * tan_in);
+        let next = epipolar_cumulative_on(line, spot_map_uv(local_origin + (g.x + g.y * tan_in) * local_step));
+        let angle = angle_lo + turn * (a_in - a_lo);
         var w = 0.0;
         if mean {
-            w = sample_weight_density(origin + d * (g.x + g.y * tan_a)) * (g.y * (1.0 + tan_a * tan_a));
+            w = ray_weight_density(ray, origin, d, g.x + g.y * tan_a) * (g.y * (1.0 + tan_a * tan_a));
         }
         if k > 0.0 {
+            // The piece's light at its centroid ΔM / ΔT_lum, where w H is taken (ξ's density in a:
+            // dt/da = h' sec² a).
             let delta = next - previous;
             let luminance = dot(delta.xyz, LUMINANCE);
-            let span = angle - previous_angle;
+            let span_angle = angle - previous_angle;
             var phi = 0.5;
-            if abs(luminance) > 1e-20 && abs(span) > 1e-12 {
-                phi = clamp((delta.w / luminance - previous_angle) / span, 0.0, 1.0);
+            if abs(luminance) > 1e-20 && abs(span_angle) > 1e-12 {
+                phi = clamp((delta.w / luminance - previous_angle) / span_angle, 0.0, 1.0);
             }
-            sum += ((1.0 - phi) * previous_lit + phi * lit_w) * abs(delta.xyz);
+            let cs = small_angle_cos_sin(phi * (a_in - previous_in));
+            let c = previous_cs.x * cs.x - previous_cs.y * cs.y;
+            let tan_c = clamp((previous_cs.y * cs.x + previous_cs.x * cs.y) / c, tan_lo, tan_hi);
+            let t = g.x + g.y * tan_c;
+            var lit_w = ray_weight_density(ray, origin, d, t) * (g.y * (1.0 + tan_c * tan_c));
+            if with_shadows {
+                lit_w *= shadow_visibility_tap_clip(clip_origin + t * clip_step);
+            }
+            sum += lit_w * abs(delta.xyz);
             weights += 0.5 * (previous_w + w) * width;
         }
         previous = next;
         previous_angle = angle;
-        previous_lit = lit_w;
+        previous_in = a_in;
+        previous_cs = in_cs;
         previous_w = w;
     }
     if mean {
@@ -289,6 +319,38 @@ fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, cl
         sum /= weights;
     }
     return light.emission.rgb * sum;
+}
+
+// (cos x, sin x) by their Taylor series to x⁶ and x⁷: within 3e-6 for |x| ≤ 0.5, 1e-8 at the widest piece's
+// 0.16 rad (shafts_planes::eval::stretch_piece_angle).
+fn small_angle_cos_sin(x: f32) -> vec2<f32> {
+    let x2 = x * x;
+    return vec2<f32>(
+        1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 - x2 / 720.0)),
+        x * (1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 - x2 / 5040.0))),
+    );
+}
+
+// A view ray as ξ's density along it needs it: b, where it passes the light, and h², its squared distance there.
+struct RayWeight {
+    b: f32,
+    h2: f32,
+}
+
+// sample_weight_density at origin + t d (unit d) on `ray`: the same terms from t alone where the medium fills space.
+fn ray_weight_density(ray: RayWeight, origin: vec3<f32>, d: vec3<f32>, t: f32) -> f32 {
+    if GENERIC_LIGHT && fog_is_bounded() {
+        return sample_weight_density(origin + d * t);
+    }
+    let along = t - ray.b;
+    let r2 = along * along + ray.h2;
+    let r = sqrt(r2);
+    var cos_alpha = 1.0;
+    if r > 0.0 && t > 0.0 {
+        cos_alpha = -along / r;
+    }
+    return frame.medium.y * phase(cos_alpha) * exp(-frame.medium.x * (t + r)) * range_window(r)
+        / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED);
 }
 
 // I(θ,Φ) towards p, a map looked up at `lod` of its pyramid.
@@ -419,7 +481,7 @@ fn fs_plane(in: PlaneOut) -> @location(0) vec4<f32> {
     var xi = in.weight;
     var intensity: vec3<f32>;
     if !FRAGMENT_WEIGHTS && GEOMETRY != 0u {
-        let sample = fragment_sample(in.world, in.slab);
+        let sample = fragment_sample(in.world, in.slab, in.clip.xy);
         point = sample.point;
         xi = select(xi * sample.g, 1.0, sample.replaces_weight);
         intensity = sample.intensity;

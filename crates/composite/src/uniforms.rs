@@ -168,6 +168,9 @@ pub struct LightParams {
     /// The most texels of the light's map one sub-piece of the planes' cone-edge integration spans
     /// ([`shafts_planes::eval::edge_piece_texels`]).
     pub edge_piece_texels: f32,
+    /// The widest piece of the planes' integration over a stretch under a map's epipolar table
+    /// ([`shafts_planes::FragmentStage::piece_angle`]), radians.
+    pub stretch_piece_angle: f32,
 }
 
 impl Default for LightParams {
@@ -179,11 +182,12 @@ impl Default for LightParams {
             min_ray_distance: 1e-4,
             raymarch_steps: 64,
             edge_piece_texels: shafts_planes::eval::EDGE_PIECE_TEXELS,
+            stretch_piece_angle: shafts_planes::eval::stretch_piece_angle(1),
         }
     }
 }
 
-/// `Light` in `model.wgsl`: 112 bytes.
+/// `Light` in `model.wgsl`: 128 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct LightUniform {
@@ -194,6 +198,7 @@ pub struct LightUniform {
     emission: [f32; 4],
     cone: [f32; 4],
     extra: [f32; 4],
+    planes: [f32; 4],
 }
 
 impl LightUniform {
@@ -232,6 +237,7 @@ impl LightUniform {
                 f32::from(u8::from(params.volumetric_shadows)),
                 params.bound,
             ],
+            planes: [params.stretch_piece_angle, 0.0, 0.0, 0.0],
         }
     }
 }
@@ -244,6 +250,9 @@ pub struct SharedLayouts {
     /// Group 1: the `Light` uniform, its map texture, the map's sampler, and the map's epipolar table
     /// ([`LightBinding::write_epipolar`]), which shares the sampler.
     pub light: wgpu::BindGroupLayout,
+    /// Group 3 of the ray march and the planes: the scene depth at the target's resolution
+    /// ([`Self::scene_depth_bind_group`]).
+    pub scene_depth: wgpu::BindGroupLayout,
     filtered_maps: bool,
 }
 
@@ -308,7 +317,22 @@ impl SharedLayouts {
                 },
             ],
         });
-        Self { frame, light, filtered_maps }
+        let scene_depth = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("scene depth"),
+            entries: &[crate::pipeline::depth_texture_entry(0)],
+        });
+        Self { frame, light, scene_depth, filtered_maps }
+    }
+
+    /// The bind group that gives the ray march and the planes the scene depth: the full-resolution depth, or the
+    /// reduced one ([`crate::targets::ReducedTargets::depth`]) when the in-scattering is drawn at a reduced
+    /// resolution.
+    pub fn scene_depth_bind_group(&self, device: &wgpu::Device, depth: &wgpu::TextureView) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("scene depth"),
+            layout: &self.scene_depth,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(depth) }],
+        })
     }
 
     /// Whether illumination maps are looked up by the sampler, one trilinear `textureSampleLevel` a lookup, or

@@ -47,6 +47,10 @@ pub struct Fragment {
     pub slab: [f32; 2],
     /// The plane's index.
     pub plane: u32,
+    /// The view depth of the scene's surface at the fragment's pixel, metres; infinite where there is none. The
+    /// depth test drops a fragment behind it; a fragment that clips its stretch
+    /// ([`PlaneMesh::clips_to_surface`]) ends its stretch there.
+    pub scene_depth: f32,
 }
 
 /// What the fragment shader needs to know about how a mesh stored its weights, besides the light, medium and
@@ -69,6 +73,9 @@ pub struct FragmentStage {
     pub volumes: FogVolumes,
     /// Whether the light is directional (no 1/r²).
     pub directional: bool,
+    /// The widest piece, in the angle seen from the light, of [`table_stretch_intensity`]:
+    /// [`stretch_piece_angle`] of the mesh's plane count.
+    pub piece_angle: f32,
 }
 
 impl FragmentStage {
@@ -373,7 +380,8 @@ pub fn fragment_sample<V: Visibility + ?Sized>(
     let (t0, t1) = (fragment.slab[0] * stretch, fragment.slab[1] * stretch);
     let origin = camera.position;
     if let (Some(table), Some(_)) = (epipolar, lit.map) {
-        let Some(clipped) = clip_to_cone(light, origin, d, t0, t1, 0.0) else {
+        // Up to the scene's surface: the plane is at the slab's near end.
+        let Some(clipped) = clip_to_cone(light, origin, d, t0, t1.min(fragment.scene_depth * stretch), 0.0) else {
             return FragmentSample {
                 point: position,
                 geometry: 0.0,
@@ -462,8 +470,13 @@ fn map_uv_at(light: &Light, p: Vec3) -> Vec2 {
     light.map_uv(light.orientation().inverse() * (p - crate::apex(light))).unwrap_or(Vec2::splat(0.5))
 }
 
-/// The widest piece, in the angle seen from the light, of [`table_stretch_intensity`].
-pub const STRETCH_PIECE_ANGLE: f32 = 0.04;
+/// The widest piece, in the angle seen from the light, of [`table_stretch_intensity`] for a mesh of `planes`
+/// planes: 0.32 rad / n, within [0.04, 0.16] rad, so that the plane count stays the planes' one accuracy knob (a
+/// view ray through a beam turns by about a radian seen from the light: one plane cuts it in about 7 pieces,
+/// eight planes and more in about 25).
+pub fn stretch_piece_angle(planes: u32) -> f32 {
+    (0.32 / planes.max(1) as f32).clamp(0.04, 0.16)
+}
 
 /// The most such pieces along one stretch (a stretch spans less than π).
 pub const STRETCH_MAX_PIECES: f32 = 64.0;
@@ -472,19 +485,19 @@ pub const STRETCH_MAX_PIECES: f32 = 64.0;
 /// direction `d` whose part inside the outer cone is `clipped`: ∫ I ξ H dt over the stretch, with H from
 /// `visibility` (1 without), or with `mean` the ξ-weighted mean of I, ∫ I ξ dt / ∫ ξ dt.
 ///
-/// The stretch is cut into K = min(⌈(a₁ − a₀) / [`STRETCH_PIECE_ANGLE`]⌉, [`STRETCH_MAX_PIECES`]) equal pieces in
-/// the angle a seen from the light (t = b + h′ tan a). Over each piece's part inside the cone, [a_k, a_k+1], the
-/// integral of I is exact from the table, whatever the map's detail: ΔT along the one line of the table that the
-/// whole view ray maps onto ([`EpipolarTable::line`]). Its light lies at the centroid ĉ = ΔM / ΔT_lum of the
-/// table's moment, and w H (w = ξ's density in a, [`sample_weight`] × dt/da) is taken linear between the part's
-/// ends and read there:
+/// The part inside the cone (for the mean, the whole stretch) is cut into K = min(⌈(a₁ − a₀) /
+/// [`FragmentStage::piece_angle`]⌉, [`STRETCH_MAX_PIECES`]) equal pieces in the angle a seen from the light
+/// (t = b + h′ tan a). Over each piece's part inside the cone, [a_k, a_k+1], the integral of I is exact from the
+/// table, whatever the map's detail: ΔT along the one line of the table that the whole view ray maps onto
+/// ([`EpipolarTable::line`]). Its light lies at the centroid ĉ_k = ΔM / ΔT_lum of the table's moment, and w H
+/// (w = ξ's density in a, [`sample_weight`] × dt/da) is taken there:
 ///
-///   ∫ I ξ H dt ≈ Σ_k ((1 − φ_k) (w H)_k + φ_k (w H)_k+1) |ΔT_k|,   φ_k = (ĉ_k − â_k) / (â_k+1 − â_k),
+///   ∫ I ξ H dt ≈ Σ_k (w H)(c_k) |ΔT_k|,   c_k = a_k + (ĉ_k − â_k) / (â_k+1 − â_k) (a_k+1 − a_k),
 ///
 /// â the table's angle along the line ([`EpipolarTable::angle_on`]), â = â(a_lo) ± (a − a_lo) along the ray.
-/// Where the map is uniform ĉ is the part's middle and this is the trapezoid rule; where it has detail the weight
-/// follows where the light falls. The mean divides by the trapezoid rule on w over the whole stretch.
-/// `scatter.wgsl`'s `table_stretch_intensity` is the GPU twin.
+/// This is exact for w H linear over a piece whatever the map; where the map is uniform it is the midpoint rule.
+/// The mean divides by the trapezoid rule on w over the whole stretch. `scatter.wgsl`'s `table_stretch_intensity`
+/// is the GPU twin.
 #[allow(clippy::too_many_arguments)]
 pub fn table_stretch_intensity<V: Visibility + ?Sized>(
     lit: &LitMedium<'_>,
@@ -512,34 +525,33 @@ pub fn table_stretch_intensity<V: Visibility + ?Sized>(
     let (a_lo, a_hi) = (tan_lo.atan(), tan_hi.atan());
     let angle_lo = table.angle_on(&line, map_uv_at(light, at(tan_lo)));
     let turn = if table.angle_on(&line, map_uv_at(light, at(tan_hi))) >= angle_lo { 1.0 } else { -1.0 };
-    let pieces = ((a1 - a0) / STRETCH_PIECE_ANGLE).ceil().clamp(1.0, STRETCH_MAX_PIECES);
-    let width = (a1 - a0) / pieces;
-    // At the end of piece k (its start for k = 0) and of its part inside the cone: T and M, â, w H; and w.
-    let end = |k: f32| {
+    // The pieces span the part inside the cone, or for the mean the whole stretch, whose ξ it weighs by.
+    let ((s0, s1), (tan_s0, tan_s1)) = if mean { ((a0, a1), (tan0, tan1)) } else { ((a_lo, a_hi), (tan_lo, tan_hi)) };
+    let pieces = ((s1 - s0) / stage.piece_angle).ceil().clamp(1.0, STRETCH_MAX_PIECES);
+    let width = (s1 - s0) / pieces;
+    let density =
+        |tan_a: f32| sample_weight(origin, at(tan_a), light, &lit.medium, &lit.phase, hp * (1.0 + tan_a * tan_a));
+    // The pieces' ends by rotating (cos a, sin a) by the pieces' width, and each centroid by rotating its
+    // piece's start by a small angle ([`small_angle_cos_sin`]), as the shader does: no tan per piece.
+    let unit = |tan_a: f32| Vec2::new(1.0, tan_a) / (1.0 + tan_a * tan_a).sqrt();
+    let step = Vec2::new(width.cos(), width.sin());
+    let mut end_cs = unit(tan_s0);
+    // At the end of piece k (its start for k = 0): T and M, â, a and (cos a, sin a) of its part inside the cone;
+    // and w.
+    let mut end = |k: f32| {
         let (a, tan_a) = if k == 0.0 {
-            (a0, tan0)
+            (s0, tan_s0)
         } else if k == pieces {
-            (a1, tan1)
+            (s1, tan_s1)
         } else {
-            let a = a0 + k * width;
-            (a, a.tan())
+            (s0 + k * width, end_cs.y / end_cs.x)
         };
-        let tan_in = tan_a.clamp(tan_lo, tan_hi);
-        let p = at(tan_in);
-        let cumulative = table.cumulative_on(&line, map_uv_at(light, p));
-        let angle = angle_lo + turn * (a.clamp(a_lo, a_hi) - a_lo);
-        let mut lit_w = sample_weight(origin, p, light, &lit.medium, &lit.phase, hp * (1.0 + tan_in * tan_in));
-        if let Some(v) = visibility
-            && !v.is_lit(p.as_dvec3())
-        {
-            lit_w = 0.0;
-        }
-        let w = if mean {
-            sample_weight(origin, at(tan_a), light, &lit.medium, &lit.phase, hp * (1.0 + tan_a * tan_a))
-        } else {
-            0.0
-        };
-        (cumulative, angle, lit_w, w)
+        end_cs = Vec2::new(end_cs.x * step.x - end_cs.y * step.y, end_cs.y * step.x + end_cs.x * step.y);
+        let (a_in, tan_in) = (a.clamp(a_lo, a_hi), tan_a.clamp(tan_lo, tan_hi));
+        let cumulative = table.cumulative_on(&line, map_uv_at(light, at(tan_in)));
+        let angle = angle_lo + turn * (a_in - a_lo);
+        let w = if mean { density(tan_a) } else { 0.0 };
+        (cumulative, angle, a_in, unit(tan_in), w)
     };
     let mut previous = end(0.0);
     let (mut sum, mut weights) = (Vec3::ZERO, 0.0f32);
@@ -553,8 +565,16 @@ pub fn table_stretch_intensity<V: Visibility + ?Sized>(
         } else {
             0.5
         };
-        sum += ((1.0 - phi) * previous.2 + phi * next.2) * delta.truncate().abs();
-        weights += 0.5 * (previous.3 + next.3) * width;
+        let (cs, start) = (small_angle_cos_sin(phi * (next.2 - previous.2)), previous.3);
+        let tan_c = ((start.y * cs.x + start.x * cs.y) / (start.x * cs.x - start.y * cs.y)).clamp(tan_lo, tan_hi);
+        let mut lit_w = density(tan_c);
+        if let Some(v) = visibility
+            && !v.is_lit(at(tan_c).as_dvec3())
+        {
+            lit_w = 0.0;
+        }
+        sum += lit_w * delta.truncate().abs();
+        weights += 0.5 * (previous.4 + next.4) * width;
         previous = next;
         k += 1.0;
     }
@@ -562,6 +582,16 @@ pub fn table_stretch_intensity<V: Visibility + ?Sized>(
         return if weights > 0.0 { light.emission() * sum / weights } else { Vec3::ZERO };
     }
     light.emission() * sum
+}
+
+/// (cos x, sin x) by their Taylor series to x⁶ and x⁷: within 3e-6 for |x| ≤ 0.5, and 1e-8 at the widest piece
+/// of [`stretch_piece_angle`], 0.16 rad. `scatter.wgsl`'s `small_angle_cos_sin` is the GPU twin.
+pub fn small_angle_cos_sin(x: f32) -> Vec2 {
+    let x2 = x * x;
+    Vec2::new(
+        1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 - x2 / 720.0)),
+        x * (1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 - x2 / 5040.0))),
+    )
 }
 
 /// The most texels of a map one sub-piece of the cone-edge integration spans, where the map has detail at the
@@ -777,7 +807,7 @@ impl PlaneMesh {
         let position =
             bary[0] * Vec3::from(a.position) + bary[1] * Vec3::from(b.position) + bary[2] * Vec3::from(c.position);
         let weight = bary[0] * a.weight + bary[1] * b.weight + bary[2] * c.weight;
-        Some(Fragment { position, weight, slab: a.slab, plane: a.plane })
+        Some(Fragment { position, weight, slab: a.slab, plane: a.plane, scene_depth: f32::INFINITY })
     }
 
     /// In-scattered radiance at NDC point `ndc` (per channel, in the light's intensity unit per m²): the sum over
@@ -803,6 +833,7 @@ impl PlaneMesh {
             let Some(fragment) = self.fragment(k, ndc) else {
                 continue;
             };
+            let fragment = Fragment { scene_depth: surface_depth, ..fragment };
             sum += shade_fragment(lit, camera, &stage, self.epipolar(), visibility, &fragment);
         }
         sum

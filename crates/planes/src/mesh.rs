@@ -242,6 +242,14 @@ impl PlaneMesh {
         self.epipolar.as_ref()
     }
 
+    /// Whether the fragments clip their stretch of ray to the scene's surface ([`crate::Fragment::scene_depth`]), and so
+    /// have their planes at their slabs' near ends: slab weights restored per fragment under a spot map's
+    /// [`Self::epipolar`] table, where every fragment integrates over its own stretch.
+    pub fn clips_to_surface(&self) -> bool {
+        self.epipolar.is_some()
+            && self.stage.is_some_and(|s| s.weights == WeightMode::Slab && s.inverse_square_per_fragment)
+    }
+
     /// Whether the last [`Self::regenerate`] built [`Self::epipolar`] anew: false when it kept the previous table,
     /// made for the same spot geometry, map and camera position.
     pub fn epipolar_rebuilt(&self) -> bool {
@@ -322,6 +330,7 @@ impl PlaneMesh {
             phase: (settings.weights == WeightMode::Slab && settings.inverse_square_per_fragment).then_some(lit.phase),
             volumes: lit.medium.volumes,
             directional: lit.light.is_directional(),
+            piece_angle: crate::eval::stretch_piece_angle(1),
         });
         self.epipolar = match (lit.map, self.stage) {
             (Some(map), Some(stage)) if stage.inverse_square_per_fragment => match previous {
@@ -371,6 +380,9 @@ impl PlaneMesh {
             && let Some(first) = lattice.first_mut()
         {
             first[0] = 0.0;
+        }
+        if let Some(stage) = self.stage.as_mut() {
+            stage.piece_angle = crate::eval::stretch_piece_angle(lattice.len() as u32);
         }
         let result = built.and_then(|()| {
             self.stats.depth_range = Some([z0 as f32, z1 as f32]);
@@ -604,13 +616,15 @@ impl PlaneMesh {
         let first_vertex = self.vertices.len() as u32;
         let first_index = self.indices.len() as u32;
         let first_row = self.rows.len() as u32;
-        let z = mid as f32;
+        let camera = self.camera.expect("generated");
+        // Fragments that clip their stretch to the scene's surface have their plane at the slab's near end (just
+        // beyond the camera's near plane), so that the depth test keeps every slab that starts in front of it.
+        let z = if self.clips_to_surface() { lo.max(f64::from(camera.near) * 1.001).min(mid) } else { mid } as f32;
         let slab = [lo as f32, hi as f32];
         let plane = PlaneConstants { lo, hi, dz: (hi - lo) as f32 };
         let eye = view.eye.as_vec3();
         let forward = view.forward.as_vec3();
         let stage = self.stage.expect("generated");
-        let camera = self.camera.expect("generated");
         let divide = stage.inverse_square_per_fragment.then_some((&camera, light, stage));
 
         for j in 0..=ny {

@@ -458,13 +458,13 @@ impl Renderer {
         let device = &self.gpu.device;
         let targets = FrameTargets::new(device, width, height, self.hdr, separate_scatter);
         let bloom = self.bloom.create_chain(device, &self.gpu.queue, &targets);
-        let depth = self.raymarch.depth_bind_group(device, &targets.depth.view);
+        let depth = self.layouts.scene_depth_bind_group(device, &targets.depth.view);
         let reduced = (divisor > 1).then(|| {
             let reduced = ReducedTargets::new(device, width, height, divisor, self.hdr, refine);
             ReducedScatter {
                 downsample: self.downsample.bind_group(device, &targets),
                 upsample: self.upsample.bind_group(device, &targets, &reduced),
-                depth: self.raymarch.depth_bind_group(device, &reduced.depth.view),
+                depth: self.layouts.scene_depth_bind_group(device, &reduced.depth.view),
                 targets: reduced,
             }
         });
@@ -611,6 +611,7 @@ impl Renderer {
                     .map
                     .as_ref()
                     .map_or(shafts_planes::eval::EDGE_PIECE_TEXELS, shafts_planes::eval::edge_piece_texels),
+                ..LightParams::default()
             };
             stats.map_fetches += u32::from(light.binding.has_map());
             let emits = light.light.emission().max_element() > 0.0 && light.loaded.volumetric_multiplier > 0.0;
@@ -639,6 +640,7 @@ impl Renderer {
                     light.stage = mesh.fragment_stage();
                     if let Some(stage) = light.stage {
                         light_params.min_ray_distance = stage.min_ray_distance;
+                        light_params.stretch_piece_angle = stage.piece_angle;
                     }
                     active[i] = !mesh.is_empty() && light.stage.is_some();
                 }
@@ -729,7 +731,7 @@ impl Renderer {
             let mut draws_recorded = 0;
             if !draws.is_empty() || (marches.is_empty() && output.clear) {
                 let ts = if any_active { timer.as_mut().and_then(|t| t.pass("scatter")) } else { None };
-                draws_recorded += self.scatter.record(encoder, output, &self.frame, &draws, ts);
+                draws_recorded += self.scatter.record(encoder, output, depth, &self.frame, &draws, ts);
                 output.clear = false;
             }
             if !marches.is_empty() {

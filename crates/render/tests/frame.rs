@@ -151,3 +151,47 @@ fn a_scene_set_again_renders_as_a_fresh_renderer_does() {
         assert_eq!(kept.read_scatter().unwrap(), fresh.read_scatter().unwrap(), "{name}: I_s");
     }
 }
+
+/// Relative RMSE of the channels of `got` against `want`.
+fn relative_rmse(got: &[[f32; 4]], want: &[[f32; 4]]) -> f64 {
+    let (mut num, mut den) = (0.0f64, 0.0f64);
+    for (g, w) in got.iter().zip(want) {
+        for c in 0..3 {
+            num += (f64::from(g[c]) - f64::from(w[c])).powi(2);
+            den += f64::from(w[c]).powi(2);
+        }
+    }
+    (num / den.max(1e-300)).sqrt()
+}
+
+#[test]
+fn one_plane_under_a_map_table_ends_each_stretch_at_the_surface() {
+    // Figure 6b's stage in its spot's beam, without shadow volumes: under the map's epipolar table each fragment's
+    // stretch ends at the surface it is drawn over, so that one plane (one slab for the whole beam) keeps the light
+    // in front of the stage and none behind it, as a fine ray march does. A plane in the middle of its slab, depth
+    // tested as a whole, is off by the light of the slab's part on the wrong side of the surface: 56.5% here.
+    let mut scene = load("figure6b");
+    scene.lights[0].casts_volumetric_shadows = false;
+    let gpu = gpu();
+    let mut r = renderer(&gpu, &scene);
+    let camera = scene.camera.for_image(SIZE, SIZE);
+    let mut planes = shafts_render::FrameOptions { method: Method::Planes, ..options(&scene) };
+    planes.planes.spacing = shafts_planes::Spacing::Uniform { count: 1 };
+    planes.planes.grid = [10, 10];
+    planes.planes.weights = shafts_planes::WeightMode::Slab;
+    planes.planes.inverse_square_per_fragment = true;
+    planes.planes.vertex_at_light = true;
+    r.render(&camera, SIZE, SIZE, &planes).unwrap();
+    let got = r.read_scatter().unwrap();
+    let march = shafts_render::FrameOptions {
+        method: Method::Raymarch,
+        raymarch_steps: 512,
+        raymarch_jitter: false,
+        ..options(&scene)
+    };
+    r.render(&camera, SIZE, SIZE, &march).unwrap();
+    let want = r.read_scatter().unwrap();
+    let error = relative_rmse(&got, &want);
+    eprintln!("one plane against a 512-step march: {:.3}%", 100.0 * error);
+    assert!(error <= 0.02, "one plane against a 512-step march: {:.3}%", 100.0 * error);
+}

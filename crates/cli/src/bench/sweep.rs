@@ -281,9 +281,9 @@ impl SweptPlanes {
 /// Every configuration but the scene's own draws the in-scattering at the resolution it names.
 pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) -> Vec<Config> {
     let (counts, grids, fragment_counts, steps): (&[u32], &[u32], &[u32], &[u32]) = if quick {
-        (&[6, 20, 60], &[10, 30], &[20, 60], &[8, 16, 32, 64])
+        (&[1, 2, 6, 20, 60], &[10, 30], &[20, 60], &[8, 16, 32, 64])
     } else {
-        (&[5, 10, 20, 40, 80, 160], &[10, 30], &[10, 20, 40, 80, 160], &[8, 16, 32, 64, 128, 256])
+        (&[1, 2, 5, 10, 20, 40, 80, 160], &[10, 30], &[10, 20, 40, 80, 160], &[8, 16, 32, 64, 128, 256])
     };
     let mut configs = vec![Config::new(base.clone(), true)];
     let base = &FrameOptions { scatter_resolution: ScatterResolution::Full, refine_edges: false, ..base.clone() };

@@ -63,7 +63,7 @@ pub fn raymarch_image(
     let mut shadow_map = shadow.create_map(device, &gpu.queue, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
     let plan = shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[], &[]);
     assert!(plan.no_casters);
-    let depth = raymarch.depth_bind_group(device, &targets.depth.view);
+    let depth = layouts.scene_depth_bind_group(device, &targets.depth.view);
     let mut encoder = device.create_command_encoder(&Default::default());
     let lights = [(&light_binding, &shadow_map)];
     surface.record(&mut encoder, &targets, &frame, &[], &[], &Default::default(), None);
@@ -140,13 +140,15 @@ pub fn planes_image_with(
             min_ray_distance: stage.min_ray_distance,
             edge_piece_texels: map
                 .map_or(shafts_planes::eval::EDGE_PIECE_TEXELS, shafts_planes::eval::edge_piece_texels),
+            stretch_piece_angle: stage.piece_angle,
             ..LightParams::default()
         },
     );
     let draws = [PlaneDraw { light: &light_binding, shadow: &shadow_map, planes: &buffers, stage }];
     let mut encoder = device.create_command_encoder(&Default::default());
     surface.record(&mut encoder, &targets, &frame, &[], &[], &Default::default(), None);
-    scatter.record(&mut encoder, targets.scatter_output(true), &frame, &draws, None);
+    let depth = layouts.scene_depth_bind_group(device, &targets.depth.view);
+    scatter.record(&mut encoder, targets.scatter_output(true), &depth, &frame, &draws, None);
     gpu.queue.submit([encoder.finish()]);
     let pixels = shafts_gpu::read_rgba32f(device, &gpu.queue, &targets.scatter_target().texture).unwrap();
     pixels.into_iter().map(|p| p.map(|v| v / params.exposure)).collect()

@@ -204,3 +204,13 @@ fn near_light_spacing_reduces_the_point_sampling_error() {
     }
     assert!(d < 0.25 * u, "near-light spacing {d} vs uniform {u}");
 }
+
+#[test]
+fn small_angle_series_are_cos_and_sin_over_the_pieces_widths() {
+    for k in -500..=500 {
+        let x = k as f32 * 1e-3;
+        let cs = crate::eval::small_angle_cos_sin(x);
+        let bound = if x.abs() <= 0.16 { 2e-7 } else { 3e-6 };
+        assert!((cs.x - x.cos()).abs() <= bound && (cs.y - x.sin()).abs() <= bound, "{x}: {cs} vs {}", x.cos());
+    }
+}

@@ -308,6 +308,7 @@ fn the_quads_inside_the_inner_cone_need_no_cone_edges() {
                     weight: v.weight,
                     slab: v.slab,
                     plane: v.plane,
+                    scene_depth: f32::INFINITY,
                 };
                 let sample = fragment_sample(&lit, &camera, &stage, mesh.epipolar(), &Unoccluded, &fragment);
                 if is_inner {

@@ -306,3 +306,52 @@ fn regenerating_keeps_the_epipolar_table_until_the_camera_or_the_map_changes() {
     mesh.regenerate(&moved, &repainted, &PlaneSettings { inverse_square_per_fragment: false, ..plain }).unwrap();
     assert!(mesh.epipolar().is_none(), "weights used as they are need no table");
 }
+
+#[test]
+fn fragments_under_an_epipolar_table_end_their_stretch_at_the_surface() {
+    let camera = bench_camera();
+    let light = bench_spot(None);
+    let map = shafts_model::IlluminationMap::from_fn(64, 64, |uv| {
+        let on = ((uv.x * 16.0) as u32 + (uv.y * 16.0) as u32).is_multiple_of(2);
+        [if on { 1.0 } else { 0.2 }, 0.6, uv.y]
+    });
+    let lit = LitMedium { map: Some(&map), ..lit(&light, 0.3, Phase::nishita_normalized()) };
+    let with_planes = |n: u32| PlaneSettings {
+        inverse_square_per_fragment: true,
+        spacing: Spacing::Uniform { count: n },
+        ..PlaneSettings::paper(WeightMode::Slab)
+    };
+    let (one, many) =
+        (generate(&camera, &lit, &with_planes(1)).unwrap(), generate(&camera, &lit, &with_planes(32)).unwrap());
+    assert!(one.clips_to_surface() && many.clips_to_surface());
+    // The plane sits at its slab's near end (past the near plane).
+    let info = one.planes()[0];
+    assert!(info.depth <= info.slab[0].max(camera.near * 1.001) + 1e-6, "{info:?}");
+    assert_eq!(one.fragment_stage().unwrap().piece_angle, crate::eval::stretch_piece_angle(1));
+    let (mut compared, mut cut) = (0, 0);
+    for ndc in [Vec2::new(0.05, 0.1), Vec2::new(-0.2, 0.0), Vec2::new(0.1, -0.3)] {
+        let all = one.radiance_unshadowed(&lit, ndc);
+        if !(all.x > 0.0) {
+            continue;
+        }
+        compared += 1;
+        let [z0, z1] = info.slab;
+        // A surface inside the one slab keeps the light in front of it, as 32 planes' slabs do.
+        let scale = many.radiance_unshadowed(&lit, ndc).x;
+        let mut previous = 0.0f32;
+        for k in 1..20 {
+            let surface = z0 + (k as f32 / 20.0) * (z1 - z0);
+            let front = one.radiance(&lit, ndc, surface, &shafts_model::Unoccluded);
+            let fine = many.radiance(&lit, ndc, surface, &shafts_model::Unoccluded);
+            assert!((front.x - fine.x).abs() <= 0.03 * scale, "{front} vs {fine} at {ndc}, surface {surface}");
+            // The 32 planes' light in front of the surface grows with its depth.
+            assert!(fine.x >= previous - 1e-3 * scale, "{fine} after {previous} at {ndc}, surface {surface}");
+            cut += usize::from(front.x > 0.05 * all.x && front.x < 0.95 * all.x);
+            previous = fine.x;
+        }
+        // Nothing in front of the camera's near plane.
+        assert_eq!(one.radiance(&lit, ndc, 0.5 * camera.near, &shafts_model::Unoccluded), Vec3::ZERO);
+    }
+    assert!(compared >= 2, "the beam should cross these pixels");
+    assert!(cut >= 2 * compared, "surfaces inside the beam should cut it: {cut}");
+}
