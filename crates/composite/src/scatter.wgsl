@@ -257,15 +257,16 @@ fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, cl
     var previous_angle = 0.0;
     var previous_in = 0.0;
     var previous_cs = vec2<f32>(1.0, 0.0);
-    var previous_w = 0.0;
+    var previous_end_cs = vec2<f32>(1.0, 0.0);
     var sum = vec3<f32>(0.0);
     var weights = 0.0;
     // The pieces' ends by rotating (cos a, sin a) by the pieces' width, and each centroid by rotating its piece's
     // start by a small angle (small_angle_cos_sin): on lavapipe a tan costs more than a table lookup.
     let step = vec2<f32>(cos(width), sin(width));
     var end_cs = vec2<f32>(1.0, span_tan.x) * inverseSqrt(1.0 + span_tan.x * span_tan.x);
+    let half = small_angle_cos_sin(0.5 * width);
     for (var k = 0.0; k <= pieces; k += 1.0) {
-        // The end of piece k (its start for k = 0) and of its part inside the cone: T and M, â and a; and w.
+        // The end of piece k (its start for k = 0) and of its part inside the cone: T and M, â and a.
         var a = span.x + k * width;
         var tan_a = end_cs.y / end_cs.x;
         if k == 0.0 {
@@ -275,16 +276,13 @@ fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, cl
             a = span.y;
             tan_a = span_tan.y;
         }
+        let this_end_cs = end_cs;
         end_cs = vec2<f32>(end_cs.x * step.x - end_cs.y * step.y, end_cs.y * step.x + end_cs.x * step.y);
         let a_in = clamp(a, a_lo, a_hi);
         let tan_in = clamp(tan_a, tan_lo, tan_hi);
         let in_cs = vec2<f32>(1.0, tan_in) * inverseSqrt(1.0 + tan_in * tan_in);
         let next = epipolar_cumulative_on(line, spot_map_uv(local_origin + (g.x + g.y * tan_in) * local_step));
         let angle = angle_lo + turn * (a_in - a_lo);
-        var w = 0.0;
-        if mean {
-            w = ray_weight_density(ray, origin, d, g.x + g.y * tan_a) * (g.y * (1.0 + tan_a * tan_a));
-        }
         if k > 0.0 {
             // The piece's light at its centroid ΔM / ΔT_lum, where w H is taken (ξ's density in a:
             // dt/da = h' sec² a).
@@ -304,13 +302,19 @@ fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, cl
                 lit_w *= shadow_visibility_tap_clip(clip_origin + t * clip_step);
             }
             sum += lit_w * abs(delta.xyz);
-            weights += 0.5 * (previous_w + w) * width;
+            if mean {
+                // The midpoint rule on w, which the sum is where the map is uniform.
+                let p = previous_end_cs;
+                let tan_mid = (p.y * half.x + p.x * half.y) / (p.x * half.x - p.y * half.y);
+                let t_mid = g.x + g.y * tan_mid;
+                weights += ray_weight_density(ray, origin, d, t_mid) * (g.y * (1.0 + tan_mid * tan_mid)) * width;
+            }
         }
         previous = next;
         previous_angle = angle;
         previous_in = a_in;
         previous_cs = in_cs;
-        previous_w = w;
+        previous_end_cs = this_end_cs;
     }
     if mean {
         if !(weights > 0.0) {

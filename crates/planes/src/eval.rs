@@ -496,8 +496,8 @@ pub const STRETCH_MAX_PIECES: f32 = 64.0;
 ///
 /// â the table's angle along the line ([`EpipolarTable::angle_on`]), â = â(a_lo) ± (a − a_lo) along the ray.
 /// This is exact for w H linear over a piece whatever the map; where the map is uniform it is the midpoint rule.
-/// The mean divides by the trapezoid rule on w over the whole stretch. `scatter.wgsl`'s `table_stretch_intensity`
-/// is the GPU twin.
+/// The mean divides by the midpoint rule on w over the whole stretch, which the sum is where the map is uniform.
+/// `scatter.wgsl`'s `table_stretch_intensity` is the GPU twin.
 #[allow(clippy::too_many_arguments)]
 pub fn table_stretch_intensity<V: Visibility + ?Sized>(
     lit: &LitMedium<'_>,
@@ -537,7 +537,7 @@ pub fn table_stretch_intensity<V: Visibility + ?Sized>(
     let step = Vec2::new(width.cos(), width.sin());
     let mut end_cs = unit(tan_s0);
     // At the end of piece k (its start for k = 0): T and M, â, a and (cos a, sin a) of its part inside the cone;
-    // and w.
+    // and (cos a, sin a) of the end itself.
     let mut end = |k: f32| {
         let (a, tan_a) = if k == 0.0 {
             (s0, tan_s0)
@@ -546,13 +546,14 @@ pub fn table_stretch_intensity<V: Visibility + ?Sized>(
         } else {
             (s0 + k * width, end_cs.y / end_cs.x)
         };
+        let cs = end_cs;
         end_cs = Vec2::new(end_cs.x * step.x - end_cs.y * step.y, end_cs.y * step.x + end_cs.x * step.y);
         let (a_in, tan_in) = (a.clamp(a_lo, a_hi), tan_a.clamp(tan_lo, tan_hi));
         let cumulative = table.cumulative_on(&line, map_uv_at(light, at(tan_in)));
         let angle = angle_lo + turn * (a_in - a_lo);
-        let w = if mean { density(tan_a) } else { 0.0 };
-        (cumulative, angle, a_in, unit(tan_in), w)
+        (cumulative, angle, a_in, unit(tan_in), cs)
     };
+    let half = small_angle_cos_sin(0.5 * width);
     let mut previous = end(0.0);
     let (mut sum, mut weights) = (Vec3::ZERO, 0.0f32);
     let mut k = 1.0f32;
@@ -574,7 +575,11 @@ pub fn table_stretch_intensity<V: Visibility + ?Sized>(
             lit_w = 0.0;
         }
         sum += lit_w * delta.truncate().abs();
-        weights += 0.5 * (previous.4 + next.4) * width;
+        if mean {
+            let start = previous.4;
+            let tan_mid = (start.y * half.x + start.x * half.y) / (start.x * half.x - start.y * half.y);
+            weights += density(tan_mid) * width;
+        }
         previous = next;
         k += 1.0;
     }

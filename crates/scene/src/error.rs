@@ -306,8 +306,8 @@ pub enum WarningKind {
         /// The light's name, or its index.
         name: String,
     },
-    /// An illumination map with much high-frequency content: the sampling planes will alias it (the paper's
-    /// Figure 4). See [`crate::maps::high_frequency_fraction`].
+    /// An illumination map with much high-frequency content: planes with the paper's point weights alias it (its
+    /// Figure 4); slab weights and the ray march prefilter it. See [`crate::maps::high_frequency_fraction`].
     MapMayAlias {
         /// The map's high-frequency fraction.
         high_frequency: f32,
@@ -337,7 +337,8 @@ impl fmt::Display for WarningKind {
             WarningKind::MapMayAlias { high_frequency, threshold } => write!(
                 f,
                 "illumination map has a high-frequency fraction of {high_frequency:.2} (above {threshold:.2}): \
-                 expect aliasing between sampling planes; prefer a smoother map"
+                 the paper's point-weight planes alias it between planes; slab weights and the ray march \
+                 prefilter it"
             ),
             WarningKind::AlphaIgnored => f.write_str("the image's alpha channel is ignored"),
             WarningKind::LightAdded { light } => {

@@ -355,3 +355,41 @@ fn fragments_under_an_epipolar_table_end_their_stretch_at_the_surface() {
     assert!(compared >= 2, "the beam should cross these pixels");
     assert!(cut >= 2 * compared, "surfaces inside the beam should cut it: {cut}");
 }
+
+#[test]
+fn the_mean_of_a_uniform_map_over_a_stretch_inside_the_cone_is_the_map() {
+    let camera = bench_camera();
+    let light = bench_spot(None);
+    let map = shafts_model::IlluminationMap::from_fn(64, 64, |_| [0.7, 0.7, 0.7]);
+    let lit = LitMedium { map: Some(&map), ..lit(&light, 0.3, Phase::nishita_normalized()) };
+    let origin = camera.position;
+    // A view ray through the spot's axis 2 m below the light, where the inner cone is 0.89 m wide.
+    let axis_point = Vec3::new(0.0, 3.0, 0.0);
+    let (d, t) = ((axis_point - origin).normalize(), (axis_point - origin).length());
+    for planes in [1, 4, 32] {
+        let settings = PlaneSettings {
+            inverse_square_per_fragment: true,
+            spacing: Spacing::Uniform { count: planes },
+            ..PlaneSettings::paper(WeightMode::Point)
+        };
+        let mesh = generate(&camera, &lit, &settings).unwrap();
+        let (stage, table) = (mesh.fragment_stage().unwrap(), mesh.epipolar().unwrap());
+        for half in [0.05f32, 0.2, 0.4] {
+            let stretch = [t - half, t + half];
+            let mean = crate::eval::table_stretch_intensity(
+                &lit,
+                &camera,
+                &stage,
+                table,
+                None::<&shafts_model::Unoccluded>,
+                true,
+                d,
+                stretch,
+                stretch,
+            );
+            let want = light.emission() * 0.7;
+            let error = ((mean - want) / want).abs().max_element();
+            assert!(error <= 1e-4, "{planes} planes, ±{half} m: mean {mean} against {want} ({error:.2e})");
+        }
+    }
+}
