@@ -278,9 +278,10 @@ mod tests {
         assert_eq!(
             lines[1],
             format!(
-                "s,planes,{},false,6,uniform,10x10,point,xi,,,full,false,1.0000,1.0000,0.6667,0.0000,40,1234,\
+                "s,planes,{},false,{},uniform,10x10,point,xi,,,full,false,1.0000,1.0000,0.6667,0.0000,40,1234,\
                  0.0000001,inf,12.5,NaN,0.25,inf,12.5",
-                c.label
+                c.label,
+                c.planes.expect("a planes setting counts its planes")
             )
         );
         assert_eq!(
