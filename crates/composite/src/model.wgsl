@@ -113,11 +113,12 @@ fn light_edge_piece_texels() -> f32 {
     return light.to_local_x.w;
 }
 
-// The planes' minimum ray distance for the slab geometry factor.
+// The widest piece, radians, of the planes' integration over a stretch under the map's epipolar table.
 fn light_stretch_piece_angle() -> f32 {
     return light.planes.x;
 }
 
+// The planes' minimum ray distance for the slab geometry factor.
 fn light_min_ray_distance() -> f32 {
     return light.to_local_y.w;
 }

@@ -137,9 +137,9 @@ impl RaymarchPass {
         })
     }
 
-    /// Records one full-screen draw per light, added into `output`; `depth` ([`SharedLayouts::scene_depth_bind_group`]) must be
-    /// the scene depth at `output`'s resolution. With a `refine_mask` ([`crate::refine`], at `output`'s
-    /// resolution) only the pixels it marks are marched.
+    /// Records one full-screen draw per light, added into `output`; `depth`
+    /// ([`SharedLayouts::scene_depth_bind_group`]) must be the scene depth at `output`'s resolution. With a
+    /// `refine_mask` ([`crate::refine`], at `output`'s resolution) only the pixels it marks are marched.
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
