@@ -253,26 +253,27 @@ fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, cl
     let with_shadows = shadows && light_casts_volumetric_shadows() && shadow.light.w != 0.0;
     let clip_origin = shadow.view_proj[0] * vec4<f32>(origin, 1.0);
     let clip_step = shadow.view_proj[0] * vec4<f32>(d, 0.0);
-    var previous = vec4<f32>(0.0);
-    var previous_angle = 0.0;
-    var previous_in = 0.0;
-    var previous_cs = vec2<f32>(1.0, 0.0);
-    var previous_end_cs = vec2<f32>(1.0, 0.0);
+    // The pieces' ends by rotating (cos a, sin a) by the pieces' width, and each centroid by rotating its piece's
+    // start by a small angle (small_angle_cos_sin): on lavapipe a tan costs more than a table lookup. The first
+    // piece's start is looked up before the loop, whose every pass then makes a piece (lavapipe runs an `if` body
+    // on every pass, taken or not).
+    let step = vec2<f32>(cos(width), sin(width));
+    let half = small_angle_cos_sin(0.5 * width);
+    var previous_end_cs = vec2<f32>(1.0, span_tan.x) * inverseSqrt(1.0 + span_tan.x * span_tan.x);
+    var end_cs = vec2<f32>(previous_end_cs.x * step.x - previous_end_cs.y * step.y,
+                           previous_end_cs.y * step.x + previous_end_cs.x * step.y);
+    var previous_in = clamp(span.x, a_lo, a_hi);
+    let start_tan_in = clamp(span_tan.x, tan_lo, tan_hi);
+    var previous_cs = vec2<f32>(1.0, start_tan_in) * inverseSqrt(1.0 + start_tan_in * start_tan_in);
+    var previous = epipolar_cumulative_on(line, spot_map_uv(local_origin + (g.x + g.y * start_tan_in) * local_step));
+    var previous_angle = angle_lo + turn * (previous_in - a_lo);
     var sum = vec3<f32>(0.0);
     var weights = 0.0;
-    // The pieces' ends by rotating (cos a, sin a) by the pieces' width, and each centroid by rotating its piece's
-    // start by a small angle (small_angle_cos_sin): on lavapipe a tan costs more than a table lookup.
-    let step = vec2<f32>(cos(width), sin(width));
-    var end_cs = vec2<f32>(1.0, span_tan.x) * inverseSqrt(1.0 + span_tan.x * span_tan.x);
-    let half = small_angle_cos_sin(0.5 * width);
-    for (var k = 0.0; k <= pieces; k += 1.0) {
-        // The end of piece k (its start for k = 0) and of its part inside the cone: T and M, â and a.
+    for (var k = 1.0; k <= pieces; k += 1.0) {
+        // The end of piece k and of its part inside the cone: T and M, â and a.
         var a = span.x + k * width;
         var tan_a = end_cs.y / end_cs.x;
-        if k == 0.0 {
-            a = span.x;
-            tan_a = span_tan.x;
-        } else if k == pieces {
+        if k == pieces {
             a = span.y;
             tan_a = span_tan.y;
         }
@@ -283,32 +284,30 @@ fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, cl
         let in_cs = vec2<f32>(1.0, tan_in) * inverseSqrt(1.0 + tan_in * tan_in);
         let next = epipolar_cumulative_on(line, spot_map_uv(local_origin + (g.x + g.y * tan_in) * local_step));
         let angle = angle_lo + turn * (a_in - a_lo);
-        if k > 0.0 {
-            // The piece's light at its centroid ΔM / ΔT_lum, where w H is taken (ξ's density in a:
-            // dt/da = h' sec² a).
-            let delta = next - previous;
-            let luminance = dot(delta.xyz, LUMINANCE);
-            let span_angle = angle - previous_angle;
-            var phi = 0.5;
-            if abs(luminance) > 1e-20 && abs(span_angle) > 1e-12 {
-                phi = clamp((delta.w / luminance - previous_angle) / span_angle, 0.0, 1.0);
-            }
-            let cs = small_angle_cos_sin(phi * (a_in - previous_in));
-            let c = previous_cs.x * cs.x - previous_cs.y * cs.y;
-            let tan_c = clamp((previous_cs.y * cs.x + previous_cs.x * cs.y) / c, tan_lo, tan_hi);
-            let t = g.x + g.y * tan_c;
-            var lit_w = ray_weight_density(ray, origin, d, t) * (g.y * (1.0 + tan_c * tan_c));
-            if with_shadows {
-                lit_w *= shadow_visibility_tap_clip(clip_origin + t * clip_step);
-            }
-            sum += lit_w * abs(delta.xyz);
-            if mean {
-                // The midpoint rule on w, which the sum is where the map is uniform.
-                let p = previous_end_cs;
-                let tan_mid = (p.y * half.x + p.x * half.y) / (p.x * half.x - p.y * half.y);
-                let t_mid = g.x + g.y * tan_mid;
-                weights += ray_weight_density(ray, origin, d, t_mid) * (g.y * (1.0 + tan_mid * tan_mid)) * width;
-            }
+        // The piece's light at its centroid ΔM / ΔT_lum, where w H is taken (ξ's density in a:
+        // dt/da = h' sec² a).
+        let delta = next - previous;
+        let luminance = dot(delta.xyz, LUMINANCE);
+        let span_angle = angle - previous_angle;
+        var phi = 0.5;
+        if abs(luminance) > 1e-20 && abs(span_angle) > 1e-12 {
+            phi = clamp((delta.w / luminance - previous_angle) / span_angle, 0.0, 1.0);
+        }
+        let cs = small_angle_cos_sin(phi * (a_in - previous_in));
+        let c = previous_cs.x * cs.x - previous_cs.y * cs.y;
+        let tan_c = clamp((previous_cs.y * cs.x + previous_cs.x * cs.y) / c, tan_lo, tan_hi);
+        let t = g.x + g.y * tan_c;
+        var lit_w = ray_weight_density(ray, origin, d, t) * (g.y * (1.0 + tan_c * tan_c));
+        if with_shadows {
+            lit_w *= shadow_visibility_tap_clip(clip_origin + t * clip_step);
+        }
+        sum += lit_w * abs(delta.xyz);
+        if mean {
+            // The midpoint rule on w, which the sum is where the map is uniform.
+            let p = previous_end_cs;
+            let tan_mid = (p.y * half.x + p.x * half.y) / (p.x * half.x - p.y * half.y);
+            let t_mid = g.x + g.y * tan_mid;
+            weights += ray_weight_density(ray, origin, d, t_mid) * (g.y * (1.0 + tan_mid * tan_mid)) * width;
         }
         previous = next;
         previous_angle = angle;
