@@ -593,19 +593,27 @@ fn map_panel(app: &mut EditorApp, ui: &mut Ui) {
     if let Some(hf) = state.high_frequency {
         let predicted = app.viewport.stats.as_ref().and_then(|s| s.predicted_error);
         let render = &app.doc.scene.render;
-        // The planes with integrated slab weights look the map up prefiltered over each fragment's stretch of ray;
-        // the paper's point-sampled weights, ξ per fragment and the ray march sample it at points.
-        let prefiltered = render.method == Method::Planes && render.slab_weights == SlabWeights::Integrated;
+        // The planes with integrated slab weights look the map up prefiltered over each fragment's stretch of ray,
+        // and the ray march over each step's (a spot's while its steps are fewer than the map's larger side, from
+        // its epipolar table); the paper's point-sampled weights and ξ per fragment sample it at points.
+        let side = state.pixels.as_ref().map_or(0, |m| m.width().max(m.height()));
+        let prefiltered = match render.method {
+            Method::Planes => render.slab_weights == SlabWeights::Integrated,
+            Method::Raymarch => {
+                matches!(app.doc.scene.lights[index].kind, LightKind::Point) || render.raymarch_steps < side
+            }
+            Method::PlanesFragment => false,
+        };
         if state.will_alias() {
             let figure = match predicted {
                 Some(e) => format!("predicted I_s error at these settings {:.2}%", 100.0 * e),
                 None => "predicted I_s error: after the next full-quality frame".to_owned(),
             };
             let how = if prefiltered {
-                "the map is looked up prefiltered over each fragment's stretch of ray"
+                "the map is looked up prefiltered over each fragment's or step's stretch of ray"
             } else {
                 "these settings sample the map at points and can alias: the planes with integrated slab weights \
-                 prefilter it"
+                 prefilter it, and so does the ray march with fewer steps than the map's side"
             };
             ui.label(
                 RichText::new(format!("High-frequency content {hf:.2}: {figure}; {how}.")).color(if prefiltered {

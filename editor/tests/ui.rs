@@ -244,6 +244,15 @@ fn maps_import_presets_and_warn_of_aliasing() {
     assert!(predicted.is_finite() && predicted >= 0.0, "{predicted}");
     harness.get_by_label_contains("predicted I_s error at these settings");
     harness.get_by_label_contains("looked up prefiltered");
+    // The ray march prefilters it too (the spot's steps are fewer than the map's side); ξ per fragment does not.
+    harness.state_mut().doc.scene.render.method = shafts_scene::Method::Raymarch;
+    harness.run();
+    harness.get_by_label_contains("looked up prefiltered");
+    harness.state_mut().doc.scene.render.method = shafts_scene::Method::PlanesFragment;
+    harness.run();
+    harness.get_by_label_contains("sample the map at points and can alias");
+    harness.state_mut().doc.scene.render.method = shafts_scene::Method::Planes;
+    harness.run();
 
     // Importing a PNG replaces it and the warning goes.
     dialogs.answer(Some(&png));

@@ -331,8 +331,11 @@ fn intensity_towards_local_lod(local: vec3<f32>, lod: f32) -> vec3<f32> {
 // Texels of the map (level 0) between the map coordinates of world points a and b, the short way across a
 // latitude–longitude seam; 0 where either is off the map (shafts_planes::eval::footprint_texels).
 fn footprint_texels(a: vec3<f32>, b: vec3<f32>) -> f32 {
-    let uv0 = map_uv(to_light_local(a - light.position.xyz));
-    let uv1 = map_uv(to_light_local(b - light.position.xyz));
+    return texels_between(map_uv(to_light_local(a - light.position.xyz)), map_uv(to_light_local(b - light.position.xyz)));
+}
+
+// footprint_texels between two map_uv results (z 0 where off the map).
+fn texels_between(uv0: vec3<f32>, uv1: vec3<f32>) -> f32 {
     if uv0.z == 0.0 || uv1.z == 0.0 {
         return 0.0;
     }

@@ -26,6 +26,30 @@ override BOUNDED_MEDIUM: bool = false;
 // A point light's march, whose shadow map has six layers; a spot's has one, looked up from clip coordinates
 // stepped along the ray.
 override CUBE_SHADOWS: bool = false;
+// Whether each step takes the mean of the map over its stretch's footprint in it (step_intensity): a point
+// light's latitude–longitude map, which has no epipolar table (shafts_render::auto::ray_march).
+override FOOTPRINT_LOD: bool = false;
+
+// The most lookups of step_intensity.
+const STEP_MAX_TAPS: f32 = 64.0;
+
+// I over one step's stretch, from a to b in the light's frame (affine in t), whose map coordinates are `texels`
+// texels apart (texels_between): I towards the step's point `local` where that is at most one, otherwise the mean
+// of K = min(⌈texels⌉, STEP_MAX_TAPS) lookups evenly spaced over the stretch, each at lod log₂(texels / K), so
+// that together they cover its footprint (the planes' stretch_intensity, whose weighting the step's density at
+// its point stands for here; shafts_render::auto::ray_march).
+fn step_intensity(local: vec3<f32>, a: vec3<f32>, b: vec3<f32>, texels: f32) -> vec3<f32> {
+    if !(texels > 1.0) {
+        return intensity_towards_local(local);
+    }
+    let taps = min(ceil(texels), STEP_MAX_TAPS);
+    let lod = log2(texels / taps);
+    var sum = vec3<f32>(0.0);
+    for (var k = 0.0; k < taps; k += 1.0) {
+        sum += intensity_towards_local_lod(mix(a, b, (k + 0.5) / taps), lod);
+    }
+    return sum / taps;
+}
 
 
 // H at ray parameter t in the directional light's map, from the clip coordinates stepped along the ray.
@@ -209,6 +233,11 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         previous_table = epipolar_cumulative_on(line, spot_map_uv(local_origin + t0 * local_step));
         previous_angle = atan2(t0 + b, h_ray);
     }
+    // The map coordinates of the start of step i's stretch [t0 + i dt, t0 + (i + 1) dt].
+    var stretch_start_uv = vec3<f32>(0.0);
+    if USE_MAP && FOOTPRINT_LOD {
+        stretch_start_uv = map_uv(local_origin + t0 * local_step);
+    }
     var sum = vec3<f32>(0.0);
     for (var i = 0.0; i < steps; i += 1.0) {
         let t = t0 + (i + offset) * dt;
@@ -256,7 +285,16 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
             if !(r > 0.0) {
                 local = vec3<f32>(0.0, 0.0, -1.0);
             }
-            sum += density * intensity_towards_local(local) * h;
+            if USE_MAP && FOOTPRINT_LOD {
+                let start = local_origin + (t0 + i * dt) * local_step;
+                let end = start + dt * local_step;
+                let stretch_end_uv = map_uv(end);
+                let texels = texels_between(stretch_start_uv, stretch_end_uv);
+                stretch_start_uv = stretch_end_uv;
+                sum += density * step_intensity(local, start, end, texels) * h;
+            } else {
+                sum += density * intensity_towards_local(local) * h;
+            }
         }
     }
     return vec4<f32>(sum * dt * light_volumetric_multiplier() * frame_exposure(), 1.0);

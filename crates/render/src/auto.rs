@@ -1118,6 +1118,29 @@ fn clipped(lit: &LitMedium<'_>, camera: Vec3, position: &Position, bound: f64) -
     shafts_planes::clip_to_cone(lit.light, camera, dir, t0, t1, 0.01)
 }
 
+/// The most lookups of [`step_intensity`] (raymarch.wgsl's `STEP_MAX_TAPS`).
+const STEP_MAX_TAPS: f32 = 64.0;
+
+/// I of `light` with `map` over one step's stretch from world point `a` to `b`, its point in the direction
+/// `towards` from the light (`raymarch.wgsl`'s `step_intensity`): I towards it where the stretch spans at most one
+/// texel of the map ([`shafts_planes::eval::footprint_texels`]); otherwise the mean of K = min(⌈texels⌉,
+/// [`STEP_MAX_TAPS`]) lookups evenly spaced over the stretch, each at lod log₂(texels / K).
+fn step_intensity(light: &Light, map: &IlluminationMap, towards: Vec3, a: Vec3, b: Vec3) -> Vec3 {
+    let texels = shafts_planes::eval::footprint_texels(light, map, a, b);
+    if texels.is_nan() || texels <= 1.0 {
+        return light.intensity_towards(towards, Some(map));
+    }
+    let taps = texels.ceil().min(STEP_MAX_TAPS);
+    let lod = (texels / taps).log2();
+    let apex = light.position().unwrap_or(Vec3::ZERO);
+    let mut sum = Vec3::ZERO;
+    for k in 0..taps as u32 {
+        let p = a.lerp(b, (k as f32 + 0.5) / taps);
+        sum += light.intensity_towards_lod(p - apex, Some(map), lod);
+    }
+    sum / taps
+}
+
 /// The ray march's midpoint sum of `steps` samples (the CPU twin of `raymarch.wgsl`, with `h` for its shadow map
 /// and `table` for a spot map's epipolar table, used as the renderer uses it: [`marches_over_table`]).
 #[allow(clippy::too_many_arguments)]
@@ -1151,7 +1174,9 @@ pub fn marches_over_table(map: Option<&IlluminationMap>, steps: u32) -> bool {
 /// `raymarch.wgsl` for one light, `steps` midpoints unjittered, `visibility` in place of its shadow map. For a
 /// directional light, as its march does, each change of visibility between two steps is placed by
 /// [`EDGE_BISECTIONS`] bisections, and each stretch between steps that agree (and the half-steps at the ends)
-/// where the visibility reports a transition, or cannot tell, is measured by [`STRETCH_TAPS`] taps.
+/// where the visibility reports a transition, or cannot tell, is measured by [`STRETCH_TAPS`] taps. A spot's map
+/// is integrated over each step from its `table`; a point light's latitude–longitude map is looked up at the level
+/// of detail of each step's stretch, log₂ of the texels between the map coordinates of its ends.
 #[allow(clippy::too_many_arguments)]
 pub fn ray_march(
     lit: &LitMedium<'_>,
@@ -1228,7 +1253,17 @@ pub fn ray_march(
                     if by_angle { (along * along + h_ray * h_ray) / (h_ray * dt) } else { 1.0 / (a1 - a0).max(1e-12) };
                 light.emission() * integral * per_step
             }
-            _ => light.intensity_towards(light.towards_f64(point.as_dvec3()).0.as_vec3(), lit.map),
+            _ => {
+                let towards = light.towards_f64(point.as_dvec3()).0.as_vec3();
+                match (light, lit.map) {
+                    // A point light's latitude–longitude map over the step's stretch (raymarch.wgsl, FOOTPRINT_LOD).
+                    (Light::Point(_), Some(map)) => {
+                        let (a, b) = (camera + dir * (t0 + i as f32 * dt), camera + dir * (t0 + (i + 1) as f32 * dt));
+                        step_intensity(light, map, towards, a, b)
+                    }
+                    _ => light.intensity_towards(towards, lit.map),
+                }
+            }
         };
         let c = intensity * weight;
         let is_lit = lit_at(t);

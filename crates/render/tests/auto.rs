@@ -100,6 +100,114 @@ fn the_ray_march_matches_its_cpu_twin_with_a_map() {
     }
 }
 
+/// Figure 6c's scene without its stage, lit by a point light at the spot's place whose latitude–longitude map
+/// (512×256) is stripes one texel wide across longitude, and the same light without a map.
+fn point_light_with_stripes() -> (shafts_scene::LoadedScene, shafts_model::Light, shafts_model::IlluminationMap) {
+    let mut scene = load("figure6c");
+    scene.instances.clear();
+    scene.meshes.clear();
+    let shafts_model::Light::Spot(spot) = scene.lights[0].light else {
+        panic!("figure6c's light is a spot light");
+    };
+    let light = shafts_model::Light::Point(shafts_model::PointLight {
+        position: spot.position,
+        intensity: spot.intensity,
+        ..Default::default()
+    });
+    let stripes = shafts_model::IlluminationMap::from_fn(512, 256, |uv| {
+        [if ((uv.x * 512.0) as u32).is_multiple_of(2) { 1.0 } else { 0.0 }; 3]
+    });
+    scene.lights[0].light = light;
+    scene.lights[0].map = Some(stripes.clone());
+    (scene, light, stripes)
+}
+
+#[test]
+fn a_point_lights_latitude_longitude_map_is_marched_at_each_steps_footprint_as_its_twin_does() {
+    // Each step takes the mean of the map over its stretch's footprint, on the GPU and in the twin: at 4 steps a
+    // lookup at the step's point on either side alone differs by about 0.5, far more than the bound.
+    let (scene, light, stripes) = point_light_with_stripes();
+    let gpu = gpu();
+    let mut r = renderer(&gpu, &scene);
+    let camera = scene.camera.for_image(SIZE, SIZE);
+    for steps in [4u32, 16, 64] {
+        let quality =
+            LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: steps, full_resolution: false };
+        let o = shafts_render::FrameOptions { lights: vec![quality], ..options(&scene) };
+        r.render(&camera, SIZE, SIZE, &o).unwrap();
+        let got = r.read_scatter().unwrap();
+        let lit = shafts_model::reference::LitMedium {
+            light: &light,
+            map: Some(&stripes),
+            medium: scene.medium,
+            phase: scene.phase,
+        };
+        let bound = shafts_planes::influence_radius(&lit, o.planes.intensity_cutoff);
+        let relative = against_the_march_twin(&got, &lit, &camera, bound, steps, scene.lights[0].volumetric_multiplier);
+        eprintln!("{steps} steps: GPU vs CPU mean relative difference {relative:.2e}");
+        assert!(relative <= 1e-3, "{steps} steps: {relative}");
+    }
+}
+
+#[test]
+fn the_footprint_mean_keeps_a_coarse_march_from_aliasing_a_point_lights_map() {
+    // 8 steps through stripes one texel wide: each step's mean over its footprint is the stripes' mean, so the
+    // march comes out at half of the same light's march without a map. Looked up at each step's point alone (the
+    // same sum, written out here), each step takes 0 or 1.
+    let (scene, light, stripes) = point_light_with_stripes();
+    let camera = scene.camera.for_image(SIZE, SIZE);
+    let with_map = shafts_model::reference::LitMedium {
+        light: &light,
+        map: Some(&stripes),
+        medium: scene.medium,
+        phase: scene.phase,
+    };
+    let without = shafts_model::reference::LitMedium { map: None, ..with_map };
+    let steps = 8;
+    let (mut filtered, mut pointwise, mut half) = (0.0f64, 0.0f64, 0.0f64);
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let ndc = shafts_planes::Camera::pixel_ndc(glam::Vec2::new(x as f32, y as f32), glam::UVec2::splat(SIZE));
+            let ray = camera.ndc_direction(ndc);
+            let (dir, length) = (ray.normalize(), camera.far * ray.length());
+            let march = |lit: &shafts_model::reference::LitMedium<'_>| {
+                shafts_render::auto::ray_march(
+                    lit,
+                    None,
+                    camera.position,
+                    dir,
+                    length,
+                    f64::INFINITY,
+                    steps,
+                    &shafts_model::Unoccluded,
+                )
+            };
+            let (m, u) = (march(&with_map), 0.5 * march(&without));
+            let dt = length / steps as f32;
+            let mut p = glam::Vec3::ZERO;
+            for i in 0..steps {
+                let point = camera.position + dir * ((i as f32 + 0.5) * dt);
+                let weight =
+                    shafts_model::sample_weight(camera.position, point, &light, &scene.medium, &scene.phase, dt);
+                let towards = light.towards_f64(point.as_dvec3()).0.as_vec3();
+                p += light.intensity_towards(towards, Some(&stripes)) * weight;
+            }
+            for c in 0..3 {
+                filtered += f64::from((m[c] - u[c]).abs());
+                pointwise += f64::from((p[c] - u[c]).abs());
+                half += f64::from(u[c]);
+            }
+        }
+    }
+    assert!(half > 0.0, "the light scatters nothing");
+    let (filtered, pointwise) = (filtered / half, pointwise / half);
+    eprintln!(
+        "8 steps against half the march without a map: footprint mean {filtered:.4}, point lookups {pointwise:.4}"
+    );
+    assert!(filtered <= 0.05, "each step should take the stripes' mean: {filtered}");
+    assert!(pointwise >= 4.0 * filtered, "point lookups should alias: {pointwise} against {filtered}");
+}
+
 #[test]
 fn sun_spot_and_point_in_a_fog_volume_match_the_ray_march_cpu_twin() {
     // The sun-through-windows scene without its room, so that nothing casts shadows: each light alone, ray-marched
