@@ -610,7 +610,7 @@ fn map_panel(app: &mut EditorApp, ui: &mut Ui) {
                 None => "predicted I_s error: after the next full-quality frame".to_owned(),
             };
             let how = if prefiltered {
-                "the map is looked up prefiltered over each fragment's or step's stretch of ray"
+                "aliasing: none, the map is looked up prefiltered over each fragment's or step's stretch of ray"
             } else {
                 "these settings sample the map at points and can alias: the planes with integrated slab weights \
                  prefilter it, and so does the ray march with fewer steps than the map's side"

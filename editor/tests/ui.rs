@@ -243,7 +243,7 @@ fn maps_import_presets_and_warn_of_aliasing() {
     let predicted = predicted.expect("a full-quality frame predicts the error with a high-frequency map");
     assert!(predicted.is_finite() && predicted >= 0.0, "{predicted}");
     harness.get_by_label_contains("predicted I_s error at these settings");
-    harness.get_by_label_contains("looked up prefiltered");
+    harness.get_by_label_contains("aliasing: none, the map is looked up prefiltered");
     // The ray march prefilters it too (the spot's steps are fewer than the map's side); ξ per fragment does not.
     harness.state_mut().doc.scene.render.method = shafts_scene::Method::Raymarch;
     harness.run();
