@@ -204,6 +204,12 @@ pub fn generate(camera: &Camera, lit: &LitMedium<'_>, settings: &PlaneSettings) 
     Ok(mesh)
 }
 
+/// The most quads per axis of a mesh whose fragments clip their stretch to the surface
+/// ([`PlaneMesh::clips_to_surface`]): each fragment integrates its whole stretch, so the vertices carry no weight
+/// and the quads only cover the planes' part of the image, which fewer, larger quads cover at less cost (on
+/// lavapipe a quad's edges cost the fragment batches they cut; `docs/benchmarks.md`).
+pub const COVERAGE_GRID: u32 = 4;
+
 impl PlaneMesh {
     /// The vertex buffer.
     pub fn vertices(&self) -> &[PlaneVertex] {
@@ -346,7 +352,11 @@ impl PlaneMesh {
         let view = View::new(camera);
         let light_pos = crate::apex(lit.light).as_dvec3();
         let directional = lit.light.is_directional();
-        let grid_settings = PlaneSettings { vertex_at_light: settings.vertex_at_light && !directional, ..*settings };
+        let mut grid_settings =
+            PlaneSettings { vertex_at_light: settings.vertex_at_light && !directional, ..*settings };
+        if self.clips_to_surface() {
+            grid_settings.grid = settings.grid.map(|n| n.min(COVERAGE_GRID));
+        }
         self.grid(&view, light_pos, &grid_settings);
         let (nx, ny) = (self.xs.len() - 1, self.ys.len() - 1);
         let radius = influence_radius(lit, settings.intensity_cutoff)

@@ -1,7 +1,7 @@
 //! Plane positions, orientation, the buffers' layout and the weights' definition.
 
 use super::*;
-use crate::{DepthRange, PlaneMesh, PlaneVertex, Spacing, WeightMode, generate};
+use crate::{COVERAGE_GRID, DepthRange, PlaneMesh, PlaneVertex, Spacing, WeightMode, generate};
 use shafts_model::sample_weight;
 
 fn uncull(mut s: PlaneSettings) -> PlaneSettings {
@@ -305,6 +305,40 @@ fn regenerating_keeps_the_epipolar_table_until_the_camera_or_the_map_changes() {
     let plain = PlaneSettings::paper(crate::WeightMode::Slab);
     mesh.regenerate(&moved, &repainted, &PlaneSettings { inverse_square_per_fragment: false, ..plain }).unwrap();
     assert!(mesh.epipolar().is_none(), "weights used as they are need no table");
+}
+
+#[test]
+fn fragments_under_an_epipolar_table_are_drawn_on_a_coverage_grid_with_the_same_light() {
+    // Under the table each fragment integrates its whole stretch, so a 20×20 grid becomes COVERAGE_GRID a side.
+    // Point weights keep their grid.
+    let camera = bench_camera();
+    let light = bench_spot(None);
+    let map = shafts_model::IlluminationMap::from_fn(64, 64, |uv| [0.2 + uv.x, 0.6, uv.y]);
+    let lit = LitMedium { map: Some(&map), ..lit(&light, 0.3, Phase::nishita_normalized()) };
+    let settings = |weights, grid| PlaneSettings {
+        inverse_square_per_fragment: true,
+        spacing: Spacing::Uniform { count: 6 },
+        grid: [grid, grid],
+        vertex_at_light: false,
+        ..PlaneSettings::paper(weights)
+    };
+    let coarse = generate(&camera, &lit, &settings(WeightMode::Slab, 20)).unwrap();
+    assert!(coarse.clips_to_surface());
+    let lines = coarse.grid_lines();
+    assert_eq!((lines.0.len(), lines.1.len()), (COVERAGE_GRID as usize + 1, COVERAGE_GRID as usize + 1));
+    let point = generate(&camera, &lit, &settings(WeightMode::Point, 20)).unwrap();
+    assert_eq!(point.grid_lines().0.len(), 21);
+    // Each fragment's sum depends on its ray alone: another grid's quads give each pixel the same light.
+    let other = generate(&camera, &lit, &settings(WeightMode::Slab, 3)).unwrap();
+    assert_eq!(other.grid_lines().0.len(), 4);
+    let mut lit_pixels = 0;
+    for ndc in [Vec2::new(0.05, 0.1), Vec2::new(-0.2, 0.0), Vec2::new(0.1, -0.3), Vec2::new(0.33, 0.21)] {
+        let got = coarse.radiance_unshadowed(&lit, ndc);
+        let want = other.radiance_unshadowed(&lit, ndc);
+        assert!((got - want).abs().max_element() <= 1e-6 * want.max_element().max(1e-20), "{got} vs {want}");
+        lit_pixels += usize::from(got.x > 0.0);
+    }
+    assert!(lit_pixels >= 2, "the beam should cross these pixels");
 }
 
 #[test]
