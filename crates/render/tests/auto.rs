@@ -78,13 +78,19 @@ fn the_ray_march_matches_its_cpu_twin_with_a_map() {
     let loaded = &scene.lights[0];
     let map = loaded.map.as_ref().expect("figure6c's light has a map");
     assert!(map.width() >= 64 && !map.is_constant());
+    marches_like_its_twin(&scene);
+}
+
+/// The scene's one light ray-marched at 4, 16 and 64 steps on the GPU against the twin, within 1e-3.
+fn marches_like_its_twin(scene: &shafts_scene::LoadedScene) {
     let gpu = gpu();
-    let mut r = renderer(&gpu, &scene);
+    let mut r = renderer(&gpu, scene);
     let camera = scene.camera.for_image(SIZE, SIZE);
+    let loaded = &scene.lights[0];
     for steps in [4u32, 16, 64] {
         let light =
             LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: steps, full_resolution: false };
-        let o = shafts_render::FrameOptions { lights: vec![light], ..options(&scene) };
+        let o = shafts_render::FrameOptions { lights: vec![light], ..options(scene) };
         r.render(&camera, SIZE, SIZE, &o).unwrap();
         let got = r.read_scatter().unwrap();
         let lit = shafts_model::reference::LitMedium {
@@ -126,27 +132,8 @@ fn point_light_with_stripes() -> (shafts_scene::LoadedScene, shafts_model::Light
 fn a_point_lights_latitude_longitude_map_is_marched_at_each_steps_footprint_as_its_twin_does() {
     // Each step takes the mean of the map over its stretch's footprint, on the GPU and in the twin: at 4 steps a
     // lookup at the step's point on either side alone differs by about 0.5, far more than the bound.
-    let (scene, light, stripes) = point_light_with_stripes();
-    let gpu = gpu();
-    let mut r = renderer(&gpu, &scene);
-    let camera = scene.camera.for_image(SIZE, SIZE);
-    for steps in [4u32, 16, 64] {
-        let quality =
-            LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: steps, full_resolution: false };
-        let o = shafts_render::FrameOptions { lights: vec![quality], ..options(&scene) };
-        r.render(&camera, SIZE, SIZE, &o).unwrap();
-        let got = r.read_scatter().unwrap();
-        let lit = shafts_model::reference::LitMedium {
-            light: &light,
-            map: Some(&stripes),
-            medium: scene.medium,
-            phase: scene.phase,
-        };
-        let bound = shafts_planes::influence_radius(&lit, o.planes.intensity_cutoff);
-        let relative = against_the_march_twin(&got, &lit, &camera, bound, steps, scene.lights[0].volumetric_multiplier);
-        eprintln!("{steps} steps: GPU vs CPU mean relative difference {relative:.2e}");
-        assert!(relative <= 1e-3, "{steps} steps: {relative}");
-    }
+    let (scene, ..) = point_light_with_stripes();
+    marches_like_its_twin(&scene);
 }
 
 #[test]
