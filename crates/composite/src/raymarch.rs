@@ -111,7 +111,7 @@ impl RaymarchPass {
                 ("STRETCH_TAPS", f64::from(STRETCH_TAPS)),
                 ("BOUNDED_MEDIUM", f64::from(u8::from(bounded))),
                 ("CUBE_SHADOWS", f64::from(u8::from(cube))),
-                ("FOOTPRINT_LOD", f64::from(u8::from(cube && use_map && !epipolar))),
+                ("FOOTPRINT_MEAN", f64::from(u8::from(cube && use_map && !epipolar))),
             ];
             crate::pipeline::render_pipeline(
                 &self.device,

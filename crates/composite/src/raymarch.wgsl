@@ -28,7 +28,7 @@ override BOUNDED_MEDIUM: bool = false;
 override CUBE_SHADOWS: bool = false;
 // Whether each step takes the mean of the map over its stretch's footprint in it (step_intensity): a point
 // light's latitude–longitude map, which has no epipolar table (shafts_render::auto::ray_march).
-override FOOTPRINT_LOD: bool = false;
+override FOOTPRINT_MEAN: bool = false;
 
 // The most lookups of step_intensity.
 const STEP_MAX_TAPS: f32 = 64.0;
@@ -235,7 +235,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     }
     // The map coordinates of the start of step i's stretch [t0 + i dt, t0 + (i + 1) dt].
     var stretch_start_uv = vec3<f32>(0.0);
-    if USE_MAP && FOOTPRINT_LOD {
+    if USE_MAP && FOOTPRINT_MEAN {
         stretch_start_uv = map_uv(local_origin + t0 * local_step);
     }
     var sum = vec3<f32>(0.0);
@@ -285,7 +285,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
             if !(r > 0.0) {
                 local = vec3<f32>(0.0, 0.0, -1.0);
             }
-            if USE_MAP && FOOTPRINT_LOD {
+            if USE_MAP && FOOTPRINT_MEAN {
                 let start = local_origin + (t0 + i * dt) * local_step;
                 let end = start + dt * local_step;
                 let stretch_end_uv = map_uv(end);

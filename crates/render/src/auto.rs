@@ -1175,8 +1175,8 @@ pub fn marches_over_table(map: Option<&IlluminationMap>, steps: u32) -> bool {
 /// directional light, as its march does, each change of visibility between two steps is placed by
 /// [`EDGE_BISECTIONS`] bisections, and each stretch between steps that agree (and the half-steps at the ends)
 /// where the visibility reports a transition, or cannot tell, is measured by [`STRETCH_TAPS`] taps. A spot's map
-/// is integrated over each step from its `table`; a point light's latitude–longitude map is looked up at the level
-/// of detail of each step's stretch, log₂ of the texels between the map coordinates of its ends.
+/// is integrated over each step from its `table`; a point light's latitude–longitude map is averaged over each
+/// step's stretch (`raymarch.wgsl`'s `step_intensity`).
 #[allow(clippy::too_many_arguments)]
 pub fn ray_march(
     lit: &LitMedium<'_>,
@@ -1256,7 +1256,7 @@ pub fn ray_march(
             _ => {
                 let towards = light.towards_f64(point.as_dvec3()).0.as_vec3();
                 match (light, lit.map) {
-                    // A point light's latitude–longitude map over the step's stretch (raymarch.wgsl, FOOTPRINT_LOD).
+                    // A point light's latitude–longitude map over the step's stretch (raymarch.wgsl, FOOTPRINT_MEAN).
                     (Light::Point(_), Some(map)) => {
                         let (a, b) = (camera + dir * (t0 + i as f32 * dt), camera + dir * (t0 + (i + 1) as f32 * dt));
                         step_intensity(light, map, towards, a, b)
