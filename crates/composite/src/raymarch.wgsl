@@ -26,8 +26,8 @@ override BOUNDED_MEDIUM: bool = false;
 // A point light's march, whose shadow map has six layers; a spot's has one, looked up from clip coordinates
 // stepped along the ray.
 override CUBE_SHADOWS: bool = false;
-// Whether each step takes the mean of the map over its stretch's footprint in it (step_intensity): a point
-// light's latitude–longitude map, which has no epipolar table (shafts_render::auto::ray_march).
+// Whether each unjittered step takes the mean of the map over its stretch's footprint in it (step_intensity): a
+// point light's latitude–longitude map, which has no epipolar table (shafts_render::auto::ray_march).
 override FOOTPRINT_MEAN: bool = false;
 
 // The most lookups of step_intensity.
@@ -289,7 +289,9 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
                 let start = local_origin + (t0 + i * dt) * local_step;
                 let end = start + dt * local_step;
                 let stretch_end_uv = map_uv(end);
-                let texels = texels_between(stretch_start_uv, stretch_end_uv);
+                // A jittered step keeps its point lookup, as under a spot: the mean of I times the density at a
+                // random point of the stretch is biased where both vary, which a point lookup is not.
+                let texels = select(texels_between(stretch_start_uv, stretch_end_uv), 0.0, frame.march.y != 0.0);
                 stretch_start_uv = stretch_end_uv;
                 sum += density * step_intensity(local, start, end, texels) * h;
             } else {
