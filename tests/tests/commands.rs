@@ -64,6 +64,8 @@ fn render_takes_quality_flags_and_prints_timings() {
         "6x5",
         "--weights",
         "point",
+        "--piece-angle",
+        "3.5",
         "--shadow-map",
         "128",
         "--scatter-resolution",
@@ -86,6 +88,7 @@ fn render_takes_quality_flags_and_prints_timings() {
     assert_eq!(options.planes.spacing, shafts_planes::Spacing::Uniform { count: 7 });
     assert_eq!(options.planes.grid, [6, 5]);
     assert_eq!(options.planes.weights, shafts_planes::WeightMode::Point);
+    assert_eq!(options.planes.piece_angle, Some(3.5f32.to_radians()));
     assert_eq!(options.shadow_resolution, 128);
     assert_eq!(options.scatter_resolution, shafts_render::ScatterResolution::Quarter);
     let out = ok(shafts_cli::render::render(&args));
@@ -99,7 +102,13 @@ fn render_takes_quality_flags_and_prints_timings() {
     assert!(table.contains("downsample") && table.contains("GPU total"), "{table}");
     let alone = ok(shafts_cli::render::render(&RenderArgs { scatter_only: true, ..args.clone() }));
     assert!(alone.report.passes.iter().any(|p| p.name == "upsample"), "{:?}", alone.report.passes);
-    for bad in [["--grid", "0"], ["--scatter-resolution", "eighth"], ["--weights", "fragment"]] {
+    for bad in [
+        ["--grid", "0"],
+        ["--scatter-resolution", "eighth"],
+        ["--weights", "fragment"],
+        ["--piece-angle", "0"],
+        ["--piece-angle", "45"],
+    ] {
         let mut argv = vec!["shafts", "render", "benchmark", "-o", "x.png"];
         argv.extend(bad);
         assert!(Cli::try_parse_from(argv).is_err(), "{bad:?} should be refused");

@@ -96,6 +96,11 @@ pub struct QualityArgs {
     /// inverse square and phase restored per fragment).
     #[arg(long, value_parser = ["point", "slab"])]
     pub weights: Option<String>,
+    /// Under a spot light's map with slab weights: the widest piece, in degrees seen from the light, into which each
+    /// fragment cuts its stretch of view ray to follow H and the map along it (default: 9.17° for one or two
+    /// planes, 0.32 rad / n for more, at least 2.29°). Narrower pieces cost more per fragment and need fewer planes.
+    #[arg(long, value_parser = parse_piece_angle)]
+    pub piece_angle: Option<f32>,
     /// Ray-march steps (`raymarch`).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
     pub steps: Option<u32>,
@@ -128,6 +133,17 @@ fn parse_grid(s: &str) -> Result<[u32; 2], String> {
     }
 }
 
+/// Degrees in, radians out.
+fn parse_piece_angle(s: &str) -> Result<f32, String> {
+    let (lo, hi) = (shafts_planes::MIN_PIECE_ANGLE.to_degrees(), shafts_planes::MAX_PIECE_ANGLE.to_degrees());
+    match s.trim().parse::<f32>() {
+        Ok(d) if d.is_finite() && (lo..=hi).contains(&d) => {
+            Ok(d.to_radians().clamp(shafts_planes::MIN_PIECE_ANGLE, shafts_planes::MAX_PIECE_ANGLE))
+        }
+        _ => Err(format!("`{s}` is not a piece angle in [{lo:.2}, {hi:.2}] degrees")),
+    }
+}
+
 fn parse_scatter_resolution(s: &str) -> Result<shafts_render::ScatterResolution, String> {
     shafts_render::ScatterResolution::ALL.into_iter().find(|r| r.name() == s).ok_or_else(|| {
         let names: Vec<&str> = shafts_render::ScatterResolution::ALL.iter().map(|r| r.name()).collect();
@@ -155,6 +171,9 @@ impl QualityArgs {
                 if slab { shafts_planes::WeightMode::Slab } else { shafts_planes::WeightMode::Point };
             options.planes.inverse_square_per_fragment = slab;
             options.planes.vertex_at_light = slab;
+        }
+        if let Some(angle) = self.piece_angle {
+            options.planes.piece_angle = Some(angle);
         }
         if let Some(steps) = self.steps {
             options.raymarch_steps = steps;

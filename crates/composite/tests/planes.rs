@@ -53,24 +53,34 @@ fn gpu_planes_match_the_cpu_evaluator() {
     assert_eq!(stripes.smooth_scale(), 1);
     let mut totals = Vec::new();
     let forward = Phase::HenyeyGreenstein { g: 0.6 };
-    for (weights, map, per_fragment, phase) in [
-        (WeightMode::Point, None, false, phase),
-        (WeightMode::Slab, None, false, phase),
-        (WeightMode::Fragment, None, false, phase),
-        (WeightMode::Point, Some(&smooth), false, phase),
-        (WeightMode::Point, None, true, phase),
-        (WeightMode::Slab, Some(&smooth), true, phase),
+    for (weights, map, per_fragment, phase, piece_angle) in [
+        (WeightMode::Point, None, false, phase, None),
+        (WeightMode::Slab, None, false, phase, None),
+        (WeightMode::Fragment, None, false, phase, None),
+        (WeightMode::Point, Some(&smooth), false, phase, None),
+        (WeightMode::Point, None, true, phase, None),
+        (WeightMode::Slab, Some(&smooth), true, phase, None),
         // Henyey–Greenstein's lobe integrated per fragment, and evaluated per fragment.
-        (WeightMode::Slab, None, true, forward),
-        (WeightMode::Fragment, None, false, forward),
-        (WeightMode::Slab, Some(&stripes), true, phase),
-        (WeightMode::Point, Some(&stripes), true, phase),
+        (WeightMode::Slab, None, true, forward, None),
+        (WeightMode::Fragment, None, false, forward, None),
+        (WeightMode::Slab, Some(&stripes), true, phase, None),
+        (WeightMode::Point, Some(&stripes), true, phase, None),
+        // The table's pieces narrower than the plane count's, and wider.
+        (WeightMode::Slab, Some(&stripes), true, phase, Some(0.01)),
+        (WeightMode::Slab, Some(&smooth), true, phase, Some(0.5)),
     ] {
         let lit = LitMedium { light: &light, map, medium, phase };
-        let settings =
-            PlaneSettings { weights, inverse_square_per_fragment: per_fragment, ..PlaneSettings::paper(weights) };
+        let settings = PlaneSettings {
+            weights,
+            inverse_square_per_fragment: per_fragment,
+            piece_angle,
+            ..PlaneSettings::paper(weights)
+        };
         let mesh = shafts_planes::generate(&camera, &lit, &settings).unwrap();
         assert!(!mesh.is_empty());
+        // Set apart from the plane count, or the count's (40 planes: 0.04 rad).
+        let angle = piece_angle.unwrap_or(shafts_planes::eval::stretch_piece_angle(40));
+        assert_eq!(mesh.fragment_stage().map(|s| s.piece_angle), Some(angle));
         // A map under weights restored per fragment is looked up by its epipolar table.
         assert_eq!(mesh.epipolar().is_some(), map.is_some() && per_fragment, "{weights:?} map={}", map.is_some());
         let params = FrameParams { medium, phase, exposure: 8.0, ..FrameParams::default() };
@@ -88,8 +98,8 @@ fn gpu_planes_match_the_cpu_evaluator() {
         assert!(want.iter().filter(|v| **v > 0.0).count() > 200, "the beam should cover the image");
         let d = mean_relative_difference(&got, &want);
         eprintln!(
-            "{weights:?} {phase:?} map={} inverse-square per fragment={per_fragment}: GPU vs CPU mean relative \
-             difference {d:.2e}",
+            "{weights:?} {phase:?} map={} inverse-square per fragment={per_fragment} pieces={piece_angle:?}: GPU vs \
+             CPU mean relative difference {d:.2e}",
             map.is_some()
         );
         assert!(d <= 1e-3, "{weights:?} {phase:?}: mean relative difference {d}");

@@ -74,7 +74,8 @@ pub struct FragmentStage {
     /// Whether the light is directional (no 1/r²).
     pub directional: bool,
     /// The widest piece, in the angle seen from the light, of [`table_stretch_intensity`]:
-    /// [`stretch_piece_angle`] of the mesh's plane count.
+    /// [`PlaneSettings::piece_angle`](crate::PlaneSettings::piece_angle), or [`stretch_piece_angle`] of the
+    /// mesh's plane count.
     pub piece_angle: f32,
 }
 
@@ -471,9 +472,9 @@ fn map_uv_at(light: &Light, p: Vec3) -> Vec2 {
 }
 
 /// The widest piece, in the angle seen from the light, of [`table_stretch_intensity`] for a mesh of `planes`
-/// planes: 0.32 rad / n, within [0.04, 0.16] rad, so that the plane count stays the planes' one accuracy knob (a
-/// view ray through a beam turns by about a radian seen from the light: one plane cuts it in about 7 pieces,
-/// eight planes and more in about 25).
+/// planes where [`PlaneSettings::piece_angle`](crate::PlaneSettings::piece_angle) does not set it: 0.32 rad / n,
+/// within [0.04, 0.16] rad, so that more planes also follow H more finely (a view ray through a beam turns by
+/// about a radian seen from the light: one plane cuts it in about 7 pieces, eight planes and more in about 25).
 pub fn stretch_piece_angle(planes: u32) -> f32 {
     (0.32 / planes.max(1) as f32).clamp(0.04, 0.16)
 }

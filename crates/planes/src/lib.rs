@@ -13,7 +13,10 @@ pub use eval::{
     Fragment, FragmentSample, FragmentStage, clip_to_cone, fragment_sample, geometry_factor, shade_fragment,
 };
 pub use mesh::{COVERAGE_GRID, PlaneInfo, PlaneMesh, PlaneStats, PlaneVertex, VertexAttribute, generate};
-pub use settings::{DepthRange, MAX_GRID, MAX_PLANES, PlaneSettings, SlabSettings, Spacing, WeightMode};
+pub use settings::{
+    DepthRange, MAX_GRID, MAX_PIECE_ANGLE, MAX_PLANES, MIN_PIECE_ANGLE, PlaneSettings, SlabSettings, Spacing,
+    WeightMode,
+};
 pub use shafts_model::Camera;
 pub use slab::slab_weight;
 

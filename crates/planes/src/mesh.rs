@@ -392,7 +392,8 @@ impl PlaneMesh {
             first[0] = 0.0;
         }
         if let Some(stage) = self.stage.as_mut() {
-            stage.piece_angle = crate::eval::stretch_piece_angle(lattice.len() as u32);
+            stage.piece_angle =
+                settings.piece_angle.unwrap_or_else(|| crate::eval::stretch_piece_angle(lattice.len() as u32));
         }
         let result = built.and_then(|()| {
             self.stats.depth_range = Some([z0 as f32, z1 as f32]);

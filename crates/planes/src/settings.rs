@@ -130,7 +130,21 @@ pub struct PlaneSettings {
     pub inverse_square_per_fragment: bool,
     /// Slab quadrature, for [`WeightMode::Slab`].
     pub slab: SlabSettings,
+    /// The widest piece, radians of the angle seen from the light, into which a fragment under a spot map's
+    /// epipolar table cuts its stretch of view ray ([`crate::eval::table_stretch_intensity`]: one table lookup, one
+    /// weight and one H each), in [[`MIN_PIECE_ANGLE`], [`MAX_PIECE_ANGLE`]]; `None` (the default) for
+    /// [`crate::eval::stretch_piece_angle`] of the plane count. It sets how finely such fragments follow H along
+    /// their stretch, whatever the plane count: one plane with narrower pieces can cost less than more planes at
+    /// the same error (`docs/benchmarks.md`). Ignored elsewhere.
+    pub piece_angle: Option<f32>,
 }
+
+/// The narrowest [`PlaneSettings::piece_angle`], radians: at most [`crate::eval::STRETCH_MAX_PIECES`] pieces cut a
+/// stretch anyway.
+pub const MIN_PIECE_ANGLE: f32 = 0.005;
+/// The widest [`PlaneSettings::piece_angle`], radians, within which the fragments' small-angle rotations hold to
+/// 3e-6 ([`crate::eval::small_angle_cos_sin`]).
+pub const MAX_PIECE_ANGLE: f32 = 0.5;
 
 impl Default for PlaneSettings {
     fn default() -> Self {
@@ -145,6 +159,7 @@ impl Default for PlaneSettings {
             vertex_at_light: false,
             inverse_square_per_fragment: false,
             slab: SlabSettings::default(),
+            piece_angle: None,
         }
     }
 }
@@ -210,6 +225,11 @@ impl PlaneSettings {
         {
             return bad("intensity_cutoff", f64::from(c), "a finite radiance per metre > 0");
         }
+        if let Some(a) = self.piece_angle
+            && !(MIN_PIECE_ANGLE..=MAX_PIECE_ANGLE).contains(&a)
+        {
+            return bad("piece_angle", f64::from(a), "MIN_PIECE_ANGLE to MAX_PIECE_ANGLE radians");
+        }
         let slab = &self.slab;
         if !(1..=8).contains(&slab.points) {
             return bad("slab.points", f64::from(slab.points), "1 to 8 Gauss-Legendre points");
@@ -247,9 +267,20 @@ mod tests {
             PlaneSettings { slab: SlabSettings { points: 9, ..SlabSettings::default() }, ..ok },
             PlaneSettings { slab: SlabSettings { max_piece: 0.0, ..SlabSettings::default() }, ..ok },
             PlaneSettings { slab: SlabSettings { min_ray_distance: 0.0, ..SlabSettings::default() }, ..ok },
+            PlaneSettings { piece_angle: Some(0.0), ..ok },
+            PlaneSettings { piece_angle: Some(f32::NAN), ..ok },
+            PlaneSettings { piece_angle: Some(MAX_PIECE_ANGLE * 1.01), ..ok },
         ];
         for s in cases {
             assert!(matches!(s.validate(), Err(PlanesError::InvalidSettings { .. })), "{s:?}");
         }
+        for angle in [MIN_PIECE_ANGLE, 0.05, MAX_PIECE_ANGLE] {
+            assert!(PlaneSettings { piece_angle: Some(angle), ..ok }.validate().is_ok(), "{angle}");
+        }
+        let Err(PlanesError::InvalidSettings { field, .. }) = PlaneSettings { piece_angle: Some(1.0), ..ok }.validate()
+        else {
+            panic!("a piece angle of 1 rad should be refused");
+        };
+        assert_eq!(field, "piece_angle");
     }
 }

@@ -3,8 +3,9 @@
 //! [`plan`] predicts the relative RMSE of I_s that each candidate setting gives on a scene, a camera and an image
 //! size, and picks the cheapest one that it predicts meets the target. A candidate is a scattering resolution for
 //! the frame, at half or quarter resolution whether to refine its edges, and, per light, a method and its knob:
-//! the ray march with 8 to 256 steps, or the sampling planes (slab weights, 20×20 quads, as the scene spaces them)
-//! with 8 to 128 planes.
+//! the ray march with 8 to 256 steps, or the sampling planes (the scene's weights and spacing) with 8 to 128
+//! planes, and, for a light whose slab fragments integrate their stretches under a spot map's epipolar table, one
+//! plane whose fragments cut their stretch into pieces of 0.03 to 0.12 rad ([`PIECE_ANGLES`]).
 //!
 //! # The prediction
 //!
@@ -40,8 +41,9 @@
 //! # The cost
 //!
 //! A model of the scattering passes' GPU time on lavapipe, from `shafts render benchmark --timings`: per pixel of
-//! the target a fixed cost for each ray-marched light, per covered pixel a cost per step or per plane, per quad a
-//! set-up cost, plus the planes' generation on the CPU, the down- and upsampling of a reduced resolution, and for a
+//! the target a fixed cost for each ray-marched light, per covered pixel a cost per step or per plane (more under
+//! a table) and per piece (the mean turn of the covered pixels' rays seen from the light over the piece angle),
+//! per quad a set-up cost, plus the planes' generation on the CPU, the down- and upsampling of a reduced resolution, and for a
 //! refined frame its mask and, per reduced light, [`REFINE_COST_FACTOR`] times its full-resolution cost times the
 //! share of the image the pilot marks.
 //!
@@ -84,6 +86,10 @@ pub const MARCH_STEPS: [u32; 10] = [8, 12, 16, 24, 32, 48, 64, 96, 128, 256];
 /// Plane counts tried.
 pub const PLANE_COUNTS: [u32; 7] = [8, 16, 24, 32, 48, 64, 128];
 
+/// Piece angles tried, radians, for one plane under a spot map's epipolar table
+/// ([`shafts_planes::PlaneSettings::piece_angle`]): there the pieces, not the planes, follow H.
+pub const PIECE_ANGLES: [f32; 6] = [0.12, 0.09, 0.07, 0.055, 0.04, 0.03];
+
 /// Pilot cells across and down.
 const GRID: u32 = 12;
 /// Pilot pixels across and down a refined cell.
@@ -108,6 +114,11 @@ const MARCH_COVERED_NS: f64 = 120.0;
 const MARCH_STEP_NS: f64 = 15.0;
 /// Per covered pixel and plane.
 const PLANE_FRAGMENT_NS: f64 = 75.0;
+/// Per covered pixel and plane under a spot map's epipolar table, beyond [`PLANE_FRAGMENT_NS`]: the fragment
+/// finds its line of the table and clips its stretch to the cone and the surface.
+const PLANE_TABLE_FRAGMENT_NS: f64 = 200.0;
+/// Per covered pixel and piece of a stretch under a spot map's epipolar table, beyond the first of each plane.
+const PLANE_PIECE_NS: f64 = 22.0;
 /// Per quad drawn.
 const PLANE_QUAD_NS: f64 = 1700.0;
 /// Per plane generated, on the CPU.
@@ -174,7 +185,10 @@ pub fn quality_name(quality: &LightQuality) -> String {
     let at_full = if quality.full_resolution { " at full" } else { "" };
     match quality.method {
         Method::Raymarch => format!("raymarch {} steps{at_full}", quality.raymarch_steps),
-        m => format!("{} {}{at_full}", m.name(), quality.plane_count),
+        m => match quality.piece_angle {
+            Some(a) => format!("{} {} pieces {:.1}°{at_full}", m.name(), quality.plane_count, a.to_degrees()),
+            None => format!("{} {}{at_full}", m.name(), quality.plane_count),
+        },
     }
 }
 
@@ -246,6 +260,7 @@ pub fn plan(
                     (0..candidates.len())
                         // A refined frame's reduced lights are all ray-marched.
                         .filter(move |&c| !(refined && i > 0 && candidates[c].method != Method::Raymarch))
+                        .filter(move |&c| light.offers(&candidates[c]))
                         .map(move |c| {
                             let mut cost = light.cost_ms(&candidates[c], c, level, width, height);
                             if refined && i > 0 {
@@ -471,15 +486,24 @@ fn candidates() -> Vec<LightQuality> {
         method: Method::Raymarch,
         plane_count: 0,
         raymarch_steps: s,
+        piece_angle: None,
         full_resolution: false,
     });
     let planes = PLANE_COUNTS.iter().map(|&n| LightQuality {
         method: Method::Planes,
         plane_count: n,
         raymarch_steps: 0,
+        piece_angle: None,
         full_resolution: false,
     });
-    marches.chain(planes).collect()
+    let pieces = PIECE_ANGLES.iter().map(|&a| LightQuality {
+        method: Method::Planes,
+        plane_count: 1,
+        raymarch_steps: 0,
+        piece_angle: Some(a),
+        full_resolution: false,
+    });
+    marches.chain(planes).chain(pieces).collect()
 }
 
 fn resolution_index(resolution: ScatterResolution) -> usize {
@@ -815,6 +839,10 @@ struct LightPilot {
     coverage: f64,
     /// Quads of each candidate's planes (0 for the ray march).
     quads: Vec<u32>,
+    /// Whether the planes' fragments integrate their stretches under a spot map's epipolar table.
+    tabled: bool,
+    /// The mean angle, radians seen from the light, through which a covered pixel's clipped view ray turns.
+    turn: f64,
 }
 
 impl LightPilot {
@@ -827,6 +855,8 @@ impl LightPilot {
             error: [zero.clone(), zero.clone(), zero],
             coverage: 0.0,
             quads: vec![0; candidates],
+            tabled: false,
+            turn: 0.0,
         }
     }
 
@@ -853,6 +883,7 @@ impl LightPilot {
             })
             .collect();
         let quads = meshes.iter().map(|m| m.as_ref().map_or(0, |m| m.stats().quads)).collect();
+        let tabled = meshes.iter().flatten().any(|m| m.epipolar().is_some());
         // Every candidate at every position with the shadow map's visibility (`shadow_map`: `None` without shadows,
         // `Some(None)` where no caster meets the light, so that there is no map and every point is lit), and the
         // truth and coverage at the pixels' own positions with exact visibility.
@@ -915,14 +946,25 @@ impl LightPilot {
                 }
                 _ => DVec3::ZERO,
             };
-            (truth, clipped(lit, origin, position, bound).is_some(), floor)
+            let turn = clipped(lit, origin, position, bound).map(|[t0, t1]| match lit.light.position() {
+                Some(light) => {
+                    let to_light = light - origin;
+                    let b = to_light.dot(position.dir);
+                    let h = to_light.cross(position.dir).length().max(1e-6);
+                    f64::from((((t1 - b) / h).atan() - ((t0 - b) / h).atan()).abs())
+                }
+                None => 0.0,
+            });
+            (truth, turn, floor)
         });
         let mut coverage = 0.0;
+        let mut turned = 0.0;
         let mut truth = Vec::with_capacity(pilot.pixels.len());
         let mut skipped = Vec::with_capacity(pilot.pixels.len());
         let mut floor = Vec::with_capacity(pilot.pixels.len());
-        for (pixel, (t, covered, f)) in pilot.pixels.iter().zip(&truth_and_cover) {
-            coverage += if *covered { pixel.weight } else { 0.0 };
+        for (pixel, (t, turn, f)) in pilot.pixels.iter().zip(&truth_and_cover) {
+            coverage += if turn.is_some() { pixel.weight } else { 0.0 };
+            turned += turn.unwrap_or(0.0) * pixel.weight;
             truth.push(t.unwrap_or(DVec3::ZERO));
             skipped.push(t.is_none());
             floor.push(*f);
@@ -946,7 +988,14 @@ impl LightPilot {
                 .collect()
         });
         let mask_values = values.iter().map(|v| v.get(mask_candidate).copied().unwrap_or(DVec3::ZERO)).collect();
-        Self { truth, error, floor, mask_values, coverage, quads }
+        let turn = if coverage > 0.0 { turned / coverage } else { 0.0 };
+        Self { truth, error, floor, mask_values, coverage, quads, tabled, turn }
+    }
+
+    /// Whether candidate `quality` is one for this light: a piece angle only under a spot map's epipolar table,
+    /// where it applies.
+    fn offers(&self, quality: &LightQuality) -> bool {
+        quality.piece_angle.is_none() || self.tabled
     }
 
     /// [`Self::scaled_error`], in a frame at reduced resolution `r` that refines the pixels `mask` holds: those
@@ -982,7 +1031,19 @@ impl LightPilot {
             }
             _ => {
                 let n = f64::from(quality.plane_count);
-                n * (covered * PLANE_FRAGMENT_NS + PLANE_GENERATION_NS) + f64::from(self.quads[c]) * PLANE_QUAD_NS
+                // Under the table each plane's fragments cut their stretch into pieces: the turn over the widest
+                // piece in all, at least one a plane.
+                let (fragment_ns, pieces) = if self.tabled {
+                    let angle = quality
+                        .piece_angle
+                        .unwrap_or_else(|| shafts_planes::eval::stretch_piece_angle(quality.plane_count));
+                    (PLANE_FRAGMENT_NS + PLANE_TABLE_FRAGMENT_NS, (self.turn / f64::from(angle) - n).max(0.0))
+                } else {
+                    (PLANE_FRAGMENT_NS, 0.0)
+                };
+                n * (covered * fragment_ns + PLANE_GENERATION_NS)
+                    + covered * pieces * PLANE_PIECE_NS
+                    + f64::from(self.quads[c]) * PLANE_QUAD_NS
             }
         };
         ns * 1e-6

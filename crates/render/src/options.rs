@@ -5,7 +5,7 @@ pub use shafts_scene::{Method, ScatterResolution};
 use shafts_scene::{PlaneSpacing, RenderSettings, SlabWeights};
 
 /// How one light's in-scattering is drawn: the method and the knob it has per light.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightQuality {
     /// The method.
     pub method: Method,
@@ -14,6 +14,9 @@ pub struct LightQuality {
     pub plane_count: u32,
     /// Steps per pixel, for the ray march.
     pub raymarch_steps: u32,
+    /// For the planes under a spot map's epipolar table: the widest piece of a fragment's stretch, radians
+    /// ([`PlaneSettings::piece_angle`]); `None` keeps the frame's.
+    pub piece_angle: Option<f32>,
     /// Drawn at full resolution even when the frame's [`FrameOptions::scatter_resolution`] is reduced: for a light
     /// whose I_s the nearest-depth upsample would blur, such as one in view, beside lights that upsample well.
     pub full_resolution: bool,
@@ -147,6 +150,7 @@ impl FrameOptions {
                 Spacing::Fixed { .. } => 0,
             },
             raymarch_steps: self.raymarch_steps,
+            piece_angle: None,
             full_resolution: false,
         })
     }
@@ -160,6 +164,7 @@ impl FrameOptions {
             Spacing::NearLight { core, .. } => Spacing::NearLight { count: quality.plane_count, core },
             fixed @ Spacing::Fixed { .. } => fixed,
         };
+        planes.piece_angle = quality.piece_angle.or(planes.piece_angle);
         if quality.method == Method::PlanesFragment {
             planes.weights = WeightMode::Fragment;
         } else if planes.weights == WeightMode::Fragment {

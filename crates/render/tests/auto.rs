@@ -23,8 +23,20 @@ fn per_light_methods_add_into_one_image() {
     let gpu = gpu();
     let mut r = renderer(&gpu, &scene);
     let camera = scene.camera.for_image(SIZE, SIZE);
-    let planes = LightQuality { method: Method::Planes, plane_count: 24, raymarch_steps: 0, full_resolution: false };
-    let march = LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: 24, full_resolution: false };
+    let planes = LightQuality {
+        method: Method::Planes,
+        plane_count: 24,
+        raymarch_steps: 0,
+        piece_angle: None,
+        full_resolution: false,
+    };
+    let march = LightQuality {
+        method: Method::Raymarch,
+        plane_count: 0,
+        raymarch_steps: 24,
+        piece_angle: None,
+        full_resolution: false,
+    };
     let mut image = |lights: [LightQuality; 2]| {
         let o = shafts_render::FrameOptions { lights: lights.to_vec(), ..options(&scene) };
         let report = r.render(&camera, SIZE, SIZE, &o).unwrap();
@@ -88,8 +100,13 @@ fn marches_like_its_twin(scene: &shafts_scene::LoadedScene) {
     let camera = scene.camera.for_image(SIZE, SIZE);
     let loaded = &scene.lights[0];
     for steps in [4u32, 16, 64] {
-        let light =
-            LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: steps, full_resolution: false };
+        let light = LightQuality {
+            method: Method::Raymarch,
+            plane_count: 0,
+            raymarch_steps: steps,
+            piece_angle: None,
+            full_resolution: false,
+        };
         let o = shafts_render::FrameOptions { lights: vec![light], ..options(scene) };
         r.render(&camera, SIZE, SIZE, &o).unwrap();
         let got = r.read_scatter().unwrap();
@@ -213,6 +230,7 @@ fn sun_spot_and_point_in_a_fog_volume_match_the_ray_march_cpu_twin() {
                 method: Method::Raymarch,
                 plane_count: 16,
                 raymarch_steps: if k == i { steps } else { 1 },
+                piece_angle: None,
                 full_resolution: false,
             })
             .collect();
@@ -320,7 +338,13 @@ fn the_prediction_counts_the_shadow_maps_resolution() {
     assert_eq!(scene.lights.len(), 1, "the room has one sun");
     let size = 128;
     let camera = scene.camera.for_image(size, size);
-    let march = LightQuality { method: Method::Raymarch, plane_count: 0, raymarch_steps: 256, full_resolution: false };
+    let march = LightQuality {
+        method: Method::Raymarch,
+        plane_count: 0,
+        raymarch_steps: 256,
+        piece_angle: None,
+        full_resolution: false,
+    };
     let predict = |resolution: u32| {
         let o = shafts_render::FrameOptions {
             lights: vec![march],
@@ -358,4 +382,40 @@ fn a_tight_target_plans_edge_refinement_and_predict_agrees() {
     r.render(&camera, size, size, &plan.options).unwrap();
     let scatter = r.read_scatter().unwrap();
     assert!(scatter.iter().flatten().all(|v| v.is_finite()) && scatter.iter().any(|p| p[0] > 0.0));
+}
+
+#[test]
+fn the_pilot_predicts_what_narrower_pieces_gain_and_offers_them_only_under_a_table() {
+    // The default scene's spot, its map (so its epipolar table) and the statue's shadow volume: one plane's
+    // fragments take one H a piece, and the pilot evaluates them as the GPU does, so narrower pieces predict less
+    // error.
+    let scene = load("default");
+    let size = 64;
+    let camera = scene.camera.for_image(size, size);
+    let predict = |piece_angle: f32| {
+        let one = LightQuality {
+            method: Method::Planes,
+            plane_count: 1,
+            raymarch_steps: 0,
+            piece_angle: Some(piece_angle),
+            full_resolution: false,
+        };
+        let o = shafts_render::FrameOptions { lights: vec![one], ..options(&scene) };
+        shafts_render::auto::predict(&scene, &camera, size, size, &o)
+    };
+    let (coarse, fine) = (predict(0.16), predict(0.03));
+    eprintln!(
+        "one plane's predicted I_s error: {:.3}% at 0.16 rad pieces, {:.3}% at 0.03",
+        100.0 * coarse,
+        100.0 * fine
+    );
+    assert!(coarse.is_finite() && fine.is_finite() && fine > 0.0, "{coarse} {fine}");
+    assert!(fine < 0.6 * coarse, "0.03 rad pieces should predict less error than 0.16: {fine} {coarse}");
+    // Without a map there is no table and nothing for a piece angle to do: no plan takes one.
+    let benchmark = load("benchmark");
+    let camera = benchmark.camera.for_image(size, size);
+    for target in [0.003, 0.03] {
+        let plan = shafts_render::auto::plan(&benchmark, &camera, size, size, &options(&benchmark), target);
+        assert!(plan.lights.iter().all(|l| l.quality.piece_angle.is_none()), "{}", plan.summary());
+    }
 }

@@ -195,3 +195,41 @@ fn one_plane_under_a_map_table_ends_each_stretch_at_the_surface() {
     eprintln!("one plane against a 512-step march: {:.3}%", 100.0 * error);
     assert!(error <= 0.02, "one plane against a 512-step march: {:.3}%", 100.0 * error);
 }
+
+#[test]
+fn narrower_pieces_let_one_plane_follow_the_shadows_under_a_map_table() {
+    // The default scene's spot, its map and the statue's shadow volume: one slab plane under the map's epipolar
+    // table integrates each stretch in pieces, one H a piece. The plane count sets the pieces' width unless
+    // PlaneSettings::piece_angle does; narrower pieces follow the shadow volumes more closely, against a fine march
+    // with the same shadow map.
+    let scene = load("default");
+    assert!(scene.lights[0].casts_volumetric_shadows && scene.lights[0].map.is_some());
+    let gpu = gpu();
+    let mut r = renderer(&gpu, &scene);
+    let camera = scene.camera.for_image(SIZE, SIZE);
+    let march = shafts_render::FrameOptions {
+        method: Method::Raymarch,
+        raymarch_steps: 512,
+        raymarch_jitter: false,
+        ..options(&scene)
+    };
+    r.render(&camera, SIZE, SIZE, &march).unwrap();
+    let want = r.read_scatter().unwrap();
+    let mut planes = shafts_render::FrameOptions { method: Method::Planes, ..options(&scene) };
+    planes.planes.spacing = shafts_planes::Spacing::Uniform { count: 1 };
+    planes.planes.grid = [10, 10];
+    planes.planes.weights = shafts_planes::WeightMode::Slab;
+    planes.planes.inverse_square_per_fragment = true;
+    planes.planes.vertex_at_light = true;
+    let mut errors = Vec::new();
+    for angle in [None, Some(0.16), Some(0.03)] {
+        planes.planes.piece_angle = angle;
+        r.render(&camera, SIZE, SIZE, &planes).unwrap();
+        let error = relative_rmse(&r.read_scatter().unwrap(), &want);
+        eprintln!("one plane, pieces {angle:?} rad, against a 512-step march: {:.3}%", 100.0 * error);
+        errors.push(error);
+    }
+    // One plane's own width is 0.16 rad (shafts_planes::eval::stretch_piece_angle).
+    assert_eq!(errors[0], errors[1], "{errors:?}");
+    assert!(errors[2] <= 0.5 * errors[1], "{errors:?}");
+}

@@ -162,6 +162,7 @@ fn lights_drawn_at_full_resolution_add_to_the_upsampled_reduced_ones() {
         method: Method::Raymarch,
         plane_count: 0,
         raymarch_steps: 16,
+        piece_angle: None,
         full_resolution,
     };
     let base = FrameOptions {

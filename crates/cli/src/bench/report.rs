@@ -68,6 +68,7 @@ struct CsvRow<'a> {
     grid: Option<String>,
     weights: Option<&'a str>,
     interpolation: Option<&'a str>,
+    piece_degrees: Option<f32>,
     steps: Option<u32>,
     jitter: Option<bool>,
     scatter_resolution: &'a str,
@@ -112,6 +113,7 @@ impl<'a> CsvRow<'a> {
             grid: c.grid.map(|g| format!("{}x{}", g[0], g[1])),
             weights: c.weights,
             interpolation: c.interpolation,
+            piece_degrees: c.piece_degrees,
             steps: c.steps,
             jitter: c.jitter,
             scatter_resolution: c.resolution,
@@ -269,7 +271,7 @@ mod tests {
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(
             lines[0],
-            "scene,method,setting,scene_settings,planes,spacing,grid,weights,interpolation,steps,jitter,\
+            "scene,method,setting,scene_settings,planes,spacing,grid,weights,interpolation,piece_degrees,steps,jitter,\
              scatter_resolution,refine_edges,gpu_ms,scatter_ms,cpu_ms,plane_generation_ms,planes_drawn,quads_drawn,\
              scatter_rel_rmse,scatter_max_error,scatter_psnr_db,scatter_away_rel_rmse,linear_rel_rmse,\
              linear_max_error,linear_psnr_db"
@@ -278,7 +280,7 @@ mod tests {
         assert_eq!(
             lines[1],
             format!(
-                "s,planes,{},false,{},uniform,10x10,point,xi,,,full,false,1.0000,1.0000,0.6667,0.0000,40,1234,\
+                "s,planes,{},false,{},uniform,10x10,point,xi,,,,full,false,1.0000,1.0000,0.6667,0.0000,40,1234,\
                  0.0000001,inf,12.5,NaN,0.25,inf,12.5",
                 c.label,
                 c.planes.expect("a planes setting counts its planes")
@@ -286,7 +288,7 @@ mod tests {
         );
         assert_eq!(
             lines[2],
-            "s,raymarch,\"a, \"\"b\"\"\",false,,,,,,8,false,full,false,,,0.6667,0.0000,40,1234,0.0000001,inf,12.5,NaN,\
+            "s,raymarch,\"a, \"\"b\"\"\",false,,,,,,,8,false,full,false,,,0.6667,0.0000,40,1234,0.0000001,inf,12.5,NaN,\
              0.25,inf,12.5"
         );
     }

@@ -32,6 +32,9 @@ pub struct Config {
     /// inverse-square factor divided out of the vertex weights and restored per fragment, with a vertex at the
     /// light's projection: `PlaneSettings::inverse_square_per_fragment` and `vertex_at_light`).
     pub interpolation: Option<&'static str>,
+    /// The widest piece, degrees seen from the light, of a fragment under a spot map's epipolar table, where the
+    /// setting names one (`PlaneSettings::piece_angle`; otherwise it follows the plane count).
+    pub piece_degrees: Option<f32>,
     /// Ray-march steps.
     pub steps: Option<u32>,
     /// Whether the ray march jitters.
@@ -95,6 +98,7 @@ impl Config {
                     grid: None,
                     weights: None,
                     interpolation: None,
+                    piece_degrees: None,
                     steps: Some(options.raymarch_steps),
                     jitter: Some(options.raymarch_jitter),
                     resolution: options.scatter_resolution.name(),
@@ -110,13 +114,14 @@ impl Config {
                 let (count, spacing) = spacing_name(planes.spacing);
                 let spacing = format!("{spacing}{depth}");
                 let label = format!(
-                    "{} {} {}x{} {}{}",
+                    "{} {} {}x{} {}{}{}",
                     count.map_or_else(String::new, |n| format!("n={n}")),
                     spacing,
                     planes.grid[0],
                     planes.grid[1],
                     weight_name(planes.weights),
-                    if interpolation == Some("g/fragment") { " g/fragment" } else { "" }
+                    if interpolation == Some("g/fragment") { " g/fragment" } else { "" },
+                    planes.piece_angle.map_or_else(String::new, |a| format!(" pieces {:.1}°", a.to_degrees()))
                 );
                 (
                     Self {
@@ -129,6 +134,7 @@ impl Config {
                         grid: Some(planes.grid),
                         weights: Some(weight_name(planes.weights)),
                         interpolation,
+                        piece_degrees: planes.piece_angle.map(f32::to_degrees),
                         steps: None,
                         jitter: None,
                         resolution: options.scatter_resolution.name(),
@@ -169,6 +175,7 @@ impl Config {
             grid: None,
             weights: None,
             interpolation: None,
+            piece_degrees: None,
             steps: None,
             jitter: None,
             resolution: plan.options.scatter_resolution.name(),
@@ -200,6 +207,9 @@ pub fn scene_configs(
 ) -> Vec<Config> {
     let base = FrameOptions::from_settings(&scene.render);
     let mut configs = sweep(&base, quick, scene_depth(scene, camera));
+    if scene.lights.iter().any(|l| matches!(l.light, shafts_model::Light::Spot(_)) && l.map.is_some()) {
+        configs.extend(piece_sweep(&base, quick));
+    }
     // At a reduced resolution the lights in view are drawn at full resolution (FrameOptions::lights_in_view_at_full):
     // the label says so.
     for c in configs.iter_mut().filter(|c| c.options.scatter_resolution != ScatterResolution::Full) {
@@ -347,6 +357,35 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
                 };
                 configs.push(Config::new(o, false));
             }
+        }
+    }
+    configs
+}
+
+/// The piece angles [`piece_sweep`] tries, degrees: from the widest of `stretch_piece_angle` (9.17°) down.
+pub const PIECE_DEGREES: [f32; 5] = [7.5, 6.0, 4.5, 3.5, 2.5];
+
+/// Under a spot light's map, the fragments of slab planes integrate their own stretch in pieces
+/// (`PlaneSettings::piece_angle`): one and two uniform slab planes of 10×10 with the inverse square restored per
+/// fragment at each of [`PIECE_DEGREES`] (the quick sweep: one plane), at full resolution.
+pub fn piece_sweep(base: &FrameOptions, quick: bool) -> Vec<Config> {
+    let counts: &[u32] = if quick { &[1] } else { &[1, 2] };
+    let base = FrameOptions { scatter_resolution: ScatterResolution::Full, refine_edges: false, ..base.clone() };
+    let mut configs = Vec::new();
+    for &count in counts {
+        for degrees in PIECE_DEGREES {
+            let depth_range = shafts_planes::DepthRange::Light;
+            let planes = SweptPlanes {
+                near_light: false,
+                count,
+                depth_range,
+                grid: 10,
+                weights: WeightMode::Slab,
+                per_fragment: true,
+            };
+            let mut o = planes.options(base.clone());
+            o.planes.piece_angle = Some(degrees.to_radians());
+            configs.push(Config::new(o, false));
         }
     }
     configs
