@@ -440,6 +440,21 @@ fn quality(app: &mut EditorApp, ui: &mut Ui) {
                     ui.selectable_value(&mut render.slab_weights, SlabWeights::PointSampled, "Point sampled (paper)");
                 })
         });
+        if render.slab_weights == SlabWeights::Integrated && render.method == Method::Planes {
+            let mut set = render.piece_angle_degrees.is_some();
+            let toggle = ui.checkbox(&mut set, "Set the piece angle").on_hover_text(
+                "Under a spot light's map each fragment integrates its stretch of view ray in pieces, one shadow \
+                 lookup a piece; off, the plane count sets their width. One plane with narrower pieces can be \
+                 cheaper than more planes.",
+            );
+            if toggle.changed() {
+                render.piece_angle_degrees = set.then_some(4.5);
+            }
+            if let Some(degrees) = &mut render.piece_angle_degrees {
+                let (lo, hi) = shafts_scene::RenderSettings::PIECE_ANGLE_DEGREES;
+                value_row(ui, "Piece angle", DragValue::new(degrees).speed(0.05).range(lo..=hi).suffix("°"));
+            }
+        }
         ui.horizontal(|ui| {
             let l = ui.label("Quad grid");
             ui.add(DragValue::new(&mut render.quad_grid.0).range(1..=1024).prefix("x ")).labelled_by(l.id);

@@ -406,6 +406,34 @@ fn a_reduced_scattering_resolution_offers_edge_refinement() {
     assert!(harness.state().viewport.stats.is_some(), "a frame rendered");
 }
 
+#[test]
+fn integrated_slab_planes_offer_a_piece_angle() {
+    let rs = common::render_state();
+    let app = common::app(None, &ScriptedDialogs::new(), Some(rs.clone()));
+    let mut harness = common::harness(app, rs, SIZE);
+    harness.run();
+    let toggle = "Set the piece angle";
+    assert!(harness.query_by_label(toggle).is_none(), "the default scene's ray march has no planes");
+    harness.get_by_role_and_label(Role::ComboBox, "Method").click();
+    harness.run();
+    click(&mut harness, "Planes");
+    assert_eq!(harness.state().doc.scene.render.method, shafts_scene::Method::Planes);
+    assert_eq!(harness.state().doc.scene.render.slab_weights, shafts_scene::SlabWeights::Integrated);
+    assert_eq!(harness.state().doc.scene.render.piece_angle_degrees, None);
+    harness.get_by_label(toggle).scroll_to_me();
+    harness.run();
+    click(&mut harness, toggle);
+    assert_eq!(harness.state().doc.scene.render.piece_angle_degrees, Some(4.5), "the checkbox sets a piece angle");
+    assert!(harness.query_by_role_and_label(Role::SpinButton, "Piece angle").is_some());
+    // The frame renders with it.
+    for _ in 0..3 {
+        harness.run();
+    }
+    assert!(harness.state().viewport.stats.is_some(), "a frame rendered");
+    click(&mut harness, toggle);
+    assert_eq!(harness.state().doc.scene.render.piece_angle_degrees, None);
+}
+
 /// The editor under `--frames` automation, on `scene`.
 fn automated(
     scene: Option<std::path::PathBuf>,

@@ -98,7 +98,8 @@ pub struct QualityArgs {
     pub weights: Option<String>,
     /// Under a spot light's map with slab weights: the widest piece, in degrees seen from the light, into which each
     /// fragment cuts its stretch of view ray to follow H and the map along it (default: 9.17° for one or two
-    /// planes, 0.32 rad / n for more, at least 2.29°). Narrower pieces cost more per fragment and need fewer planes.
+    /// planes, 0.32 rad / n for more, at least 2.29°), in [0.3, 28.6]; the scene's `piece_angle_degrees`. Narrower
+    /// pieces cost more per fragment and need fewer planes.
     #[arg(long, value_parser = parse_piece_angle)]
     pub piece_angle: Option<f32>,
     /// Ray-march steps (`raymarch`).
@@ -135,12 +136,12 @@ fn parse_grid(s: &str) -> Result<[u32; 2], String> {
 
 /// Degrees in, radians out.
 fn parse_piece_angle(s: &str) -> Result<f32, String> {
-    let (lo, hi) = (shafts_planes::MIN_PIECE_ANGLE.to_degrees(), shafts_planes::MAX_PIECE_ANGLE.to_degrees());
+    let (lo, hi) = shafts_scene::RenderSettings::PIECE_ANGLE_DEGREES;
     match s.trim().parse::<f32>() {
         Ok(d) if d.is_finite() && (lo..=hi).contains(&d) => {
             Ok(d.to_radians().clamp(shafts_planes::MIN_PIECE_ANGLE, shafts_planes::MAX_PIECE_ANGLE))
         }
-        _ => Err(format!("`{s}` is not a piece angle in [{lo:.2}, {hi:.2}] degrees")),
+        _ => Err(format!("`{s}` is not a piece angle in [{lo}, {hi}] degrees")),
     }
 }
 

@@ -96,6 +96,9 @@ impl FrameOptions {
             weights,
             inverse_square_per_fragment: exact,
             vertex_at_light: exact,
+            piece_angle: settings
+                .piece_angle_degrees
+                .map(|d| d.to_radians().clamp(shafts_planes::MIN_PIECE_ANGLE, shafts_planes::MAX_PIECE_ANGLE)),
             ..PlaneSettings::default()
         };
         Self {

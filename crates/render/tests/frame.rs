@@ -232,4 +232,9 @@ fn narrower_pieces_let_one_plane_follow_the_shadows_under_a_map_table() {
     // One plane's own width is 0.16 rad (shafts_planes::eval::stretch_piece_angle).
     assert_eq!(errors[0], errors[1], "{errors:?}");
     assert!(errors[2] <= 0.5 * errors[1], "{errors:?}");
+    // A scene sets it in degrees.
+    let settings = shafts_scene::RenderSettings { piece_angle_degrees: Some(2.0), ..scene.render.clone() };
+    let from_scene = shafts_render::FrameOptions::from_settings(&settings).planes.piece_angle;
+    assert_eq!(from_scene, Some(2f32.to_radians()));
+    assert_eq!(shafts_render::FrameOptions::from_settings(&scene.render).planes.piece_angle, None);
 }

@@ -594,6 +594,12 @@ pub struct RenderSettings {
     pub slab_weights: SlabWeights,
     /// Quads per plane, across and down, each in 1..=1024. Default (20, 20).
     pub quad_grid: (u32, u32),
+    /// Under a spot light's map with `Integrated` slab weights: the widest piece, in degrees seen from the light,
+    /// into which each plane's fragments cut their stretch of view ray, one shadow lookup a piece, in
+    /// [`RenderSettings::PIECE_ANGLE_DEGREES`]. One plane with narrower pieces can reach an error more cheaply
+    /// than more planes. Default `None`: from the plane count (9.17° for one or two planes, 0.32 rad / n for
+    /// more, at least 2.29°).
+    pub piece_angle_degrees: Option<f32>,
     /// Width and height of the light's shadow map in texels, in 16..=16384. Default 1024.
     pub shadow_map_resolution: u32,
     /// Exposure in stops: the image is scaled by 2^exposure_ev before tone mapping, finite. Default 0.
@@ -613,6 +619,11 @@ pub struct RenderSettings {
     pub quality: Quality,
 }
 
+impl RenderSettings {
+    /// The range of [`RenderSettings::piece_angle_degrees`].
+    pub const PIECE_ANGLE_DEGREES: (f32, f32) = (0.3, 28.6);
+}
+
 impl Default for RenderSettings {
     fn default() -> Self {
         Self {
@@ -622,6 +633,7 @@ impl Default for RenderSettings {
             plane_spacing: PlaneSpacing::default(),
             slab_weights: SlabWeights::default(),
             quad_grid: (20, 20),
+            piece_angle_degrees: None,
             shadow_map_resolution: 1024,
             exposure_ev: 0.0,
             bloom: false,

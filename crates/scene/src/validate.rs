@@ -1,7 +1,9 @@
 //! Semantic checks on a parsed [`Scene`]: every range the schema documents.
 
 use crate::ronpath::FieldPath;
-use crate::schema::{Aim, CURRENT_VERSION, LightKind, MapPreset, MapRef, PhaseSettings, PlaneSpacing, Quality, Scene};
+use crate::schema::{
+    Aim, CURRENT_VERSION, LightKind, MapPreset, MapRef, PhaseSettings, PlaneSpacing, Quality, RenderSettings, Scene,
+};
 use glam::{Quat, Vec3};
 
 /// The largest width or height of a procedural or IES map, texture or image the schema accepts; the loader's
@@ -258,6 +260,12 @@ impl Scene {
         }
         c.count(p.f("quad_grid").i(0), r.quad_grid.0, 1, 1024);
         c.count(p.f("quad_grid").i(1), r.quad_grid.1, 1, 1024);
+        if let Some(degrees) = r.piece_angle_degrees {
+            let (lo, hi) = RenderSettings::PIECE_ANGLE_DEGREES;
+            if !(degrees.is_finite() && (lo..=hi).contains(&degrees)) {
+                c.push(p.f("piece_angle_degrees"), format!("{degrees} is out of range: expected [{lo}, {hi}] degrees"));
+            }
+        }
         c.count(p.f("shadow_map_resolution"), r.shadow_map_resolution, 16, MAX_RESOLUTION);
         c.finite(p.f("exposure_ev"), r.exposure_ev);
         c.count(p.f("raymarch_steps"), r.raymarch_steps, 1, 4096);

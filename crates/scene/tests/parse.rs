@@ -73,6 +73,7 @@ fn every_field_parses() {
         plane_spacing: Uniform(delta_t: 0.05),
         slab_weights: PointSampled,
         quad_grid: (10, 12),
+        piece_angle_degrees: 3.5,
         shadow_map_resolution: 2048,
         exposure_ev: -1.5,
         bloom: true,
@@ -109,6 +110,7 @@ fn every_field_parses() {
     assert_eq!((r.method, r.image_size, r.plane_count), (Method::Raymarch, (640, 480), 55));
     assert_eq!(r.plane_spacing, PlaneSpacing::Uniform { delta_t: 0.05 });
     assert_eq!(r.slab_weights, SlabWeights::PointSampled);
+    assert_eq!(r.piece_angle_degrees, Some(3.5));
     assert_eq!(
         (r.quad_grid, r.shadow_map_resolution, r.exposure_ev, r.bloom, r.raymarch_steps),
         ((10, 12), 2048, -1.5, true, 128)
@@ -227,6 +229,7 @@ fn other_ranges_are_checked() {
     ), (map: Image(path: ""))],
     geometry: [(path: "g.gltf", transform: (rotation: (0.0, 0.0, 0.0, 2.0), scale: (1.0, 0.0, 1.0)))],
     render: (image_size: (0, 10), plane_count: 0, plane_spacing: Uniform(delta_t: -0.07), quad_grid: (0, 2000),
+             piece_angle_degrees: 40.0,
              shadow_map_resolution: 8, exposure_ev: inf, raymarch_steps: 0,
              quality: Auto(error: 2.0)),
 )"#;
@@ -254,6 +257,7 @@ fn other_ranges_are_checked() {
         "render.plane_spacing.delta_t",
         "render.quad_grid[0]",
         "render.quad_grid[1]",
+        "render.piece_angle_degrees",
         "render.shadow_map_resolution",
         "render.exposure_ev",
         "render.raymarch_steps",

@@ -103,12 +103,28 @@ fn render() -> impl Strategy<Value = RenderSettings> {
     let quality = prop_oneof![Just(Quality::Manual), float().prop_map(|error| Quality::Auto { error })];
     (
         (method, any::<(u32, u32)>(), any::<u32>(), spacing, weights, quality, any::<bool>()),
-        (any::<(u32, u32)>(), any::<u32>(), float(), any::<bool>(), any::<u32>(), resolution),
+        (
+            any::<(u32, u32)>(),
+            any::<u32>(),
+            float(),
+            any::<bool>(),
+            any::<u32>(),
+            resolution,
+            prop::option::of(float()),
+        ),
     )
         .prop_map(
             |(
                 (method, image_size, plane_count, plane_spacing, slab_weights, quality, refine_edges),
-                (quad_grid, shadow_map_resolution, exposure_ev, bloom, raymarch_steps, scatter_resolution),
+                (
+                    quad_grid,
+                    shadow_map_resolution,
+                    exposure_ev,
+                    bloom,
+                    raymarch_steps,
+                    scatter_resolution,
+                    piece_angle_degrees,
+                ),
             )| RenderSettings {
                 method,
                 image_size,
@@ -116,6 +132,7 @@ fn render() -> impl Strategy<Value = RenderSettings> {
                 plane_spacing,
                 slab_weights,
                 quad_grid,
+                piece_angle_degrees,
                 shadow_map_resolution,
                 exposure_ev,
                 bloom,
