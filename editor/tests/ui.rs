@@ -256,6 +256,8 @@ fn maps_import_presets_and_warn_of_aliasing() {
 
     // Importing a PNG replaces it and the warning goes.
     dialogs.answer(Some(&png));
+    harness.get_by_label("Import…").scroll_to_me();
+    harness.run();
     click(&mut harness, "Import…");
     assert_eq!(harness.state().doc.scene.lights[0].map, MapRef::Image { path: "radial.png".into() });
     assert!(!harness.state().doc.maps[0].will_alias());

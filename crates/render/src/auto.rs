@@ -43,9 +43,9 @@
 //! A model of the scattering passes' GPU time on lavapipe, from `shafts render benchmark --timings`: per pixel of
 //! the target a fixed cost for each ray-marched light, per covered pixel a cost per step or per plane (more under
 //! a table) and per piece (the mean turn of the covered pixels' rays seen from the light over the piece angle),
-//! per quad a set-up cost, plus the planes' generation on the CPU, the down- and upsampling of a reduced resolution, and for a
-//! refined frame its mask and, per reduced light, [`REFINE_COST_FACTOR`] times its full-resolution cost times the
-//! share of the image the pilot marks.
+//! per quad a set-up cost, plus the planes' generation on the CPU, the down- and upsampling of a reduced
+//! resolution, and for a refined frame its mask and, per reduced light, [`REFINE_COST_FACTOR`] times its
+//! full-resolution cost times the share of the image the pilot marks.
 //!
 //! # Refinement
 //!
