@@ -164,6 +164,27 @@ fn relative_rmse(got: &[[f32; 4]], want: &[[f32; 4]]) -> f64 {
     (num / den.max(1e-300)).sqrt()
 }
 
+/// One uniform slab plane of 10×10 with the inverse square restored per fragment, on `scene`'s options.
+fn one_slab_plane(scene: &shafts_scene::LoadedScene) -> shafts_render::FrameOptions {
+    let mut planes = shafts_render::FrameOptions { method: Method::Planes, ..options(scene) };
+    planes.planes.spacing = shafts_planes::Spacing::Uniform { count: 1 };
+    planes.planes.grid = [10, 10];
+    planes.planes.weights = shafts_planes::WeightMode::Slab;
+    planes.planes.inverse_square_per_fragment = true;
+    planes.planes.vertex_at_light = true;
+    planes
+}
+
+/// A 512-step march without jitter, on `scene`'s options: what few planes are measured against.
+fn fine_march(scene: &shafts_scene::LoadedScene) -> shafts_render::FrameOptions {
+    shafts_render::FrameOptions {
+        method: Method::Raymarch,
+        raymarch_steps: 512,
+        raymarch_jitter: false,
+        ..options(scene)
+    }
+}
+
 #[test]
 fn one_plane_under_a_map_table_ends_each_stretch_at_the_surface() {
     // Figure 6b's stage in its spot's beam, without shadow volumes: under the map's epipolar table each fragment's
@@ -175,21 +196,9 @@ fn one_plane_under_a_map_table_ends_each_stretch_at_the_surface() {
     let gpu = gpu();
     let mut r = renderer(&gpu, &scene);
     let camera = scene.camera.for_image(SIZE, SIZE);
-    let mut planes = shafts_render::FrameOptions { method: Method::Planes, ..options(&scene) };
-    planes.planes.spacing = shafts_planes::Spacing::Uniform { count: 1 };
-    planes.planes.grid = [10, 10];
-    planes.planes.weights = shafts_planes::WeightMode::Slab;
-    planes.planes.inverse_square_per_fragment = true;
-    planes.planes.vertex_at_light = true;
-    r.render(&camera, SIZE, SIZE, &planes).unwrap();
+    r.render(&camera, SIZE, SIZE, &one_slab_plane(&scene)).unwrap();
     let got = r.read_scatter().unwrap();
-    let march = shafts_render::FrameOptions {
-        method: Method::Raymarch,
-        raymarch_steps: 512,
-        raymarch_jitter: false,
-        ..options(&scene)
-    };
-    r.render(&camera, SIZE, SIZE, &march).unwrap();
+    r.render(&camera, SIZE, SIZE, &fine_march(&scene)).unwrap();
     let want = r.read_scatter().unwrap();
     let error = relative_rmse(&got, &want);
     eprintln!("one plane against a 512-step march: {:.3}%", 100.0 * error);
@@ -207,20 +216,9 @@ fn narrower_pieces_let_one_plane_follow_the_shadows_under_a_map_table() {
     let gpu = gpu();
     let mut r = renderer(&gpu, &scene);
     let camera = scene.camera.for_image(SIZE, SIZE);
-    let march = shafts_render::FrameOptions {
-        method: Method::Raymarch,
-        raymarch_steps: 512,
-        raymarch_jitter: false,
-        ..options(&scene)
-    };
-    r.render(&camera, SIZE, SIZE, &march).unwrap();
+    r.render(&camera, SIZE, SIZE, &fine_march(&scene)).unwrap();
     let want = r.read_scatter().unwrap();
-    let mut planes = shafts_render::FrameOptions { method: Method::Planes, ..options(&scene) };
-    planes.planes.spacing = shafts_planes::Spacing::Uniform { count: 1 };
-    planes.planes.grid = [10, 10];
-    planes.planes.weights = shafts_planes::WeightMode::Slab;
-    planes.planes.inverse_square_per_fragment = true;
-    planes.planes.vertex_at_light = true;
+    let mut planes = one_slab_plane(&scene);
     let mut errors = Vec::new();
     for angle in [None, Some(0.16), Some(0.03)] {
         planes.planes.piece_angle = angle;
