@@ -16,8 +16,8 @@
 //!   attenuated, shadowed, windowed integral;
 //! - **convergence** (at a small size, on the cases that have a meaningful reference): the relative RMSE of I_s
 //!   against the reference ([`shafts_reference`]) at three quality levels ([`QUALITY_LEVELS`]: 16, 96 and 512
-//!   planes of 6², 16² and 32² quads, or 16, 128 and 1024 ray-march steps, with 256², 1024² and 4096² shadow
-//!   maps) must
+//!   planes of 6², 16² and 32² quads, their pieces under a spot's epipolar table 0.04, 0.0067 and 0.005 rad, or
+//!   16, 128 and 1024 ray-march steps, with 256², 1024² and 4096² shadow maps) must
 //!   not grow from one level to the next, and the highest level must halve the lowest level's error or reach
 //!   [`CONVERGED_ERROR`] (a level may exceed the one before by 10% of it plus 0.5% of the reference).
 //!   Silhouette pixels ([`Reference::silhouettes`]), where the rasteriser's sub-pixel precision decides which
@@ -598,6 +598,8 @@ fn convergence(
         let samples = if variant == Variant::Raymarch { q.steps } else { q.planes };
         let mut options = variant.options(&case.options, Some(samples), case.odd_planes);
         options.shadow_resolution = q.shadow;
+        // Under a spot's epipolar table the pieces, not the planes, follow H: they narrow with the level.
+        options.planes.piece_angle = Some((0.64 / q.planes as f32).max(shafts_planes::MIN_PIECE_ANGLE));
         if !case.odd_planes {
             options.planes.grid = [q.grid, q.grid];
         }

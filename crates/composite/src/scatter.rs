@@ -232,7 +232,7 @@ impl ScatterPass {
             }
             let (fragment, geometry) = variant(&draw.stage);
             let generic = if draw.stage.needs_volumes() { 8 } else { 0 };
-            let epipolar = if draw.light.has_map() && draw.light.has_epipolar() { 32 } else { 0 };
+            let epipolar = if draw.light.has_epipolar() { 32 } else { 0 };
             let index = epipolar + generic + pipeline_index(fragment, geometry, draw.light.has_map());
             pass.set_bind_group(1, &draw.light.bind_group, &[]);
             pass.set_bind_group(2, draw.shadow.bind_group(), &[]);

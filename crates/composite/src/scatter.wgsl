@@ -37,7 +37,8 @@ struct PlaneOut {
 // the light on sub-pieces of at most 0.16 rad, on either side of the inner cone's crossings, H at the part's
 // midpoint. The cone's edge stays where
 // it is along each ray, and a ray crossing the beam near its apex between two planes keeps its light. Under a spot
-// map's epipolar table every slab fragment takes table_stretch_intensity instead, H included.
+// epipolar table (of its map, or of its falloff) every slab fragment takes table_stretch_intensity instead, H
+// included.
 struct FragmentSample {
     point: vec3<f32>,
     g: f32,
@@ -68,10 +69,11 @@ fn fragment_sample(world: vec3<f32>, slab: vec2<f32>, pixel: vec2<f32>) -> Fragm
         out.intensity = stretch_intensity(world, d, t0, t1);
         return out;
     }
-    // A spot's map with its epipolar table: its integrals are exact across the cone's edge and its falloff, so
-    // every fragment integrates I·ξ·H over its stretch, H along it, up to the scene's surface (its plane is at the
-    // slab's near end, so that the depth test keeps every slab that starts in front of it).
-    if USE_MAP && EPIPOLAR_MAP {
+    // A spot's epipolar table (of its map, or of its falloff alone): its integrals are exact across the cone's
+    // edge and its falloff, so every fragment integrates I·ξ·H over its stretch, H along it, up to the scene's
+    // surface (its plane is at the slab's near end, so that the depth test keeps every slab that starts in front
+    // of it).
+    if EPIPOLAR_MAP {
         let depth = textureLoad(scene_depth, vec2<i32>(pixel), 0);
         let t_scene = linear_view_depth(depth, vec3<f32>(frame.depth_from_ndc.xy, frame.viewport.w)) * stretch;
         let clipped = clip_to_cone(origin, d, t0, min(t1, t_scene), 0.0);
@@ -229,6 +231,11 @@ fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, cl
     let tan_hi = (clipped.y - g.x) / g.y;
     let a_lo = atan(tan_lo);
     let a_hi = atan(tan_hi);
+    // The true angle seen from the light, â = atan((t − b) / h), which the table is integrated in; a is it for
+    // the regularised h′ ≥ h.
+    let across = cross(light.position.xyz - origin, d);
+    let h = length(across);
+    let true_lo = atan2(g.y * tan_lo, h);
     let angle_lo = epipolar_angle(line, map_uv_at(origin + d * (g.x + g.y * tan_lo)));
     var turn = -1.0;
     if epipolar_angle(line, map_uv_at(origin + d * (g.x + g.y * tan_hi))) >= angle_lo {
@@ -247,7 +254,6 @@ fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, cl
     // set-up): r² = (t − b)² + h², cos α = −(t − b) / r.
     let local_origin = to_light_local(origin - light.position.xyz);
     let local_step = to_light_local(d);
-    let across = cross(light.position.xyz - origin, d);
     let ray = RayWeight(g.x, dot(across, across));
     // H by the spot's one map, from clip coordinates stepped along the ray.
     let with_shadows = shadows && light_casts_volumetric_shadows() && shadow.light.w != 0.0;
@@ -266,7 +272,7 @@ fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, cl
     let start_tan_in = clamp(span_tan.x, tan_lo, tan_hi);
     var previous_cs = vec2<f32>(1.0, start_tan_in) * inverseSqrt(1.0 + start_tan_in * start_tan_in);
     var previous = epipolar_cumulative_on(line, spot_map_uv(local_origin + (g.x + g.y * start_tan_in) * local_step));
-    var previous_angle = angle_lo + turn * (previous_in - a_lo);
+    var previous_angle = angle_lo + turn * (atan2(g.y * start_tan_in, h) - true_lo);
     var sum = vec3<f32>(0.0);
     var weights = 0.0;
     for (var k = 1.0; k <= pieces; k += 1.0) {
@@ -283,7 +289,7 @@ fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, cl
         let tan_in = clamp(tan_a, tan_lo, tan_hi);
         let in_cs = vec2<f32>(1.0, tan_in) * inverseSqrt(1.0 + tan_in * tan_in);
         let next = epipolar_cumulative_on(line, spot_map_uv(local_origin + (g.x + g.y * tan_in) * local_step));
-        let angle = angle_lo + turn * (a_in - a_lo);
+        let angle = angle_lo + turn * (atan2(g.y * tan_in, h) - true_lo);
         // The piece's light at its centroid ΔM / ΔT_lum, where w H is taken (ξ's density in a:
         // dt/da = h' sec² a).
         let delta = next - previous;
@@ -297,7 +303,12 @@ fn table_stretch_intensity(origin: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, cl
         let c = previous_cs.x * cs.x - previous_cs.y * cs.y;
         let tan_c = clamp((previous_cs.y * cs.x + previous_cs.x * cs.y) / c, tan_lo, tan_hi);
         let t = g.x + g.y * tan_c;
-        var lit_w = ray_weight_density(ray, origin, d, t) * (g.y * (1.0 + tan_c * tan_c));
+        // ΔT is over â: per unit of a, times Δa / Δâ (1 but within about ε of the light).
+        var stretch = 1.0;
+        if abs(span_angle) > 1e-12 {
+            stretch = (a_in - previous_in) / abs(span_angle);
+        }
+        var lit_w = ray_weight_density(ray, origin, d, t) * (g.y * (1.0 + tan_c * tan_c)) * stretch;
         if with_shadows {
             lit_w *= shadow_visibility_tap_clip(clip_origin + t * clip_step);
         }
@@ -501,7 +512,7 @@ fn fs_plane(in: PlaneOut) -> @location(0) vec4<f32> {
         }
     }
     var h = 1.0;
-    if light_casts_volumetric_shadows() && !(USE_MAP && EPIPOLAR_MAP && GEOMETRY == 2u) {
+    if light_casts_volumetric_shadows() && !(EPIPOLAR_MAP && GEOMETRY == 2u) {
         h = shadow_visibility_tap(point);
     }
     return vec4<f32>(intensity * (xi * h * light_volumetric_multiplier() * frame_exposure()), 1.0);

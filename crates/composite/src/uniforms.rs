@@ -407,11 +407,14 @@ pub struct LightBinding {
 impl LightBinding {
     /// A light with `map` (linear RGB, stored as `Rgba32Float` with its mip pyramid), or none. A constant map is folded into the
     /// emission by the caller and needs no texture: pass `None`, which binds a 1×1 texel and skips the fetch.
+    /// `spot` makes room, without a map, for the table of the spot's falloff
+    /// ([`shafts_model::EpipolarTable::falloff_map`]).
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         layouts: &SharedLayouts,
         map: Option<&shafts_model::IlluminationMap>,
+        spot: bool,
     ) -> Self {
         let (width, height) = map.map_or((1, 1), |m| (m.width(), m.height()));
         let levels = map.map_or(1, |m| m.level_count());
@@ -454,10 +457,11 @@ impl LightBinding {
             wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         );
         let view = texture.create_view(&Default::default());
-        // Room for the table of a spot light with this map ([`Self::write_epipolar`]): a line a texel row, its
-        // samples along it, with the last line again before the first and the first after the last, so that the
-        // clamping sampler wraps round the perimeter; one texel without a map.
-        let (rows, columns) = map.map_or((1, 1), shafts_model::EpipolarTable::dimensions);
+        // Room for the table of a spot light with this map, or of a spot's falloff ([`Self::write_epipolar`]): a
+        // line a texel row, its samples along it, with the last line again before the first and the first after the
+        // last, so that the clamping sampler wraps round the perimeter; one texel for other lights without a map.
+        let table_map = map.or(spot.then(shafts_model::EpipolarTable::falloff_map));
+        let (rows, columns) = table_map.map_or((1, 1), shafts_model::EpipolarTable::dimensions);
         let epipolar = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("epipolar table"),
             size: wgpu::Extent3d { width: columns, height: rows + 2, depth_or_array_layers: 1 },
@@ -526,8 +530,9 @@ impl LightBinding {
         queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(&LightUniform::new(light, params, self.has_map)));
     }
 
-    /// Uploads the epipolar table of this light's map for this frame's camera, or marks it absent, when the
-    /// planes look the map up without one. A table of another size than the map's is not uploaded (marked absent).
+    /// Uploads the epipolar table of this light's map (or a spot's falloff) for this frame's camera, or marks it
+    /// absent, when the planes look the map up without one. A table of another size than the binding's room is
+    /// not uploaded (marked absent).
     pub fn write_epipolar(&self, queue: &wgpu::Queue, table: Option<&shafts_model::EpipolarTable>) {
         let fits = |t: &&shafts_model::EpipolarTable| {
             (t.columns(), t.rows() + 2) == (self.epipolar.width(), self.epipolar.height())

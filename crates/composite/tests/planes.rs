@@ -17,6 +17,12 @@ fn scene() -> (Light, Camera, Medium, Phase) {
     (light, Camera::default(), Medium::uniform(0.5), Phase::Nishita { k: 0.5 })
 }
 
+/// `medium` in a fog volume 100 m across round the scene: the same medium in view, but bounded.
+fn in_volume(medium: Medium) -> Medium {
+    let volume = shafts_model::FogVolume::from_corners(Vec3::splat(-50.0), Vec3::splat(50.0));
+    Medium { volumes: shafts_model::FogVolumes::new(&[volume]).expect("a valid fog volume"), ..medium }
+}
+
 fn cpu_image(mesh: &shafts_planes::PlaneMesh, lit: &LitMedium<'_>) -> Vec<f64> {
     let mut out = Vec::new();
     for y in 0..SIZE {
@@ -53,22 +59,25 @@ fn gpu_planes_match_the_cpu_evaluator() {
     assert_eq!(stripes.smooth_scale(), 1);
     let mut totals = Vec::new();
     let forward = Phase::HenyeyGreenstein { g: 0.6 };
-    for (weights, map, per_fragment, phase, piece_angle) in [
-        (WeightMode::Point, None, false, phase, None),
-        (WeightMode::Slab, None, false, phase, None),
-        (WeightMode::Fragment, None, false, phase, None),
-        (WeightMode::Point, Some(&smooth), false, phase, None),
-        (WeightMode::Point, None, true, phase, None),
-        (WeightMode::Slab, Some(&smooth), true, phase, None),
+    for (weights, map, per_fragment, phase, piece_angle, bounded) in [
+        (WeightMode::Point, None, false, phase, None, false),
+        (WeightMode::Slab, None, false, phase, None, false),
+        (WeightMode::Fragment, None, false, phase, None, false),
+        (WeightMode::Point, Some(&smooth), false, phase, None, false),
+        (WeightMode::Point, None, true, phase, None, false),
+        (WeightMode::Slab, Some(&smooth), true, phase, None, false),
         // Henyey–Greenstein's lobe integrated per fragment, and evaluated per fragment.
-        (WeightMode::Slab, None, true, forward, None),
-        (WeightMode::Fragment, None, false, forward, None),
-        (WeightMode::Slab, Some(&stripes), true, phase, None),
-        (WeightMode::Point, Some(&stripes), true, phase, None),
+        (WeightMode::Slab, None, true, forward, None, false),
+        (WeightMode::Fragment, None, false, forward, None, false),
+        (WeightMode::Slab, Some(&stripes), true, phase, None, false),
+        (WeightMode::Point, Some(&stripes), true, phase, None, false),
         // The table's pieces narrower than the plane count's, and wider.
-        (WeightMode::Slab, Some(&stripes), true, phase, Some(0.01)),
-        (WeightMode::Slab, Some(&smooth), true, phase, Some(0.5)),
+        (WeightMode::Slab, Some(&stripes), true, phase, Some(0.01), false),
+        (WeightMode::Slab, Some(&smooth), true, phase, Some(0.5), false),
+        // A spot without a map in a fog volume round the scene: no falloff table, the cone-edge integration.
+        (WeightMode::Slab, None, true, phase, None, true),
     ] {
+        let medium = if bounded { in_volume(medium) } else { medium };
         let lit = LitMedium { light: &light, map, medium, phase };
         let settings = PlaneSettings {
             weights,
@@ -81,8 +90,10 @@ fn gpu_planes_match_the_cpu_evaluator() {
         // Set apart from the plane count, or the count's (40 planes: 0.04 rad).
         let angle = piece_angle.unwrap_or(shafts_planes::eval::stretch_piece_angle(40));
         assert_eq!(mesh.fragment_stage().map(|s| s.piece_angle), Some(angle));
-        // A map under weights restored per fragment is looked up by its epipolar table.
-        assert_eq!(mesh.epipolar().is_some(), map.is_some() && per_fragment, "{weights:?} map={}", map.is_some());
+        // A map under weights restored per fragment is looked up by its epipolar table, and so is the falloff of a
+        // spot without one under slab weights outside fog volumes.
+        let tabled = per_fragment && (map.is_some() || (weights == WeightMode::Slab && !bounded));
+        assert_eq!(mesh.epipolar().is_some(), tabled, "{weights:?} map={} bounded={bounded}", map.is_some());
         let params = FrameParams { medium, phase, exposure: 8.0, ..FrameParams::default() };
         let image = planes_image(&gpu, &light, map, &params, &camera, &mesh, SIZE, SIZE);
         let got: Vec<f64> = image.iter().map(|p| f64::from(p[0])).collect();
@@ -98,8 +109,8 @@ fn gpu_planes_match_the_cpu_evaluator() {
         assert!(want.iter().filter(|v| **v > 0.0).count() > 200, "the beam should cover the image");
         let d = mean_relative_difference(&got, &want);
         eprintln!(
-            "{weights:?} {phase:?} map={} inverse-square per fragment={per_fragment} pieces={piece_angle:?}: GPU vs \
-             CPU mean relative difference {d:.2e}",
+            "{weights:?} {phase:?} map={} inverse-square per fragment={per_fragment} pieces={piece_angle:?} \
+             bounded={bounded}: GPU vs CPU mean relative difference {d:.2e}",
             map.is_some()
         );
         assert!(d <= 1e-3, "{weights:?} {phase:?}: mean relative difference {d}");

@@ -154,7 +154,7 @@ fn run_model_probe(
     let frame_camera = common::camera(camera, light.position().unwrap_or(Vec3::ZERO), 1.0);
     let params = FrameParams { medium, phase, ..FrameParams::default() };
     frame.write(queue, &FrameUniform::new(&frame_camera, &params, 64, 64));
-    let binding = LightBinding::new(device, queue, &layouts, map);
+    let binding = LightBinding::new(device, queue, &layouts, map, light.as_spot().is_some());
     binding.write(queue, light, &LightParams::default());
     let probe_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("probe"),

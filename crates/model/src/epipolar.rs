@@ -22,6 +22,11 @@ use glam::{Vec2, Vec3, Vec4};
 /// size, which keeps a table at most 2048 lines of 364 samples (11.4 MiB on the GPU, with two lines repeated).
 pub const MAX_SIDE: u32 = 256;
 
+/// Texels a side of [`EpipolarTable::falloff_map`], the uniform map a spot without a map of its own is tabulated
+/// with: lines at most half a texel apart, a sixty-fourth of the cone's width, resolve the falloff between the
+/// cones.
+pub const FALLOFF_MAP_SIDE: u32 = 64;
+
 /// Cumulative integrals of a spot light's falloff × map along the lines of its map through the epipole: see the
 /// [module docs](self).
 #[derive(Clone, Debug, PartialEq)]
@@ -54,6 +59,14 @@ pub struct LinePosition {
 }
 
 impl EpipolarTable {
+    /// The uniform map of [`FALLOFF_MAP_SIDE`]² texels of 1 whose table holds a spot's falloff alone: the table of
+    /// a spot without a map of its own.
+    pub fn falloff_map() -> &'static IlluminationMap {
+        static MAP: std::sync::LazyLock<IlluminationMap> =
+            std::sync::LazyLock::new(|| IlluminationMap::from_fn(FALLOFF_MAP_SIDE, FALLOFF_MAP_SIDE, |_| [1.0; 3]));
+        &MAP
+    }
+
     /// The table for `light` with `map`, seen from `camera` (world space); `None` unless the light is a spot and the
     /// camera is away from its apex.
     pub fn new(light: &Light, map: &IlluminationMap, camera: Vec3) -> Option<Self> {

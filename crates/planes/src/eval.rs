@@ -336,10 +336,10 @@ pub struct FragmentSample {
 /// plane, stays where it is along each ray; near the apex, where a ray can cross the whole beam between two
 /// planes, this is what keeps the light.
 ///
-/// With the spot's map and its `epipolar` table (the mesh's [`PlaneMesh::epipolar`]) under slab weights, every
-/// fragment instead integrates I·ξ·H over its whole stretch by [`table_stretch_intensity`], H from `visibility`
-/// along it, in place of its interpolated weight: the table's integrals are exact across the cone's edge and its
-/// falloff, so no fragment needs the cone-edge integration.
+/// With the spot's `epipolar` table (the mesh's [`PlaneMesh::epipolar`], of its map or of its falloff alone) under
+/// slab weights, every fragment instead integrates I·ξ·H over its whole stretch by [`table_stretch_intensity`], H
+/// from `visibility` along it, in place of its interpolated weight: the table's integrals are exact across the
+/// cone's edge and its falloff, so no fragment needs the cone-edge integration.
 pub fn fragment_sample<V: Visibility + ?Sized>(
     lit: &LitMedium<'_>,
     camera: &Camera,
@@ -380,7 +380,7 @@ pub fn fragment_sample<V: Visibility + ?Sized>(
     let d = v / t;
     let (t0, t1) = (fragment.slab[0] * stretch, fragment.slab[1] * stretch);
     let origin = camera.position;
-    if let (Some(table), Some(_)) = (epipolar, lit.map) {
+    if let Some(table) = epipolar {
         // Up to the scene's surface: the plane is at the slab's near end.
         let Some(clipped) = clip_to_cone(light, origin, d, t0, t1.min(fragment.scene_depth * stretch), 0.0) else {
             return FragmentSample {
@@ -493,9 +493,12 @@ pub const STRETCH_MAX_PIECES: f32 = 64.0;
 /// ([`EpipolarTable::line`]). Its light lies at the centroid ĉ_k = ΔM / ΔT_lum of the table's moment, and w H
 /// (w = ξ's density in a, [`sample_weight`] × dt/da) is taken there:
 ///
-///   ∫ I ξ H dt ≈ Σ_k (w H)(c_k) |ΔT_k|,   c_k = a_k + (ĉ_k − â_k) / (â_k+1 − â_k) (a_k+1 − a_k),
+///   ∫ I ξ H dt ≈ Σ_k (w H)(c_k) |ΔT_k| (a_k+1 − a_k) / |â_k+1 − â_k|,
+///   c_k = a_k + (ĉ_k − â_k) / (â_k+1 − â_k) (a_k+1 − a_k),
 ///
-/// â the table's angle along the line ([`EpipolarTable::angle_on`]), â = â(a_lo) ± (a − a_lo) along the ray.
+/// â the table's angle along the line ([`EpipolarTable::angle_on`]): the true angle atan((t − b) / h) from its
+/// value at the cone's first crossing, where a is the angle for the regularised h′ ≥ h. ΔT is over â, and
+/// Δa / Δâ (1 but within a few ε of the light) makes it per unit of a.
 /// This is exact for w H linear over a piece whatever the map; where the map is uniform it is the midpoint rule.
 /// The mean divides by the midpoint rule on w over the whole stretch, which the sum is where the map is uniform.
 /// `scatter.wgsl`'s `table_stretch_intensity` is the GPU twin.
@@ -518,12 +521,17 @@ pub fn table_stretch_intensity<V: Visibility + ?Sized>(
     };
     let (b, hp) = ray_light_geometry(camera, light, stage, d);
     let at = |tan_a: f32| origin + d * (b + hp * tan_a);
+    // The true angle seen from the light, â = atan((t − b) / h), which the table is integrated in; a is it for
+    // the regularised h′ ≥ h.
+    let h = (crate::apex(light) - origin).cross(d).length();
+    let true_angle = |tan_a: f32| (hp * tan_a).atan2(h);
     let (tan0, tan1) = ((t0 - b) / hp, (t1 - b) / hp);
     let (a0, a1) = (tan0.atan(), tan1.atan());
     // The cone's crossings, where the pieces' parts inside it end (tan is increasing), and the table's angle
     // there.
     let (tan_lo, tan_hi) = ((c0 - b) / hp, (c1 - b) / hp);
     let (a_lo, a_hi) = (tan_lo.atan(), tan_hi.atan());
+    let true_lo = true_angle(tan_lo);
     let angle_lo = table.angle_on(&line, map_uv_at(light, at(tan_lo)));
     let turn = if table.angle_on(&line, map_uv_at(light, at(tan_hi))) >= angle_lo { 1.0 } else { -1.0 };
     // The pieces span the part inside the cone, or for the mean the whole stretch, whose ξ it weighs by.
@@ -551,7 +559,7 @@ pub fn table_stretch_intensity<V: Visibility + ?Sized>(
         end_cs = Vec2::new(end_cs.x * step.x - end_cs.y * step.y, end_cs.y * step.x + end_cs.x * step.y);
         let (a_in, tan_in) = (a.clamp(a_lo, a_hi), tan_a.clamp(tan_lo, tan_hi));
         let cumulative = table.cumulative_on(&line, map_uv_at(light, at(tan_in)));
-        let angle = angle_lo + turn * (a_in - a_lo);
+        let angle = angle_lo + turn * (true_angle(tan_in) - true_lo);
         (cumulative, angle, a_in, unit(tan_in), cs)
     };
     let half = small_angle_cos_sin(0.5 * width);
@@ -569,7 +577,9 @@ pub fn table_stretch_intensity<V: Visibility + ?Sized>(
         };
         let (cs, start) = (small_angle_cos_sin(phi * (next.2 - previous.2)), previous.3);
         let tan_c = ((start.y * cs.x + start.x * cs.y) / (start.x * cs.x - start.y * cs.y)).clamp(tan_lo, tan_hi);
-        let mut lit_w = density(tan_c);
+        // ΔT is over â: per unit of a, times Δa / Δâ (1 but within about ε of the light).
+        let stretch = if span.abs() > 1e-12 { (next.2 - previous.2) / span.abs() } else { 1.0 };
+        let mut lit_w = density(tan_c) * stretch;
         if let Some(v) = visibility
             && !v.is_lit(at(tan_c).as_dvec3())
         {

@@ -12,7 +12,9 @@ pub use cull::{cutoff_radius, influence_radius};
 pub use eval::{
     Fragment, FragmentSample, FragmentStage, clip_to_cone, fragment_sample, geometry_factor, shade_fragment,
 };
-pub use mesh::{COVERAGE_GRID, PlaneInfo, PlaneMesh, PlaneStats, PlaneVertex, VertexAttribute, generate};
+pub use mesh::{
+    COVERAGE_GRID, MAX_FALLOFF_TABLE_ANGLE, PlaneInfo, PlaneMesh, PlaneStats, PlaneVertex, VertexAttribute, generate,
+};
 pub use settings::{
     DepthRange, MAX_GRID, MAX_PIECE_ANGLE, MAX_PLANES, MIN_PIECE_ANGLE, PlaneSettings, SlabSettings, Spacing,
     WeightMode,

@@ -204,6 +204,12 @@ pub fn generate(camera: &Camera, lit: &LitMedium<'_>, settings: &PlaneSettings) 
     Ok(mesh)
 }
 
+/// The widest outer half-angle, radians (80°), of a spot without a map whose falloff the planes tabulate
+/// ([`shafts_model::EpipolarTable::falloff_map`]). The table is linear in the tangent of the angle from the axis, so
+/// a wider cone squeezes its inner part into a few of the table's samples: at 89.9° one plane measured 73% I_s
+/// (`shafts stress --quick`, `cone=89.9deg`), at 80° 0.32%. Wider spots keep the cone-edge integration.
+pub const MAX_FALLOFF_TABLE_ANGLE: f32 = 80.0 * std::f32::consts::PI / 180.0;
+
 /// The most quads per axis of a mesh whose fragments clip their stretch to the surface
 /// ([`PlaneMesh::clips_to_surface`]): each fragment integrates its whole stretch, so the vertices carry no weight
 /// and the quads only cover the planes' part of the image, which fewer, larger quads cover at less cost (on
@@ -338,16 +344,29 @@ impl PlaneMesh {
             directional: lit.light.is_directional(),
             piece_angle: crate::eval::stretch_piece_angle(1),
         });
-        self.epipolar = match (lit.map, self.stage) {
-            (Some(map), Some(stage)) if stage.inverse_square_per_fragment => match previous {
-                Some(table) if table.is_for(lit.light, map, camera.position) => Some(table),
-                _ => {
-                    self.epipolar_rebuilt = true;
-                    EpipolarTable::new(lit.light, map, camera.position)
-                }
-            },
+        // A spot's map is tabulated under any weights that restore the inverse square per fragment; a spot without
+        // one, up to MAX_FALLOFF_TABLE_ANGLE, has its falloff tabulated under slab weights in a medium that fills
+        // space, so that every slab fragment integrates its stretch exactly across the cone's edge and near the
+        // apex.
+        let table_map = match (lit.map, self.stage) {
+            (Some(map), Some(stage)) if stage.inverse_square_per_fragment => Some(map),
+            (None, Some(stage))
+                if stage.inverse_square_per_fragment
+                    && stage.weights == WeightMode::Slab
+                    && lit.light.as_spot().is_some_and(|s| s.outer_angle <= MAX_FALLOFF_TABLE_ANGLE)
+                    && !lit.medium.volumes.is_bounded() =>
+            {
+                Some(EpipolarTable::falloff_map())
+            }
             _ => None,
         };
+        self.epipolar = table_map.and_then(|map| match previous {
+            Some(table) if table.is_for(lit.light, map, camera.position) => Some(table),
+            _ => {
+                self.epipolar_rebuilt = true;
+                EpipolarTable::new(lit.light, map, camera.position)
+            }
+        });
 
         let view = View::new(camera);
         let light_pos = crate::apex(lit.light).as_dvec3();

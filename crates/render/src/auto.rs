@@ -4,8 +4,9 @@
 //! size, and picks the cheapest one that it predicts meets the target. A candidate is a scattering resolution for
 //! the frame, at half or quarter resolution whether to refine its edges, and, per light, a method and its knob:
 //! the ray march with 8 to 256 steps, or the sampling planes (the scene's weights and spacing) with 8 to 128
-//! planes, and, for a light whose slab fragments integrate their stretches under a spot map's epipolar table, one
-//! plane whose fragments cut their stretch into pieces of 0.03 to 0.12 rad ([`PIECE_ANGLES`]).
+//! planes, and, for a light whose slab fragments integrate their stretches under a spot's epipolar table (of its
+//! map, or of its falloff), one plane whose fragments cut their stretch into pieces of 0.03 to 0.12 rad
+//! ([`PIECE_ANGLES`]).
 //!
 //! # The prediction
 //!
@@ -86,7 +87,7 @@ pub const MARCH_STEPS: [u32; 10] = [8, 12, 16, 24, 32, 48, 64, 96, 128, 256];
 /// Plane counts tried.
 pub const PLANE_COUNTS: [u32; 7] = [8, 16, 24, 32, 48, 64, 128];
 
-/// Piece angles tried, radians, for one plane under a spot map's epipolar table
+/// Piece angles tried, radians, for one plane under a spot's epipolar table
 /// ([`shafts_planes::PlaneSettings::piece_angle`]): there the pieces, not the planes, follow H.
 pub const PIECE_ANGLES: [f32; 6] = [0.12, 0.09, 0.07, 0.055, 0.04, 0.03];
 
@@ -114,10 +115,10 @@ const MARCH_COVERED_NS: f64 = 120.0;
 const MARCH_STEP_NS: f64 = 15.0;
 /// Per covered pixel and plane.
 const PLANE_FRAGMENT_NS: f64 = 75.0;
-/// Per covered pixel and plane under a spot map's epipolar table, beyond [`PLANE_FRAGMENT_NS`]: the fragment
+/// Per covered pixel and plane under a spot's epipolar table, beyond [`PLANE_FRAGMENT_NS`]: the fragment
 /// finds its line of the table and clips its stretch to the cone and the surface.
 const PLANE_TABLE_FRAGMENT_NS: f64 = 200.0;
-/// Per covered pixel and piece of a stretch under a spot map's epipolar table, beyond the first of each plane.
+/// Per covered pixel and piece of a stretch under a spot's epipolar table, beyond the first of each plane.
 const PLANE_PIECE_NS: f64 = 22.0;
 /// Per quad drawn.
 const PLANE_QUAD_NS: f64 = 1700.0;
@@ -839,7 +840,8 @@ struct LightPilot {
     coverage: f64,
     /// Quads of each candidate's planes (0 for the ray march).
     quads: Vec<u32>,
-    /// Whether the planes' fragments integrate their stretches under a spot map's epipolar table.
+    /// Whether the planes' fragments integrate their stretches under a spot's epipolar table (of its map, or of
+    /// its falloff).
     tabled: bool,
     /// The mean angle, radians seen from the light, through which a covered pixel's clipped view ray turns.
     turn: f64,
@@ -992,8 +994,8 @@ impl LightPilot {
         Self { truth, error, floor, mask_values, coverage, quads, tabled, turn }
     }
 
-    /// Whether candidate `quality` is one for this light: a piece angle only under a spot map's epipolar table,
-    /// where it applies.
+    /// Whether candidate `quality` is one for this light: a piece angle only under a spot's epipolar table (of its
+    /// map, or of its falloff), where it applies.
     fn offers(&self, quality: &LightQuality) -> bool {
         quality.piece_angle.is_none() || self.tabled
     }

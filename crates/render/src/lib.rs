@@ -418,7 +418,8 @@ impl Renderer {
         let map = loaded.map.clone().filter(|m| !m.is_constant());
         self.gpu
             .capture("uploading a light", || {
-                let binding = LightBinding::new(device, &self.gpu.queue, &self.layouts, map.as_ref());
+                let binding =
+                    LightBinding::new(device, &self.gpu.queue, &self.layouts, map.as_ref(), light.as_spot().is_some());
                 let shadow = self.shadow_pass.create_map(
                     device,
                     &self.gpu.queue,

@@ -411,8 +411,11 @@ fn the_pilot_predicts_what_narrower_pieces_gain_and_offers_them_only_under_a_tab
     );
     assert!(coarse.is_finite() && fine.is_finite() && fine > 0.0, "{coarse} {fine}");
     assert!(fine < 0.6 * coarse, "0.03 rad pieces should predict less error than 0.16: {fine} {coarse}");
-    // Without a map there is no table and nothing for a piece angle to do: no plan takes one.
-    let benchmark = load("benchmark");
+    // In a fog volume a spot without a map has no table (of its falloff), and a piece angle nothing to do: no plan
+    // takes one.
+    let mut benchmark = load("benchmark");
+    let volume = shafts_model::FogVolume::from_corners(glam::Vec3::splat(-50.0), glam::Vec3::splat(50.0));
+    benchmark.medium.volumes = shafts_model::FogVolumes::new(&[volume]).expect("a valid fog volume");
     let camera = benchmark.camera.for_image(size, size);
     for target in [0.003, 0.03] {
         let plan = shafts_render::auto::plan(&benchmark, &camera, size, size, &options(&benchmark), target);

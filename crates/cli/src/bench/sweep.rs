@@ -3,7 +3,7 @@
 
 use super::report::pct;
 use serde::Serialize;
-use shafts_planes::{Spacing, WeightMode};
+use shafts_planes::{MAX_FALLOFF_TABLE_ANGLE, Spacing, WeightMode};
 use shafts_render::auto::quality_name;
 use shafts_render::{FrameOptions, Method, QualityPlan, ScatterResolution};
 use shafts_scene::{LoadedScene, Quality};
@@ -207,7 +207,12 @@ pub fn scene_configs(
 ) -> Vec<Config> {
     let base = FrameOptions::from_settings(&scene.render);
     let mut configs = sweep(&base, quick, scene_depth(scene, camera));
-    if scene.lights.iter().any(|l| matches!(l.light, shafts_model::Light::Spot(_)) && l.map.is_some()) {
+    // The lights whose planes have a table: a spot with a map, or one whose falloff is tabulated.
+    let falloff_tabled =
+        |s: &shafts_model::SpotLight| !scene.medium.volumes.is_bounded() && s.outer_angle <= MAX_FALLOFF_TABLE_ANGLE;
+    let tabled =
+        |l: &shafts_scene::LoadedLight| l.light.as_spot().is_some_and(|s| l.map.is_some() || falloff_tabled(s));
+    if scene.lights.iter().any(tabled) {
         configs.extend(piece_sweep(&base, quick));
     }
     // At a reduced resolution the lights in view are drawn at full resolution (FrameOptions::lights_in_view_at_full):
@@ -365,7 +370,8 @@ pub fn sweep(base: &FrameOptions, quick: bool, scene_depth: Option<(f32, f32)>) 
 /// The piece angles [`piece_sweep`] tries, degrees: from the widest of `stretch_piece_angle` (9.17°) down.
 pub const PIECE_DEGREES: [f32; 5] = [7.5, 6.0, 4.5, 3.5, 2.5];
 
-/// Under a spot light's map, the fragments of slab planes integrate their own stretch in pieces
+/// Under a spot light's epipolar table (of its map, or in a medium that fills space of its falloff), the fragments
+/// of slab planes integrate their own stretch in pieces
 /// (`PlaneSettings::piece_angle`): one and two uniform slab planes of 10×10 with the inverse square restored per
 /// fragment at each of [`PIECE_DEGREES`] (the quick sweep: one plane), at full resolution.
 pub fn piece_sweep(base: &FrameOptions, quick: bool) -> Vec<Config> {

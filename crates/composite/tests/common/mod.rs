@@ -58,7 +58,7 @@ pub fn raymarch_image(
     let targets = FrameTargets::new(device, width, height, hdr, true);
     let frame = FrameBinding::new(device, &layouts);
     frame.write(&gpu.queue, &FrameUniform::new(camera, params, width, height));
-    let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map);
+    let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map, light.as_spot().is_some());
     light_binding.write(&gpu.queue, light, &LightParams { raymarch_steps: steps, ..LightParams::default() });
     let mut shadow_map = shadow.create_map(device, &gpu.queue, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
     let plan = shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[], &[]);
@@ -125,7 +125,7 @@ pub fn planes_image_with(
     let targets = FrameTargets::new(device, width, height, hdr, true);
     let frame = FrameBinding::new(device, layouts);
     frame.write(&gpu.queue, &FrameUniform::new(&frame_camera(camera), params, width, height));
-    let light_binding = LightBinding::new(device, &gpu.queue, layouts, map);
+    let light_binding = LightBinding::new(device, &gpu.queue, layouts, map, light.as_spot().is_some());
     light_binding.write(&gpu.queue, light, &LightParams::default());
     let mut shadow_map = shadow.create_map(device, &gpu.queue, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
     shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[], &[]);

@@ -31,9 +31,15 @@ fn the_evaluator_converges_to_the_reference() {
         for (weights, isq) in modes {
             let mut previous = f64::INFINITY;
             let mut errors = Vec::new();
+            let mut tabled = false;
             for (planes, grid) in [(10, 6), (20, 12), (40, 24), (80, 48)] {
-                let s = PlaneSettings { weights, inverse_square_per_fragment: isq, ..settings(planes, grid) };
+                // Under the spot's falloff table (slab weights restored per fragment) the pieces, not the planes,
+                // follow the shadow: they narrow with the count.
+                let piece_angle = Some((0.4 / planes as f32).max(crate::MIN_PIECE_ANGLE));
+                let s =
+                    PlaneSettings { weights, inverse_square_per_fragment: isq, piece_angle, ..settings(planes, grid) };
                 let mesh = generate(&camera, &lit, &s).unwrap();
+                tabled = mesh.epipolar().is_some();
                 let [z0, z1] = mesh.stats().depth_range.unwrap();
                 let (mut sum, mut count) = (0.0, 0);
                 for ndc in beam_pixels() {
@@ -53,7 +59,11 @@ fn the_evaluator_converges_to_the_reference() {
                 }
                 previous = mean;
             }
-            if shadowed {
+            if shadowed && tabled {
+                // The falloff's table starts 15× nearer (0.86% at 10 planes, against 14.7% for point weights) and
+                // ends 4× nearer (0.22% against 0.97%), where H at one point a piece is what is left.
+                assert!(previous < 0.003 && previous < 0.3 * errors[0], "{weights:?} isq={isq} shadowed: {errors:?}");
+            } else if shadowed {
                 assert!(previous < 0.02 && previous < 0.2 * errors[0], "{weights:?} isq={isq} shadowed: {errors:?}");
             } else {
                 assert!(previous < 0.003, "{weights:?} isq={isq}: {errors:?}");
@@ -212,5 +222,64 @@ fn small_angle_series_are_cos_and_sin_over_the_pieces_widths() {
         let cs = crate::eval::small_angle_cos_sin(x);
         let bound = if x.abs() <= 0.16 { 2e-7 } else { 3e-6 };
         assert!((cs.x - x.cos()).abs() <= bound && (cs.y - x.sin()).abs() <= bound, "{x}: {cs} vs {}", x.cos());
+    }
+}
+
+#[test]
+fn one_plane_under_a_spots_falloff_table_follows_the_light_within_its_radius() {
+    // A spot 3 m ahead pointing away from the camera, radius ε = 1 cm: rays from 2 mm to 4 cm off it pass the apex
+    // and run inside the beam. Its table (the falloff alone) is integrated in the true angle from the light, the
+    // pieces in the angle for the regularised distance √(h² + ε²); near the light they differ.
+    let camera = Camera { fov_y: 3f32.to_radians(), near: 0.5, ..Camera::looking_at(Vec3::ZERO, Vec3::NEG_Z, Vec3::Y) };
+    let mut spot = SpotLight::pointing(Vec3::new(0.013, 0.007, -3.0), Vec3::NEG_Z, 0.5);
+    spot.radius = 0.01;
+    let light = Light::Spot(spot);
+    let s = PlaneSettings {
+        depth_range: DepthRange::Explicit { near: 1.5, far: 4.5 },
+        piece_angle: Some(0.04),
+        ..PlaneSettings::accurate(1, 10)
+    };
+    for phase in [Phase::Isotropic, Phase::HenyeyGreenstein { g: 0.6 }] {
+        let lit = lit(&light, 0.5, phase);
+        let mesh = generate(&camera, &lit, &s).unwrap();
+        assert!(mesh.epipolar().is_some(), "a spot without a map has its falloff's table");
+        let [z0, z1] = mesh.stats().depth_range.unwrap();
+        let mut worst = 0.0f64;
+        for h in [0.002, 0.005, 0.01, 0.04] {
+            for ndc in pixels_at(&camera, &light, h) {
+                let truth = reference(&camera, &lit, ndc, (f64::from(z0), f64::from(z1)), &Unoccluded);
+                worst = worst.max(relative_error(&mesh, &lit, ndc, truth, &Unoccluded));
+            }
+        }
+        assert!(worst < 0.01, "{phase:?}: worst relative error {worst}");
+    }
+}
+
+#[test]
+fn only_slab_weights_restored_per_fragment_tabulate_a_spots_falloff_in_unbounded_fog_up_to_80_degrees() {
+    let camera = bench_camera();
+    let spot = bench_spot(None);
+    let point = point_light(Vec3::new(0.0, 5.0, 0.0));
+    let mut wide = SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, crate::MAX_FALLOFF_TABLE_ANGLE + 0.01);
+    wide.inner_angle = 0.8 * wide.outer_angle;
+    let wide = Light::Spot(wide);
+    let phase = Phase::nishita_normalized();
+    let cases = [
+        (lit(&spot, 0.1, phase), WeightMode::Slab, true, true),
+        (lit(&spot, 0.1, phase), WeightMode::Slab, false, false),
+        (lit(&spot, 0.1, phase), WeightMode::Point, true, false),
+        (lit(&spot, 0.1, phase), WeightMode::Fragment, false, false),
+        (lit_in_volume(&spot, 0.1, phase), WeightMode::Slab, true, false),
+        (lit(&point, 0.1, phase), WeightMode::Slab, true, false),
+        (lit(&wide, 0.1, phase), WeightMode::Slab, true, false),
+    ];
+    for (lit, weights, isq, tabled) in cases {
+        let s = PlaneSettings { weights, inverse_square_per_fragment: isq, ..settings(4, 8) };
+        let mesh = generate(&camera, &lit, &s).unwrap();
+        let what = format!("{:?} {weights:?} isq={isq} bounded={}", lit.light, lit.medium.volumes.is_bounded());
+        assert_eq!(mesh.epipolar().is_some(), tabled, "{what}");
+        assert_eq!(mesh.clips_to_surface(), tabled, "{what}");
+        let falloff = shafts_model::EpipolarTable::falloff_map();
+        assert!(mesh.epipolar().is_none_or(|t| t.is_for(lit.light, falloff, camera.position)), "{what}");
     }
 }

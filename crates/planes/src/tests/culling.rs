@@ -279,7 +279,8 @@ fn the_quads_inside_the_inner_cone_need_no_cone_edges() {
     let mut spot = SpotLight::pointing(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 30f32.to_radians());
     spot.inner_angle = 24f32.to_radians();
     let light = Light::Spot(spot);
-    let lit = lit(&light, 0.1, Phase::nishita_normalized());
+    // In a fog volume, where a spot without a map has no table of its falloff and takes the cone-edge path.
+    let lit = lit_in_volume(&light, 0.1, Phase::nishita_normalized());
     let s = PlaneSettings { weights: WeightMode::Slab, inverse_square_per_fragment: true, ..settings(20, 30) };
     let mesh = generate(&camera, &lit, &s).unwrap();
     let stage = mesh.fragment_stage().unwrap();

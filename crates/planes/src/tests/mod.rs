@@ -25,6 +25,14 @@ pub(crate) fn lit(light: &Light, sigma: f32, phase: Phase) -> LitMedium<'_> {
     LitMedium { light, map: None, medium: Medium::uniform(sigma), phase }
 }
 
+/// [`lit`] with the medium in a fog volume 100 m across round the origin: the same medium wherever the tests look,
+/// but bounded, so that a spot without a map keeps the cone-edge integration instead of its falloff's table.
+pub(crate) fn lit_in_volume(light: &Light, sigma: f32, phase: Phase) -> LitMedium<'_> {
+    let volume = shafts_model::FogVolume::from_corners(Vec3::splat(-50.0), Vec3::splat(50.0));
+    let volumes = shafts_model::FogVolumes::new(&[volume]).expect("a valid fog volume");
+    LitMedium { light, map: None, medium: Medium { volumes, ..Medium::uniform(sigma) }, phase }
+}
+
 pub(crate) fn point_light(position: Vec3) -> Light {
     Light::Point(PointLight { position, ..PointLight::default() })
 }

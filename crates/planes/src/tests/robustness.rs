@@ -49,7 +49,8 @@ fn no_nan_or_inf_with_the_light_on_a_plane_and_on_a_vertex() {
                     };
                     let mesh = generate(&camera, &lit, &s).unwrap();
                     assert!(!mesh.is_empty());
-                    if planes < 40 {
+                    // Under the spot's falloff table the planes sit at their slabs' near ends, off the light.
+                    if planes < 40 && !mesh.clips_to_surface() {
                         let on_light =
                             mesh.vertices().iter().any(|v| Vec3::from(v.position) == light.position().unwrap());
                         assert!(on_light, "a vertex exactly at the light");
