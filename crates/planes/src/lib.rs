@@ -14,6 +14,7 @@ pub use eval::{
 };
 pub use mesh::{
     COVERAGE_GRID, MAX_FALLOFF_TABLE_ANGLE, PlaneInfo, PlaneMesh, PlaneStats, PlaneVertex, VertexAttribute, generate,
+    tabulates_falloff,
 };
 pub use settings::{
     DepthRange, MAX_GRID, MAX_PIECE_ANGLE, MAX_PLANES, MIN_PIECE_ANGLE, PlaneSettings, SlabSettings, Spacing,

@@ -210,6 +210,12 @@ pub fn generate(camera: &Camera, lit: &LitMedium<'_>, settings: &PlaneSettings) 
 /// (`shafts stress --quick`, `cone=89.9deg`), at 80° 0.32%. Wider spots keep the cone-edge integration.
 pub const MAX_FALLOFF_TABLE_ANGLE: f32 = 80.0 * std::f32::consts::PI / 180.0;
 
+/// Whether slab planes (with the inverse square restored per fragment) tabulate the falloff of `light`, which has
+/// no map, in `medium`: a spot of at most [`MAX_FALLOFF_TABLE_ANGLE`] in a medium that fills space.
+pub fn tabulates_falloff(light: &Light, medium: &shafts_model::Medium) -> bool {
+    light.as_spot().is_some_and(|s| s.outer_angle <= MAX_FALLOFF_TABLE_ANGLE) && !medium.volumes.is_bounded()
+}
+
 /// The most quads per axis of a mesh whose fragments clip their stretch to the surface
 /// ([`PlaneMesh::clips_to_surface`]): each fragment integrates its whole stretch, so the vertices carry no weight
 /// and the quads only cover the planes' part of the image, which fewer, larger quads cover at less cost (on
@@ -353,8 +359,7 @@ impl PlaneMesh {
             (None, Some(stage))
                 if stage.inverse_square_per_fragment
                     && stage.weights == WeightMode::Slab
-                    && lit.light.as_spot().is_some_and(|s| s.outer_angle <= MAX_FALLOFF_TABLE_ANGLE)
-                    && !lit.medium.volumes.is_bounded() =>
+                    && tabulates_falloff(lit.light, &lit.medium) =>
             {
                 Some(EpipolarTable::falloff_map())
             }

@@ -3,7 +3,7 @@
 
 use super::report::pct;
 use serde::Serialize;
-use shafts_planes::{MAX_FALLOFF_TABLE_ANGLE, Spacing, WeightMode};
+use shafts_planes::{Spacing, WeightMode};
 use shafts_render::auto::quality_name;
 use shafts_render::{FrameOptions, Method, QualityPlan, ScatterResolution};
 use shafts_scene::{LoadedScene, Quality};
@@ -207,11 +207,10 @@ pub fn scene_configs(
 ) -> Vec<Config> {
     let base = FrameOptions::from_settings(&scene.render);
     let mut configs = sweep(&base, quick, scene_depth(scene, camera));
-    // The lights whose planes have a table: a spot with a map, or one whose falloff is tabulated.
-    let falloff_tabled =
-        |s: &shafts_model::SpotLight| !scene.medium.volumes.is_bounded() && s.outer_angle <= MAX_FALLOFF_TABLE_ANGLE;
-    let tabled =
-        |l: &shafts_scene::LoadedLight| l.light.as_spot().is_some_and(|s| l.map.is_some() || falloff_tabled(s));
+    // The lights whose slab planes have a table: a spot with a map, or one whose falloff is tabulated.
+    let tabled = |l: &shafts_scene::LoadedLight| {
+        l.light.as_spot().is_some() && (l.map.is_some() || shafts_planes::tabulates_falloff(&l.light, &scene.medium))
+    };
     if scene.lights.iter().any(tabled) {
         configs.extend(piece_sweep(&base, quick));
     }
