@@ -355,7 +355,14 @@ impl Renderer {
         let mut old_lights: Vec<Option<GpuLight>> = old_lights.into_iter().map(Some).collect();
         let lights = (scene.lights.iter().enumerate())
             .map(|(i, loaded)| match old_lights.get_mut(i).and_then(Option::take) {
-                Some(old) if old.loaded.map == loaded.map => Ok(old.updated(loaded)),
+                // A new map, or a light that becomes or stops being a spot (whose binding has room for its
+                // falloff's table), needs a new binding.
+                Some(old)
+                    if old.loaded.map == loaded.map
+                        && old.loaded.light.as_spot().is_some() == loaded.light.as_spot().is_some() =>
+                {
+                    Ok(old.updated(loaded))
+                }
                 _ => self.upload_light(loaded, resolution),
             })
             .collect::<Result<Vec<_>, _>>()?;

@@ -236,3 +236,26 @@ fn narrower_pieces_let_one_plane_follow_the_shadows_under_a_map_table() {
     assert_eq!(from_scene, Some(2f32.to_radians()));
     assert_eq!(shafts_render::FrameOptions::from_settings(&scene.render).planes.piece_angle, None);
 }
+
+#[test]
+fn a_light_that_becomes_a_spot_gets_room_for_its_falloffs_table() {
+    // The benchmark scene's spot, first as a point light: its binding then has no room for a spot's falloff table.
+    // Made a spot again, one slab plane (whose fragments integrate by that table) must draw what a renderer given
+    // the spot from the start draws.
+    let gpu = gpu();
+    let spot = load("benchmark");
+    let mut point = spot.clone();
+    point.lights[0].light = Light::Point(PointLight { position: Vec3::new(0.0, 5.0, 0.0), ..PointLight::default() });
+    let camera = spot.camera.for_image(SIZE, SIZE);
+    let options = one_slab_plane(&spot);
+    let mut fresh = renderer(&gpu, &spot);
+    fresh.render(&camera, SIZE, SIZE, &options).unwrap();
+    let want = fresh.read_scatter().unwrap();
+    let mut r = renderer(&gpu, &point);
+    r.render(&camera, SIZE, SIZE, &options).unwrap();
+    r.set_scene(&spot).unwrap();
+    r.render(&camera, SIZE, SIZE, &options).unwrap();
+    let got = r.read_scatter().unwrap();
+    let (a, b) = (scatter_sum(&got), scatter_sum(&want));
+    assert!(b > 0.0 && ((a / b) - 1.0).abs() < 1e-5, "after the change {a}, from the start {b}");
+}
