@@ -531,7 +531,7 @@ fn bench_writes_its_table_plot_and_summary() {
     assert!(report.memory.figures.iter().all(|f| f.bytes > f.targets_bytes));
 }
 
-/// The reduced sweep passes with no failure at all (the two `KNOWN_FAILURES` belong to the full sweep).
+/// The reduced sweep passes with no failure at all (`KNOWN_FAILURES` belong to the full sweep).
 #[test]
 fn the_reduced_stress_sweep_passes() {
     let report = ok(shafts_cli::stress::run_level(&gpu(), StressLevel::Test));

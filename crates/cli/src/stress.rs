@@ -240,27 +240,15 @@ pub struct KnownFailure {
 }
 
 /// The failures of the renderer as it stands (see `docs/benchmarks.md`).
-pub const KNOWN_FAILURES: &[KnownFailure] = &[
-    KnownFailure {
-        case: "light-on-plane-and-vertex",
-        variant: Some(Variant::PlanesPoint),
-        kind: FailureKind::OverBound,
-        levels: &[StressLevel::Full],
-        cause: "the paper's point-sampled plane sum next to the light: at 192×192 one pixel beside the vertex on the \
+pub const KNOWN_FAILURES: &[KnownFailure] = &[KnownFailure {
+    case: "light-on-plane-and-vertex",
+    variant: Some(Variant::PlanesPoint),
+    kind: FailureKind::OverBound,
+    levels: &[StressLevel::Full],
+    cause: "the paper's point-sampled plane sum next to the light: at 192×192 one pixel beside the vertex on the \
                 light reaches 1.06 × the unattenuated integral's bound (Poisson: a plane sum of 1/r² can exceed the \
                 integral by coth(πh/Δt) for a ray h from the light); slab weights stay under it and converge",
-    },
-    KnownFailure {
-        case: "cone=0.1deg",
-        variant: Some(Variant::PlanesSlab),
-        kind: FailureKind::Convergence,
-        levels: &[StressLevel::Full],
-        cause: "at 48×48 the error goes 3.7% → 5.6% → 0.49% from 16 to 512 planes (the paper's point weights: 71% \
-                → 66% → 5.4%): it converges, but not monotonically; in a cone this narrow every fragment integrates \
-                its stretch of ray by Gauss–Legendre, and which of the ladder's grids and shadow maps causes the step \
-                is not isolated",
-    },
-];
+}];
 
 impl KnownFailure {
     fn matches(&self, f: &Failure) -> bool {
