@@ -48,8 +48,14 @@ pub enum ScatterInput {
 /// Draws the display image into any colour target.
 #[derive(Debug)]
 pub struct TonemapPass {
-    /// Without and with the inline upsample (`INLINE_UPSAMPLE`): the plain variant does not pay for its code.
-    pipelines: [wgpu::RenderPipeline; 2],
+    /// Indexed by [`variant`]: one per place I_s is in and with or without bloom, each compiled on first use. A
+    /// variant does not carry the code it does not run, which on lavapipe costs even where a branch is not taken
+    /// (3.5–4 ms a frame at 512² for the refinement's test, 0.6 ms for the unused bloom and kept-apart reads).
+    pipelines: [std::sync::OnceLock<wgpu::RenderPipeline>; 8],
+    device: wgpu::Device,
+    module: wgpu::ShaderModule,
+    pipeline_layout: wgpu::PipelineLayout,
+    output: wgpu::TextureFormat,
     layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     params: wgpu::Buffer,
@@ -69,7 +75,7 @@ impl TonemapPass {
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Uniform,
                         has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(48),
+                        min_binding_size: wgpu::BufferSize::new(32),
                     },
                     count: None,
                 },
@@ -93,23 +99,6 @@ impl TonemapPass {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipelines = [false, true].map(|inline| {
-            crate::pipeline::render_pipeline(
-                device,
-                &crate::pipeline::PipelineSpec {
-                    label: "tonemap",
-                    layout: &pipeline_layout,
-                    module: &module,
-                    vertex: "vs_fullscreen",
-                    fragment: "fs_tonemap",
-                    buffers: &[],
-                    depth: None,
-                    format: output,
-                    blend: None,
-                    constants: &[("INLINE_UPSAMPLE", f64::from(u8::from(inline)))],
-                },
-            )
-        });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("tonemap"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -120,10 +109,49 @@ impl TonemapPass {
             device,
             queue,
             "tonemap params",
-            &[0; 48],
+            &[0; 32],
             wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         );
-        Self { pipelines, layout, sampler, params, encode_srgb: !output.is_srgb() }
+        Self {
+            pipelines: Default::default(),
+            device: device.clone(),
+            module,
+            pipeline_layout,
+            output,
+            layout,
+            sampler,
+            params,
+            encode_srgb: !output.is_srgb(),
+        }
+    }
+
+    /// The pipeline of `variant`'s index, compiled on first use.
+    fn pipeline(&self, index: usize) -> &wgpu::RenderPipeline {
+        self.pipelines[index].get_or_init(|| {
+            let flag = |on: bool| f64::from(u8::from(on));
+            let input = index / 2;
+            crate::pipeline::render_pipeline(
+                &self.device,
+                &crate::pipeline::PipelineSpec {
+                    label: "tonemap",
+                    layout: &self.pipeline_layout,
+                    module: &self.module,
+                    vertex: "vs_fullscreen",
+                    fragment: "fs_tonemap",
+                    buffers: &[],
+                    depth: None,
+                    format: self.output,
+                    blend: None,
+                    constants: &[
+                        ("SEPARATE_SCATTER", flag(input == 1)),
+                        ("INLINE_UPSAMPLE", flag(input >= 2)),
+                        ("REFINED_UPSAMPLE", flag(input == 3)),
+                        ("BLOOM", flag(index % 2 == 1)),
+                        ("ENCODE_SRGB", flag(self.encode_srgb)),
+                    ],
+                },
+            )
+        })
     }
 
     /// The bind group reading `targets`, `bloom` and, when the in-scattering is drawn at a reduced resolution,
@@ -162,22 +190,15 @@ impl TonemapPass {
 
     /// Uploads the settings, for a frame whose I_s is where `scatter` says.
     pub fn prepare(&self, queue: &wgpu::Queue, settings: &ToneSettings, bloom_levels: u32, scatter: ScatterInput) {
-        let (separate, upsample, refined, depth) = match scatter {
-            ScatterInput::AddedToSurfaces => (0.0, 0.0, false, [0.0; 3]),
-            ScatterInput::Separate => (1.0, 0.0, false, [0.0; 3]),
-            ScatterInput::Reduced { depth_from_ndc, far, refined } => {
-                (0.0, 1.0, refined, [depth_from_ndc[0], depth_from_ndc[1], far])
-            }
+        let depth = match scatter {
+            ScatterInput::AddedToSurfaces | ScatterInput::Separate => [0.0; 3],
+            ScatterInput::Reduced { depth_from_ndc, far, .. } => [depth_from_ndc[0], depth_from_ndc[1], far],
         };
         let values = [
             settings.bloom.clamp(0.0, 1.0),
             1.0 / bloom_levels.max(1) as f32,
-            f32::from(u8::from(self.encode_srgb)),
-            f32::from(u8::from(!settings.filmic)),
-            separate,
-            upsample,
-            f32::from(u8::from(refined)),
             0.0,
+            f32::from(u8::from(!settings.filmic)),
             depth[0],
             depth[1],
             depth[2],
@@ -186,13 +207,14 @@ impl TonemapPass {
         queue.write_buffer(&self.params, 0, bytemuck::cast_slice(&values));
     }
 
-    /// Records the pass into `output`, for a frame whose I_s is where `scatter` says (as given to
+    /// Records the pass into `output`, for a frame whose I_s is where `scatter` says, with `settings` (as given to
     /// [`Self::prepare`]).
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         group: &wgpu::BindGroup,
         output: &wgpu::TextureView,
+        settings: &ToneSettings,
         scatter: ScatterInput,
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
@@ -204,8 +226,19 @@ impl TonemapPass {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&self.pipelines[usize::from(matches!(scatter, ScatterInput::Reduced { .. }))]);
+        pass.set_pipeline(self.pipeline(variant(settings, scatter)));
         pass.set_bind_group(0, group, &[]);
         pass.draw(0..3, 0..1);
     }
+}
+
+/// The pipeline variant for a frame whose I_s is where `scatter` says, with `settings`: 2 × (I_s added to the
+/// surfaces 0, kept apart 1, reduced 2, reduced with the refined pixels left out 3) + (bloom on).
+fn variant(settings: &ToneSettings, scatter: ScatterInput) -> usize {
+    let input = match scatter {
+        ScatterInput::AddedToSurfaces => 0,
+        ScatterInput::Separate => 1,
+        ScatterInput::Reduced { refined, .. } => 2 + usize::from(refined),
+    };
+    2 * input + usize::from(settings.bloom > 0.0)
 }

@@ -3,13 +3,8 @@
 // and sRGB encoding when the target format does not do it.
 
 struct TonemapParams {
-    // x: bloom strength (0 = off); y: 1 / bloom levels; z: 1 to encode sRGB in the shader; w: 1 for no tone curve.
+    // x: bloom strength; y: 1 / bloom levels; z: unused; w: 1 for no tone curve.
     settings: vec4<f32>,
-    // x: 1 when I_s is in its own target (otherwise the scattering passes added it to the surfaces); y: 1 when it
-    // is at a reduced resolution, to be upsampled here (nearest_depth.wgsl); z: 1 when the pixels whose upsample
-    // is unsure were drawn again at full resolution into the surfaces (upsample_needs_refinement), so they take
-    // nothing from the reduced target.
-    inputs: vec4<f32>,
     // xyz: nearest_depth_upsample's depth_params (the projection's P[2][2] and P[3][2], the far plane).
     depth: vec4<f32>,
 }
@@ -23,9 +18,17 @@ struct TonemapParams {
 @group(0) @binding(6) var reduced_depth: texture_depth_2d;
 @group(0) @binding(7) var reduced_color: texture_2d<f32>;
 
-// The variant that upsamples a reduced I_s; the other does not carry the code (it slows llvmpipe's shader even
-// where the branch is not taken).
+// The variants (tonemap::variant). Where I_s is: added to the surfaces by the scattering passes (none of the
+// first three); kept apart in its own target; at a reduced resolution, upsampled here (nearest_depth.wgsl); and
+// so with the pixels whose upsample is unsure left out, as they were drawn again at full resolution into the
+// surfaces (upsample_needs_refinement). Then bloom mixed in, and sRGB encoded here for a target format that does
+// not encode it. A variant does not carry the code of the others (it slows llvmpipe's shader even where a branch
+// is not taken).
+override SEPARATE_SCATTER: bool = false;
 override INLINE_UPSAMPLE: bool = false;
+override REFINED_UPSAMPLE: bool = false;
+override BLOOM: bool = false;
+override ENCODE_SRGB: bool = false;
 
 fn aces(x: vec3<f32>) -> vec3<f32> {
     let a = 2.51;
@@ -46,16 +49,16 @@ fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
 fn fs_tonemap(in: FullscreenOut) -> @location(0) vec4<f32> {
     let pixel = vec2<i32>(in.clip.xy);
     var hdr = textureLoad(surface_color, pixel, 0).rgb;
-    if params.inputs.x != 0.0 {
+    if SEPARATE_SCATTER {
         hdr += textureLoad(scatter_color, pixel, 0).rgb;
-    } else if INLINE_UPSAMPLE && params.inputs.y != 0.0 {
-        let refined = params.inputs.z != 0.0
+    } else if INLINE_UPSAMPLE {
+        let refined = REFINED_UPSAMPLE
             && upsample_needs_refinement(pixel, vec2<i32>(textureDimensions(full_depth)), reduced_color);
         if !refined {
             hdr += nearest_depth_upsample(pixel, full_depth, reduced_depth, reduced_color, edge_sampler, params.depth.xyz);
         }
     }
-    if params.settings.x > 0.0 {
+    if BLOOM {
         let bloom = textureSampleLevel(bloom_color, edge_sampler, in.uv, 0.0).rgb * params.settings.y;
         hdr = mix(hdr, bloom, params.settings.x);
     }
@@ -63,7 +66,7 @@ fn fs_tonemap(in: FullscreenOut) -> @location(0) vec4<f32> {
     if params.settings.w != 0.0 {
         mapped = clamp(hdr, vec3<f32>(0.0), vec3<f32>(1.0));
     }
-    if params.settings.z != 0.0 {
+    if ENCODE_SRGB {
         mapped = srgb_encode(mapped);
     }
     return vec4<f32>(mapped, 1.0);

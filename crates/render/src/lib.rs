@@ -809,6 +809,7 @@ impl Renderer {
             &mut encoder,
             &sized.tonemap,
             &sized.targets.display.view,
+            &tone,
             scatter_input,
             timer.as_mut().and_then(|t| t.pass("tonemap")),
         );
