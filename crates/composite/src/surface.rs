@@ -96,14 +96,15 @@ impl InstanceUniform {
 pub struct SurfacePass {
     /// Depth only: the nearest surface's depth, before any light is shaded.
     depth_pipeline: wgpu::RenderPipeline,
-    pipelines: [wgpu::RenderPipeline; 4],
+    pipelines: [wgpu::RenderPipeline; 8],
     instance_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     white: wgpu::TextureView,
 }
 
 impl SurfacePass {
-    /// The pipelines (with and without an illumination map) for `hdr` targets.
+    /// The pipelines (for the first light or a later one, a directional light or another, with and without an
+    /// illumination map) for `hdr` targets.
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
@@ -146,9 +147,11 @@ impl SurfacePass {
             ],
             immediate_size: 0,
         });
-        // Indexed by 2 × (first light) + (map bound).
-        let pipelines = [(false, false), (false, true), (true, false), (true, true)].map(|(first, use_map)| {
+        // Indexed by 4 × (directional light) + 2 × (first light) + (map bound).
+        let pipelines = std::array::from_fn(|index| {
+            let (directional, first, use_map) = (index >= 4, index % 4 >= 2, index % 2 == 1);
             let constants = [
+                ("DIRECTIONAL", f64::from(u8::from(directional))),
                 ("USE_MAP", f64::from(u8::from(use_map))),
                 layouts.map_filtering_constant(),
                 ("FIRST_LIGHT", f64::from(u8::from(first))),
@@ -340,7 +343,8 @@ impl SurfacePass {
             let Some((light, shadow)) = lights.get(i) else {
                 continue;
             };
-            pass.set_pipeline(&self.pipelines[2 * usize::from(first) + usize::from(light.has_map())]);
+            let index = 4 * usize::from(light.is_directional()) + 2 * usize::from(first) + usize::from(light.has_map());
+            pass.set_pipeline(&self.pipelines[index]);
             pass.set_bind_group(0, &frame.bind_group, &[]);
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);

@@ -15,6 +15,9 @@ struct Instance {
 
 // The pass of the first light adds what belongs to no light: the ambient term and emission.
 override FIRST_LIGHT: bool = false;
+// A directional light's pass, and a spot or point light's: each carries its own kind's code alone (on lavapipe a
+// branch costs where it is not taken).
+override DIRECTIONAL: bool = false;
 // shafts_model::surface::AMBIENT.
 override AMBIENT: f32 = 0.02;
 
@@ -66,7 +69,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         n = -n;
     }
     var to_light = light.position.xyz - in.world;
-    if light_is_directional() {
+    if DIRECTIONAL {
         to_light = -light_axis();
     }
     let r2 = dot(to_light, to_light);
@@ -85,7 +88,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     // lookup and one BRDF for either (a SIMD batch runs every branch any of its fragments takes, on lavapipe).
     var irradiance: vec3<f32>;
     var offset: vec3<f32>;
-    if light_is_directional() {
+    if DIRECTIONAL {
         // A directional light's orthographic map: offset by about three of its texels (params.z: its width).
         offset = n * (3.0 * shadow.params.z * shadow.params.x);
         irradiance = light.emission.rgb * fog_transmittance_from_infinity(in.world, light_axis());
