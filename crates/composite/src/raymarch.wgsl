@@ -57,22 +57,27 @@ fn march_visibility(clip_origin: vec4<f32>, clip_step: vec4<f32>, t: f32) -> f32
     return shadow_visibility_tap_clip(clip_origin + t * clip_step);
 }
 
-// Where H changes between two steps, at ta with H = ha and at tb with H = hb: the point where it crosses their
-// mean, placed by EDGE_BISECTIONS taps.
-fn march_edge(clip_origin: vec4<f32>, clip_step: vec4<f32>, ta: f32, tb: f32,
-              ha: f32, hb: f32) -> f32 {
+// Between two steps at ta and tb, with H = ha and hb: where `edge` (H changes between them), the point where H
+// crosses their mean, placed by EDGE_BISECTIONS taps; otherwise the lit fraction of the stretch, from
+// STRETCH_TAPS taps at the midpoints of equal parts of it (stretch_visibility). One loop of taps for both, so that
+// a SIMD batch with either runs as many taps as the longer needs, not both bodies.
+fn march_edge_or_stretch(clip_origin: vec4<f32>, clip_step: vec4<f32>, ta: f32, tb: f32, ha: f32, hb: f32,
+                         edge: bool) -> f32 {
     let middle = 0.5 * (ha + hb);
     var lo = ta;
     var hi = tb;
-    for (var k = 0.0; k < EDGE_BISECTIONS; k += 1.0) {
-        let mid = 0.5 * (lo + hi);
-        if (march_visibility(clip_origin, clip_step, mid) > middle) == (ha > middle) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
+    var lit = 0.0;
+    let taps = select(STRETCH_TAPS, EDGE_BISECTIONS, edge);
+    for (var k = 0.0; k < taps; k += 1.0) {
+        let t = select(ta + (k + 0.5) / STRETCH_TAPS * (tb - ta), 0.5 * (lo + hi), edge);
+        let h = march_visibility(clip_origin, clip_step, t);
+        lit += h;
+        // Where H at t is on ha's side, the edge lies beyond t.
+        let beyond = (h > middle) == (ha > middle);
+        lo = select(lo, t, beyond);
+        hi = select(t, hi, beyond);
     }
-    return 0.5 * (lo + hi);
+    return select(lit / STRETCH_TAPS, 0.5 * (lo + hi), edge);
 }
 
 // The midpoint sum gives each step the H of its sample over its whole stretch [t0 + i dt, t0 + (i + 1) dt]. Where
@@ -415,25 +420,26 @@ fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f3
             let a = sun_step(ta, clip_origin, clip_step, shadows);
             let b = sun_step(tb, clip_origin, clip_step, shadows);
             let mean = 0.5 * (a.f + b.f);
-            if abs(b.h - a.h) > 0.5 {
-                let edge = march_edge(clip_origin, clip_step, ta, tb, a.h, b.h);
-                sum += mean * edge_correction(edge, t0 + i * dt, dt, a.h, b.h);
-            } else {
-                let fraction = stretch_visibility(clip_origin, clip_step, ta, tb);
-                sum += mean * stretch_correction(fraction, ta, tb, t0 + i * dt, dt, a.h, b.h);
-            }
+            let edge = abs(b.h - a.h) > 0.5;
+            let found = march_edge_or_stretch(clip_origin, clip_step, ta, tb, a.h, b.h, edge);
+            let boundary = t0 + i * dt;
+            sum += mean * select(stretch_correction(found, ta, tb, boundary, dt, a.h, b.h),
+                edge_correction(found, boundary, dt, a.h, b.h), edge);
         }
     }
     if shadows {
-        // The half-steps before the first step and after the last, each one step's share.
+        // The half-steps before the first step (bit 0) and after the last (bit 1), each one step's share, in one
+        // loop over those that need it.
         let first_t = t0 + offset * dt;
-        if shadow_lookups_may_change(shadow_lookup_clip(clip_origin + t0 * clip_step, 0u), first.at) {
-            let fraction = stretch_visibility(clip_origin, clip_step, t0, first_t);
-            sum += first.f * stretch_correction(fraction, t0, first_t, t0, dt, 0.0, first.h);
-        }
-        if shadow_lookups_may_change(previous.at, shadow_lookup_clip(clip_origin + t1 * clip_step, 0u)) {
-            let fraction = stretch_visibility(clip_origin, clip_step, previous_t, t1);
-            sum += previous.f * stretch_correction(fraction, previous_t, t1, t1, dt, previous.h, 0.0);
+        let start_changes = shadow_lookups_may_change(shadow_lookup_clip(clip_origin + t0 * clip_step, 0u), first.at);
+        let end_changes = shadow_lookups_may_change(previous.at, shadow_lookup_clip(clip_origin + t1 * clip_step, 0u));
+        for (var ends = select(0u, 1u, start_changes) | select(0u, 2u, end_changes); ends != 0u; ends &= ends - 1u) {
+            let last = firstTrailingBit(ends) == 1u;
+            let ta = select(t0, previous_t, last);
+            let tb = select(first_t, t1, last);
+            let fraction = stretch_visibility(clip_origin, clip_step, ta, tb);
+            sum += select(first.f, previous.f, last) * stretch_correction(fraction, ta, tb, select(t0, t1, last), dt,
+                select(0.0, previous.h, last), select(first.h, 0.0, last));
         }
     }
     let scale = frame.medium.y * phase(dot(travel, -dir)) * dt * light_volumetric_multiplier() * frame_exposure();

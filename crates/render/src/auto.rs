@@ -1338,7 +1338,7 @@ pub fn ray_march(
             && refined
         {
             if lit_a != is_lit {
-                // march_edge and edge_correction: the edge between two steps that disagree, by bisection.
+                // march_edge_or_stretch and edge_correction: the edge between two steps that disagree, by bisection.
                 let (mut lo, mut hi) = (ta, t);
                 for _ in 0..EDGE_BISECTIONS {
                     let mid = 0.5 * (lo + hi);
