@@ -96,7 +96,13 @@ impl InstanceUniform {
 pub struct SurfacePass {
     /// Depth only: the nearest surface's depth, before any light is shaded.
     depth_pipeline: wgpu::RenderPipeline,
-    pipelines: [wgpu::RenderPipeline; 8],
+    /// Indexed by 4 × (directional light) + 2 × (first light) + (map bound), each compiled on first use.
+    pipelines: [std::sync::OnceLock<wgpu::RenderPipeline>; 8],
+    device: wgpu::Device,
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    hdr: wgpu::TextureFormat,
+    map_filtering: (&'static str, f64),
     instance_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     white: wgpu::TextureView,
@@ -147,22 +153,48 @@ impl SurfacePass {
             ],
             immediate_size: 0,
         });
-        // Indexed by 4 × (directional light) + 2 × (first light) + (map bound).
-        let pipelines = std::array::from_fn(|index| {
+        let depth_pipeline = depth_pipeline(device, layouts, &instance_layout, &module);
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("base colour"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let white = SurfaceTexture { width: 1, height: 1, rgba8_srgb: vec![255; 4] };
+        let white = upload_texture(device, queue, "white", &white);
+        Self {
+            depth_pipeline,
+            pipelines: Default::default(),
+            device: device.clone(),
+            module,
+            layout,
+            hdr,
+            map_filtering: layouts.map_filtering_constant(),
+            instance_layout,
+            sampler,
+            white,
+        }
+    }
+
+    /// The light pass's pipeline of `index` (see [`Self::pipelines`]), compiled on first use.
+    fn pipeline(&self, index: usize) -> &wgpu::RenderPipeline {
+        self.pipelines[index].get_or_init(|| {
             let (directional, first, use_map) = (index >= 4, index % 4 >= 2, index % 2 == 1);
             let constants = [
                 ("DIRECTIONAL", f64::from(u8::from(directional))),
                 ("USE_MAP", f64::from(u8::from(use_map))),
-                layouts.map_filtering_constant(),
+                self.map_filtering,
                 ("FIRST_LIGHT", f64::from(u8::from(first))),
                 ("AMBIENT", f64::from(shafts_model::surface::AMBIENT)),
             ];
             crate::pipeline::render_pipeline(
-                device,
+                &self.device,
                 &crate::pipeline::PipelineSpec {
                     label: "surface",
-                    layout: &layout,
-                    module: &module,
+                    layout: &self.layout,
+                    module: &self.module,
                     vertex: "vs_main",
                     fragment: "fs_main",
                     buffers: &[Some(MeshVertex::LAYOUT)],
@@ -175,24 +207,12 @@ impl SurfacePass {
                         stencil: Default::default(),
                         bias: Default::default(),
                     }),
-                    format: hdr,
+                    format: self.hdr,
                     blend: (!first).then_some(crate::ADDITIVE),
                     constants: &constants,
                 },
             )
-        });
-        let depth_pipeline = depth_pipeline(device, layouts, &instance_layout, &module);
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("base colour"),
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            ..Default::default()
-        });
-        let white = SurfaceTexture { width: 1, height: 1, rgba8_srgb: vec![255; 4] };
-        let white = upload_texture(device, queue, "white", &white);
-        Self { depth_pipeline, pipelines, instance_layout, sampler, white }
+        })
     }
 
     /// The instances `descs`, whose textures index `textures`; an index past its end draws untextured.
@@ -344,7 +364,7 @@ impl SurfacePass {
                 continue;
             };
             let index = 4 * usize::from(light.is_directional()) + 2 * usize::from(first) + usize::from(light.has_map());
-            pass.set_pipeline(&self.pipelines[index]);
+            pass.set_pipeline(self.pipeline(index));
             pass.set_bind_group(0, &frame.bind_group, &[]);
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);
