@@ -50,7 +50,7 @@ pub enum ScatterInput {
 pub struct TonemapPass {
     /// Indexed by [`variant`]: one per place I_s is in and with or without bloom, each compiled on first use. A
     /// variant does not carry the code it does not run, which on lavapipe costs even where a branch is not taken
-    /// (3.5–4 ms a frame at 512² for the refinement's test, 0.6 ms for the unused bloom and kept-apart reads).
+    /// (at 512², 2–4 ms a frame for the refinement's test and about 1 ms for the rest: `docs/benchmarks.md`).
     pipelines: [std::sync::OnceLock<wgpu::RenderPipeline>; 8],
     device: wgpu::Device,
     module: wgpu::ShaderModule,
