@@ -315,19 +315,44 @@ fn fs_raymarch_directional(in: FullscreenOut) -> @location(0) vec4<f32> {
     return vec4<f32>(march_directional(in.clip.xy, frame.camera.xyz, view.dir, view.t0, view.t1), 1.0);
 }
 
-// A directional light's march set up once per pixel, per fog volume: the view ray's interval in it (its density
-// and τ_view at any t), and the ray and the way to the sun in its unit box (τ_sun from the point at t by the slab
-// method). sun_step's sums are fog_density, fog_optical_length and fog_transmittance_from_infinity on these.
-// The first volume apart from the others, as in fs_raymarch (MarchVolume, with `light` the way to the sun).
-var<private> sun_first_volume: MarchVolume;
-var<private> sun_more_volumes: array<MarchVolume, 7>;
+// A fog volume as a directional light's march sees it, set up once per pixel: its density and the view ray's
+// interval in it (τ_view at any t), and, per axis of its unit box, the distances towards the sun from the ray's
+// point at t to the slab's two faces, nearer and farther, each affine in t (entry + t slope, exit + t slope), so
+// that τ_sun from that point (fog_unit_extent towards the sun, the slab method) costs no division per step.
+struct SunVolume {
+    view_in: vec2<f32>,
+    weight: f32,
+    entry: vec3<f32>,
+    exit: vec3<f32>,
+    slope: vec3<f32>,
+}
+
+fn sun_volume(k: u32, camera: vec3<f32>, dir: vec3<f32>, travel: vec3<f32>) -> SunVolume {
+    let v = frame.volumes[k];
+    let origin = fog_to_unit(k, camera - v.center.xyz);
+    let step = fog_to_unit(k, dir);
+    // The way to the sun in the unit box; a component of (nearly) zero as a tiny one, whose slab then holds the
+    // whole way or none of it, as the slab method's zero case has it.
+    let toward = -fog_to_unit(k, travel);
+    let inverse = 1.0 / select(toward, vec3<f32>(1e-20), abs(toward) < vec3<f32>(1e-20));
+    let a = (vec3<f32>(-1.0) - origin) * inverse;
+    let b = (vec3<f32>(1.0) - origin) * inverse;
+    return SunVolume(fog_interval(k, camera, dir), v.center.w, min(a, b), max(a, b), -step * inverse);
+}
+
+// The first volume apart from the others, as in fs_raymarch.
+var<private> sun_first_volume: SunVolume;
+var<private> sun_more_volumes: array<SunVolume, 7>;
 
 // The volume's share at ray parameter t of a directional light's march: its density there and its part of τ
 // along the view ray to t and towards the sun (fog_optical_length, fog_transmittance_from_infinity).
-fn sun_volume_at(v: MarchVolume, t: f32) -> vec2<f32> {
+fn sun_volume_at(v: SunVolume, t: f32) -> vec2<f32> {
     let density = select(0.0, v.weight, t >= v.view_in.x && t <= v.view_in.y);
     let along = max(min(v.view_in.y, t) - max(v.view_in.x, 0.0), 0.0);
-    return vec2<f32>(density, v.weight * (along + fog_unit_extent(v.origin + t * v.step, v.light, 3.4e38)));
+    let entry = v.entry + t * v.slope;
+    let exit = v.exit + t * v.slope;
+    let towards_sun = max(min(min(exit.x, exit.y), exit.z) - max(max(max(entry.x, entry.y), entry.z), 0.0), 0.0);
+    return vec2<f32>(density, v.weight * (along + towards_sun));
 }
 
 // One step of a directional light's march at ray parameter t: the map lookup, H and the integrand
@@ -383,9 +408,12 @@ fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f3
     let shadows = light_casts_volumetric_shadows() && shadow.light.w != 0.0;
     let clip_origin = shadow.view_proj[0] * vec4<f32>(camera, 1.0);
     let clip_step = shadow.view_proj[0] * vec4<f32>(dir, 0.0);
+    // The map is orthographic, so every step's stretch spans the same map texels, and the half-steps at the ends
+    // fewer: one level of the depth range pyramid serves them all (with a margin for rounding).
+    let stride = abs(0.5 * dt * clip_step.xy) * (1.0 / shadow.params.x);
+    let range_level = shadow_range_level(1.001 * max(stride.x, stride.y) + 2.0);
     for (var k = 0u; k < u32(frame.fog.x); k++) {
-        var v = march_volume(k, camera, dir);
-        v.light = -fog_to_unit(k, travel);
+        let v = sun_volume(k, camera, dir, travel);
         if k == 0u {
             sun_first_volume = v;
         } else {
@@ -404,7 +432,7 @@ fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f3
             let step = sun_step(t, clip_origin, clip_step, shadows);
             sum += step.h * step.f;
             let edge = abs(step.h - previous.h) > 0.5;
-            if i > 0.0 && shadows && (edge || shadow_lookups_may_change(previous.at, step.at)) {
+            if i > 0.0 && shadows && (edge || shadow_lookups_may_change_at(previous.at, step.at, range_level)) {
                 corrections |= 1u << u32(i - chunk);
             }
             if i == 0.0 {
@@ -431,8 +459,10 @@ fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f3
         // The half-steps before the first step (bit 0) and after the last (bit 1), each one step's share, in one
         // loop over those that need it.
         let first_t = t0 + offset * dt;
-        let start_changes = shadow_lookups_may_change(shadow_lookup_clip(clip_origin + t0 * clip_step, 0u), first.at);
-        let end_changes = shadow_lookups_may_change(previous.at, shadow_lookup_clip(clip_origin + t1 * clip_step, 0u));
+        let start_changes =
+            shadow_lookups_may_change_at(shadow_lookup_clip(clip_origin + t0 * clip_step, 0u), first.at, range_level);
+        let end_changes =
+            shadow_lookups_may_change_at(previous.at, shadow_lookup_clip(clip_origin + t1 * clip_step, 0u), range_level);
         for (var ends = select(0u, 1u, start_changes) | select(0u, 2u, end_changes); ends != 0u; ends &= ends - 1u) {
             let last = firstTrailingBit(ends) == 1u;
             let ta = select(t0, previous_t, last);

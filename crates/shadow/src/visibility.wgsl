@@ -16,7 +16,8 @@ struct ShadowData {
 @group(2) @binding(0) var<uniform> shadow: ShadowData;
 @group(2) @binding(1) var shadow_map: texture_depth_2d_array;
 @group(2) @binding(2) var shadow_sampler: sampler_comparison;
-// A one-layer map's occluder depth range per block of texels, level k: 4·2^k texels per side (range.wgsl).
+// A one-layer map's occluder depth range per block of texels, level k: 4·2^k texels per side, dilated to the 2×2
+// blocks from each on (range.wgsl).
 @group(2) @binding(3) var shadow_range: texture_2d<f32>;
 
 fn shadow_cube_face(d: vec3<f32>) -> u32 {
@@ -162,34 +163,46 @@ fn shadow_segment_may_change(a: vec4<f32>, b: vec4<f32>) -> bool {
 
 // shadow_segment_may_change from the two ends' lookups (shadow_lookup_clip), which a march has made for its taps.
 fn shadow_lookups_may_change(la: vec4<f32>, lb: vec4<f32>) -> bool {
+    let texels = 1.0 / shadow.params.x;
+    let extent = (max(la.xy, lb.xy) * texels + vec2<f32>(1.0)) - (min(la.xy, lb.xy) * texels - vec2<f32>(1.0));
+    return shadow_lookups_may_change_at(la, lb, shadow_range_level(max(extent.x, extent.y)));
+}
+
+// shadow_lookups_may_change at a level of the depth range pyramid chosen beforehand (shadow_range_level), one at
+// least as coarse as the stretch's own: a march whose stretches all span about as many texels picks it once.
+fn shadow_lookups_may_change_at(la: vec4<f32>, lb: vec4<f32>, at: ShadowRangeLevel) -> bool {
     if shadow.light.w != 1.0 {
         return false;
     }
     if la.w < 0.0 || lb.w < 0.0 {
         return true;
     }
-    let range = shadow_range_over(la.xy, lb.xy);
+    let range = shadow_range_over(la.xy, lb.xy, at);
     return !(range.x > max(la.z, lb.z) || range.y < min(la.z, lb.z));
 }
 
-// The least and greatest occluder depth over the footprint of the stretch between map coordinates a and b.
-fn shadow_range_over(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
-    let texels = 1.0 / shadow.params.x;
-    let lo = min(a, b) * texels - vec2<f32>(1.0);
-    let hi = max(a, b) * texels + vec2<f32>(1.0);
+// A level of the depth range pyramid, its blocks' size (as its inverse, in map texels) and its last texel.
+struct ShadowRangeLevel {
+    level: i32,
+    inverse_block: f32,
+    last: vec2<i32>,
+}
+
+// The level at which a footprint `extent` map texels wide (the stretch's, widened by a texel each way for the
+// filtered taps) spans at most two blocks per side.
+fn shadow_range_level(extent: f32) -> ShadowRangeLevel {
     let levels = textureNumLevels(shadow_range);
-    let extent = max(hi.x - lo.x, hi.y - lo.y) / 4.0;
-    let level = u32(clamp(ceil(log2(max(extent, 1.0))), 0.0, f32(levels - 1u)));
+    let level = u32(clamp(ceil(log2(max(extent / 4.0, 1.0))), 0.0, f32(levels - 1u)));
     // From level 0's size: a size query with a level that differs across invocations is not reliable on every
     // driver (lavapipe answers one invocation's).
     let size = max(vec2<i32>(textureDimensions(shadow_range) >> vec2<u32>(level)), vec2<i32>(1));
-    let cell = 4.0 * exp2(f32(level));
-    let first = clamp(vec2<i32>(floor(lo / cell)), vec2<i32>(0), size - vec2<i32>(1));
-    let last = clamp(vec2<i32>(floor(hi / cell)), vec2<i32>(0), size - vec2<i32>(1));
-    // At most two texels per side: the four corners cover them (twice over where first and last agree).
-    let r00 = textureLoad(shadow_range, first, i32(level)).xy;
-    let r10 = textureLoad(shadow_range, vec2<i32>(last.x, first.y), i32(level)).xy;
-    let r01 = textureLoad(shadow_range, vec2<i32>(first.x, last.y), i32(level)).xy;
-    let r11 = textureLoad(shadow_range, last, i32(level)).xy;
-    return vec2<f32>(min(min(r00.x, r10.x), min(r01.x, r11.x)), max(max(r00.y, r10.y), max(r01.y, r11.y)));
+    return ShadowRangeLevel(i32(level), 0.25 * exp2(-f32(level)), size - vec2<i32>(1));
+}
+
+// The least and greatest occluder depth over the footprint of the stretch between map coordinates a and b, at a
+// level where that spans at most two blocks per side: the dilated texel of its first block covers them.
+fn shadow_range_over(a: vec2<f32>, b: vec2<f32>, at: ShadowRangeLevel) -> vec2<f32> {
+    let lo = min(a, b) * (1.0 / shadow.params.x) - vec2<f32>(1.0);
+    let first = clamp(vec2<i32>(floor(lo * at.inverse_block)), vec2<i32>(0), at.last);
+    return textureLoad(shadow_range, first, at.level).xy;
 }

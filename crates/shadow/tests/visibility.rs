@@ -46,7 +46,9 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 "#;
 
-/// `shadow_segment_may_change` for the stretch between each pair of world points (0 or 1).
+/// `shadow_segment_may_change` for the stretch between each pair of world points (0 or 1), then
+/// `shadow_lookups_may_change_at` for it at a level twice as coarse as its own (as a march picks one for all its
+/// stretches).
 const SEGMENT_PROBE: &str = r#"
 @group(0) @binding(0) var<storage, read> points: array<vec4<f32>>;
 @group(0) @binding(1) var<storage, read_write> results: array<f32>;
@@ -56,7 +58,12 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x < arrayLength(&points) / 2u {
         let a = shadow.view_proj[0] * vec4<f32>(points[2u * id.x].xyz, 1.0);
         let b = shadow.view_proj[0] * vec4<f32>(points[2u * id.x + 1u].xyz, 1.0);
-        results[id.x] = select(0.0, 1.0, shadow_segment_may_change(a, b));
+        results[2u * id.x] = select(0.0, 1.0, shadow_segment_may_change(a, b));
+        let la = shadow_lookup_clip(a, 0u);
+        let lb = shadow_lookup_clip(b, 0u);
+        let extent = (max(la.xy, lb.xy) - min(la.xy, lb.xy)) / shadow.params.x + vec2<f32>(2.0);
+        let coarser = shadow_range_level(2.0 * max(extent.x, extent.y));
+        results[2u * id.x + 1u] = select(0.0, 1.0, shadow_lookups_may_change_at(la, lb, coarser));
     }
 }
 "#;
@@ -289,12 +296,19 @@ fn the_depth_range_pyramid_and_its_segment_test_match_their_cpu_twins() {
     let pyramid = shafts_shadow::depth_range_pyramid(&depths, resolution);
     assert_eq!(pyramid.len() as u32, shafts_shadow::DepthRange::levels(resolution));
     assert_eq!(pyramid.last().map(Vec::len), Some(1));
-    let texture = map.depth_range().texture();
-    for (k, level) in pyramid.iter().enumerate() {
-        let got = shafts_gpu::read_rg32f(&gpu.device, &gpu.queue, texture, k as u32).unwrap();
-        let got: Vec<(f32, f32)> = got.iter().map(|r| (r[0], r[1])).collect();
-        assert_eq!(&got, level, "level {k}");
+    let dilated = shafts_shadow::range::dilated(&pyramid);
+    for (texture, levels, what) in
+        [(map.depth_range().texture(), &pyramid, "pyramid"), (map.depth_range().dilated_texture(), &dilated, "dilated")]
+    {
+        for (k, level) in levels.iter().enumerate() {
+            let got = shafts_gpu::read_rg32f(&gpu.device, &gpu.queue, texture, k as u32).unwrap();
+            let got: Vec<(f32, f32)> = got.iter().map(|r| (r[0], r[1])).collect();
+            assert_eq!(&got, level, "{what} level {k}");
+        }
     }
+    // Dilation widens every texel's range except the last's of the top level.
+    assert!(dilated[0].iter().zip(&pyramid[0]).all(|(d, p)| d.0 <= p.0 && d.1 >= p.1));
+    assert!(dilated[0].iter().zip(&pyramid[0]).any(|(d, p)| d.0 < p.0 || d.1 > p.1));
     let (least, greatest) = pyramid.last().unwrap()[0];
     assert!(least < greatest, "the spheres at their depths: {least} {greatest}");
 
@@ -313,7 +327,7 @@ fn the_depth_range_pyramid_and_its_segment_test_match_their_cpu_twins() {
         let b = a + Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 0.6;
         points.extend([a, b]);
     }
-    let got = run_probe(&gpu, &pass, &map, SEGMENT_PROBE, &points, points.len() / 2);
+    let got = run_probe(&gpu, &pass, &map, SEGMENT_PROBE, &points, points.len());
     let view_proj = map.view_projections()[0];
     let to_map = |p: Vec3| {
         let n = view_proj.project_point3(p);
@@ -325,8 +339,12 @@ fn the_depth_range_pyramid_and_its_segment_test_match_their_cpu_twins() {
         let (x, y) = ((m.x * res).floor().min(res - 1.0) as usize, (m.y * res).floor().min(res - 1.0) as usize);
         depths[y * resolution as usize + x] >= m.z
     };
-    let (mut agree, mut compared, mut changing, mut still) = (0, 0, 0, 0);
-    for (pair, g) in points.chunks(2).zip(&got) {
+    let (mut agree, mut compared, mut changing, mut still, mut coarser_only) = (0, 0, 0, 0, 0);
+    for (pair, answers) in points.chunks(2).zip(got.chunks(2)) {
+        let (g, coarse) = (&answers[0], answers[1]);
+        // A coarser level covers more: it says "may change" wherever the stretch's own level does.
+        assert!(coarse >= *g, "the coarser level misses a change: {} {}", pair[0], pair[1]);
+        coarser_only += usize::from(coarse > *g);
         let (a, b) = (to_map(pair[0]), to_map(pair[1]));
         if !(inside(a) && inside(b)) {
             assert_eq!(*g, 1.0, "a stretch leaving the map may change");
@@ -347,6 +365,7 @@ fn the_depth_range_pyramid_and_its_segment_test_match_their_cpu_twins() {
         }
     }
     assert!(changing > 50 && still > 50, "both answers should occur: {changing} {still}");
+    assert!(coarser_only > 0, "the coarser level should say more stretches may change");
     assert!(agree as f64 >= 0.995 * compared as f64, "{agree} of {compared} agree");
 }
 
