@@ -96,8 +96,9 @@ impl InstanceUniform {
 pub struct SurfacePass {
     /// Depth only: the nearest surface's depth, before any light is shaded.
     depth_pipeline: wgpu::RenderPipeline,
-    /// Indexed by 4 × (directional light) + 2 × (first light) + (map bound), each compiled on first use.
-    pipelines: [std::sync::OnceLock<wgpu::RenderPipeline>; 8],
+    /// Indexed by 4 × (a spot 0, a point light 1, a directional light 2) + 2 × (first light) + (map bound),
+    /// each compiled on first use; the spot's and the directional light's know their map has one layer.
+    pipelines: [std::sync::OnceLock<wgpu::RenderPipeline>; 12],
     device: wgpu::Device,
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
@@ -109,8 +110,8 @@ pub struct SurfacePass {
 }
 
 impl SurfacePass {
-    /// The pipelines (for the first light or a later one, a directional light or another, with and without an
-    /// illumination map) for `hdr` targets.
+    /// The pipelines (for the first light or a later one; a spot, a point light or a directional light; with and
+    /// without an illumination map) for `hdr` targets.
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
@@ -181,9 +182,10 @@ impl SurfacePass {
     /// The light pass's pipeline of `index` (see [`Self::pipelines`]), compiled on first use.
     fn pipeline(&self, index: usize) -> &wgpu::RenderPipeline {
         self.pipelines[index].get_or_init(|| {
-            let (directional, first, use_map) = (index >= 4, index % 4 >= 2, index % 2 == 1);
+            let (kind, first, use_map) = (index / 4, index % 4 >= 2, index % 2 == 1);
             let constants = [
-                ("DIRECTIONAL", f64::from(u8::from(directional))),
+                ("DIRECTIONAL", f64::from(u8::from(kind == 2))),
+                ("SHADOW_ONE_LAYER", f64::from(u8::from(kind != 1))),
                 ("USE_MAP", f64::from(u8::from(use_map))),
                 self.map_filtering,
                 ("FIRST_LIGHT", f64::from(u8::from(first))),
@@ -363,7 +365,8 @@ impl SurfacePass {
             let Some((light, shadow)) = lights.get(i) else {
                 continue;
             };
-            let index = 4 * usize::from(light.is_directional()) + 2 * usize::from(first) + usize::from(light.has_map());
+            let kind = if light.is_directional() { 2 } else { usize::from(shadow.layers() != 1) };
+            let index = 4 * kind + 2 * usize::from(first) + usize::from(light.has_map());
             pass.set_pipeline(self.pipeline(index));
             pass.set_bind_group(0, &frame.bind_group, &[]);
             pass.set_bind_group(1, &light.bind_group, &[]);

@@ -104,6 +104,12 @@ impl ShadowMap {
         self.settings
     }
 
+    /// Its layers: 1 (a spot's or a directional light's map; a pipeline that looks it up may set
+    /// `SHADOW_ONE_LAYER`, [`VISIBILITY_WGSL`]) or 6 (a point light's).
+    pub fn layers(&self) -> u32 {
+        self.layers
+    }
+
     /// The light's view-projection for each layer.
     pub fn view_projections(&self) -> &[Mat4] {
         &self.view_projs[..self.layers as usize]

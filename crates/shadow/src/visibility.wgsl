@@ -31,13 +31,22 @@ fn shadow_cube_face(d: vec3<f32>) -> u32 {
     return select(5u, 4u, d.z > 0.0);
 }
 
+// Whether the pipeline knows that the map has one layer (a spot's or a directional light's); otherwise the layer
+// is read from `shadow.light.w`, and a point's layer indexes the six view-projections per invocation, which
+// lavapipe does by gathering all sixteen entries of one (still fewer instructions than transforming by all six).
+override SHADOW_ONE_LAYER: bool = false;
+
 // Where `world` falls in the map: uv in xy, reference depth in z, layer in w; w < 0 when outside (lit).
 fn shadow_lookup(world: vec3<f32>) -> vec4<f32> {
+    let p = vec4<f32>(world, 1.0);
+    if SHADOW_ONE_LAYER {
+        return shadow_lookup_clip(shadow.view_proj[0] * p, 0u);
+    }
     var layer = 0u;
     if shadow.light.w == 2.0 {
         layer = shadow_cube_face(world - shadow.light.xyz);
     }
-    return shadow_lookup_clip(shadow.view_proj[layer] * vec4<f32>(world, 1.0), layer);
+    return shadow_lookup_clip(shadow.view_proj[layer] * p, layer);
 }
 
 // shadow_lookup from the point's clip coordinates in `layer`'s map. Clip coordinates are affine along a ray, so a

@@ -82,6 +82,19 @@ fn run_probe(
     points: &[Vec3],
     count: usize,
 ) -> Vec<f32> {
+    run_probe_with(gpu, pass, map, shader, points, count, &[])
+}
+
+/// [`run_probe`] with the pipeline's override `constants`.
+fn run_probe_with(
+    gpu: &GpuContext,
+    pass: &ShadowPass,
+    map: &ShadowMap,
+    shader: &str,
+    points: &[Vec3],
+    count: usize,
+    constants: &[(&str, f64)],
+) -> Vec<f32> {
     let device = &gpu.device;
     let source = shafts_gpu::compose_wgsl(&[VISIBILITY_WGSL, shader]);
     shafts_gpu::validate_wgsl(&source).unwrap();
@@ -111,7 +124,7 @@ fn run_probe(
         })),
         module: &module,
         entry_point: Some("probe"),
-        compilation_options: Default::default(),
+        compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
         cache: None,
     });
     let data: Vec<[f32; 4]> = points.iter().map(|p| [p.x, p.y, p.z, 1.0]).collect();
@@ -594,6 +607,26 @@ fn the_cpu_map_matches_the_caster_pass_and_its_taps_the_gpus() {
         let shadowed = got.iter().filter(|g| **g < 0.5).count();
         assert!(shadowed > 50, "{light:?}: the points should reach the shadow ({shadowed})");
         assert!(agree as f64 >= 0.998 * points.len() as f64, "{light:?}: {agree} of {} taps agree", points.len());
+
+        // A pipeline that knows the map has one layer (SHADOW_ONE_LAYER, the surfaces') looks up, taps and
+        // filters exactly as one that reads the layers from the map.
+        if map.layers() == 1 {
+            let general = run_probe(&gpu, &pass, &map, LOOKUP_PROBE, &points, 11 * points.len());
+            let one_layer = run_probe_with(
+                &gpu,
+                &pass,
+                &map,
+                LOOKUP_PROBE,
+                &points,
+                11 * points.len(),
+                &[("SHADOW_ONE_LAYER", 1.0)],
+            );
+            assert_eq!(general, one_layer, "{light:?}: SHADOW_ONE_LAYER changes a lookup");
+            let filtered = general.chunks_exact(11).filter(|g| g[6] > 0.05 && g[6] < 0.95).count();
+            assert!(filtered > 10, "{light:?}: points on the filter's shadow edge ({filtered})");
+        } else {
+            assert_eq!(map.layers(), 6, "{light:?}: a point light's map has six layers");
+        }
     }
 }
 
