@@ -52,23 +52,34 @@ pub struct RaymarchPass {
 }
 
 /// The shader variants by light: a spot light (one-layer map) or a point light (six layers), each in a medium that
-/// fills space or in one bounded by fog volumes, and a directional light. A branch between the spot's and the
-/// point's lookups would cost both on every step on lavapipe, so each is a pipeline of its own.
+/// fills space, in one bounded by fog volumes, or in one fog volume that holds the light, and a directional light.
+/// A branch between the spot's and the point's lookups would cost both on every step on lavapipe, so each is a
+/// pipeline of its own.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kind {
-    Spot { bounded: bool },
-    Point { bounded: bool },
+    Spot { medium: Medium },
+    Point { medium: Medium },
     Directional,
 }
 
+/// Where a spot or point light's medium is, as its march sees it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Medium {
+    Everywhere = 0,
+    Volumes = 1,
+    /// One fog volume, the light inside it (`LIGHT_IN_ONLY_VOLUME`): the way to the light from every point with
+    /// density lies in it, so the march takes τ towards the light as the density times the distance.
+    OneVolumeHoldingLight = 2,
+}
+
 impl Kind {
-    const COUNT: usize = 5;
+    const COUNT: usize = 7;
 
     fn index(self) -> usize {
         match self {
-            Self::Spot { bounded } => usize::from(bounded),
-            Self::Point { bounded } => 2 + usize::from(bounded),
-            Self::Directional => 4,
+            Self::Spot { medium } => medium as usize,
+            Self::Point { medium } => 3 + medium as usize,
+            Self::Directional => 6,
         }
     }
 }
@@ -98,10 +109,10 @@ impl RaymarchPass {
     fn pipeline(&self, kind: Kind, map: MapLookup, refine: bool) -> &wgpu::RenderPipeline {
         self.pipelines[kind.index()][map as usize][usize::from(refine)].get_or_init(|| {
             let (use_map, epipolar) = (map != MapLookup::None, map == MapLookup::Table);
-            let (fragment, bounded, cube) = match kind {
-                Kind::Spot { bounded } => ("fs_raymarch", bounded, false),
-                Kind::Point { bounded } => ("fs_raymarch", bounded, true),
-                Kind::Directional => ("fs_raymarch_directional", false, false),
+            let (fragment, medium, cube) = match kind {
+                Kind::Spot { medium } => ("fs_raymarch", medium, false),
+                Kind::Point { medium } => ("fs_raymarch", medium, true),
+                Kind::Directional => ("fs_raymarch_directional", Medium::Everywhere, false),
             };
             let constants = [
                 ("USE_MAP", f64::from(u8::from(use_map))),
@@ -109,7 +120,8 @@ impl RaymarchPass {
                 self.map_filtering,
                 ("EDGE_BISECTIONS", f64::from(EDGE_BISECTIONS)),
                 ("STRETCH_TAPS", f64::from(STRETCH_TAPS)),
-                ("BOUNDED_MEDIUM", f64::from(u8::from(bounded))),
+                ("BOUNDED_MEDIUM", f64::from(u8::from(medium != Medium::Everywhere))),
+                ("LIGHT_IN_ONLY_VOLUME", f64::from(u8::from(medium == Medium::OneVolumeHoldingLight))),
                 ("CUBE_SHADOWS", f64::from(u8::from(cube))),
                 ("FOOTPRINT_MEAN", f64::from(u8::from(cube && use_map && !epipolar))),
             ];
@@ -171,12 +183,17 @@ impl RaymarchPass {
         pass.set_bind_group(3, depth, &[]);
         let bounded = frame.is_bounded();
         for (light, shadow) in lights {
+            let medium = match (bounded, light.is_held_by_only_fog_volume()) {
+                (false, _) => Medium::Everywhere,
+                (true, false) => Medium::Volumes,
+                (true, true) => Medium::OneVolumeHoldingLight,
+            };
             let kind = if light.is_directional() {
                 Kind::Directional
             } else if shadow.view_projections().len() == 6 {
-                Kind::Point { bounded }
+                Kind::Point { medium }
             } else {
-                Kind::Spot { bounded }
+                Kind::Spot { medium }
             };
             let map = match (light.has_map(), light.has_epipolar()) {
                 (false, _) => MapLookup::None,

@@ -23,6 +23,10 @@ override STRETCH_TAPS: f32 = 8.0;
 // A spot or point light's march in a medium bounded by fog volumes: the pipeline that sets the volumes up once per
 // pixel. fs_raymarch's other pipeline, for a medium that fills space, carries none of it.
 override BOUNDED_MEDIUM: bool = false;
+// With BOUNDED_MEDIUM, a medium of one fog volume that holds the light (shafts_model::FogVolumes::only_one_holds):
+// the way to the light from any point of the volume lies in it, a box being convex, and the points outside it
+// have no density, so τ towards the light is the density times r, without the slab method at each step.
+override LIGHT_IN_ONLY_VOLUME: bool = false;
 // A point light's march, whose shadow map has six layers; a spot's has one, looked up from clip coordinates
 // stepped along the ray.
 override CUBE_SHADOWS: bool = false;
@@ -147,8 +151,12 @@ fn march_volume(k: u32, camera: vec3<f32>, dir: vec3<f32>) -> MarchVolume {
 // along the view ray to t and from the light (fog_optical_length, fog_transmittance_between).
 fn march_volume_at(v: MarchVolume, t: f32, r: f32) -> vec2<f32> {
     let density = select(0.0, v.weight, t >= v.view_in.x && t <= v.view_in.y);
-    let o = v.origin + t * v.step;
-    let tau = v.weight * (max(min(v.view_in.y, t) - max(v.view_in.x, 0.0), 0.0) + r * fog_unit_extent(o, v.light - o, 1.0));
+    var towards_light = r;
+    if !LIGHT_IN_ONLY_VOLUME {
+        let o = v.origin + t * v.step;
+        towards_light = r * fog_unit_extent(o, v.light - o, 1.0);
+    }
+    let tau = v.weight * (max(min(v.view_in.y, t) - max(v.view_in.x, 0.0), 0.0) + towards_light);
     return vec2<f32>(density, tau);
 }
 

@@ -171,6 +171,10 @@ pub struct LightParams {
     /// The widest piece of the planes' integration over a stretch under a map's epipolar table
     /// ([`shafts_planes::FragmentStage::piece_angle`]), radians.
     pub stretch_piece_angle: f32,
+    /// Whether the medium is bounded by one fog volume and the light is inside it: the way from any point of the
+    /// volume to the light then lies in it, and the ray march skips the slab method towards the light
+    /// (`shafts_model::FogVolumes::only_one_holds`).
+    pub held_by_only_fog_volume: bool,
 }
 
 impl Default for LightParams {
@@ -183,6 +187,7 @@ impl Default for LightParams {
             raymarch_steps: 64,
             edge_piece_texels: shafts_planes::eval::EDGE_PIECE_TEXELS,
             stretch_piece_angle: shafts_planes::eval::stretch_piece_angle(1),
+            held_by_only_fog_volume: false,
         }
     }
 }
@@ -400,6 +405,7 @@ pub struct LightBinding {
     has_map: bool,
     has_epipolar: std::sync::atomic::AtomicBool,
     directional: std::sync::atomic::AtomicBool,
+    held_by_only_fog_volume: std::sync::atomic::AtomicBool,
     /// Group 1.
     pub bind_group: wgpu::BindGroup,
 }
@@ -505,6 +511,7 @@ impl LightBinding {
             has_map: map.is_some(),
             has_epipolar,
             directional: false.into(),
+            held_by_only_fog_volume: false.into(),
             bind_group,
         }
     }
@@ -524,9 +531,15 @@ impl LightBinding {
         self.directional.load(std::sync::atomic::Ordering::Relaxed)
     }
 
+    /// Whether the light last written is inside the only fog volume ([`LightParams::held_by_only_fog_volume`]).
+    pub fn is_held_by_only_fog_volume(&self) -> bool {
+        self.held_by_only_fog_volume.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
     /// Uploads the light's values.
     pub fn write(&self, queue: &wgpu::Queue, light: &Light, params: &LightParams) {
         self.directional.store(light.is_directional(), std::sync::atomic::Ordering::Relaxed);
+        self.held_by_only_fog_volume.store(params.held_by_only_fog_volume, std::sync::atomic::Ordering::Relaxed);
         queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(&LightUniform::new(light, params, self.has_map)));
     }
 

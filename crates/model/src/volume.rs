@@ -173,6 +173,12 @@ impl FogVolumes {
         self.len > 0
     }
 
+    /// Whether there is one volume and it contains `point`: a box being convex, the way from any point inside it
+    /// to `point` then lies inside it, and its optical length is the density times the distance.
+    pub fn only_one_holds(&self, point: DVec3) -> bool {
+        matches!(self.as_slice(), [volume] if volume.contains(point))
+    }
+
     /// The density factor at `point`: 1 everywhere without volumes, else the sum over the volumes containing it.
     pub fn density_at(&self, point: DVec3) -> f64 {
         if !self.is_bounded() {
@@ -285,6 +291,37 @@ mod tests {
         volumes.push_boundaries(origin, DVec3::X, 0.0, 10.0, &mut breaks);
         breaks.sort_by(f64::total_cmp);
         assert_eq!(breaks, vec![1.0, 2.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn the_way_to_a_point_held_by_the_only_volume_lies_inside_it() {
+        let v = FogVolume {
+            center: Vec3::new(1.0, 2.0, 3.0),
+            orientation: Quat::from_rotation_y(0.7) * Quat::from_rotation_x(0.3),
+            half_extents: Vec3::new(1.0, 0.5, 2.0),
+            density: 0.8,
+        };
+        let one = FogVolumes::new(&[v]).unwrap();
+        let light = v.center.as_dvec3() + (v.orientation * Vec3::new(0.9, -0.45, 1.7)).as_dvec3();
+        assert!(one.only_one_holds(light));
+        assert!(!one.only_one_holds(light + DVec3::new(0.0, 3.0, 0.0)));
+        assert!(!FogVolumes::new(&[v, v]).unwrap().only_one_holds(light));
+        assert!(!FogVolumes::EVERYWHERE.only_one_holds(light));
+        // Points on a grid over the box, its faces included: the optical length to the light is density × distance.
+        let mut checked = 0;
+        for i in 0..=8 {
+            for j in 0..=8 {
+                for k in 0..=8 {
+                    let unit = Vec3::new(i as f32, j as f32, k as f32) / 4.0 - Vec3::ONE;
+                    let p = v.center.as_dvec3() + (v.orientation * (unit * v.half_extents)).as_dvec3();
+                    let (offset, r) = ((light - p).normalize(), light.distance(p));
+                    let length = one.optical_length(p, offset, 0.0, r);
+                    assert!((length - 0.8 * r).abs() < 1e-5 * r.max(1.0), "{p}: {length} against {}", 0.8 * r);
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 729);
     }
 
     #[test]

@@ -619,6 +619,10 @@ impl Renderer {
                     .map
                     .as_ref()
                     .map_or(shafts_planes::eval::EDGE_PIECE_TEXELS, shafts_planes::eval::edge_piece_texels),
+                held_by_only_fog_volume: light
+                    .light
+                    .position()
+                    .is_some_and(|p| scene.medium.volumes.only_one_holds(p.as_dvec3())),
                 ..LightParams::default()
             };
             stats.map_fetches += u32::from(light.binding.has_map());

@@ -39,13 +39,29 @@ pub fn pixel_ray(camera: &FrameCamera, x: u32, y: u32, width: u32, height: u32) 
     shafts_model::Ray::between(camera.position.as_dvec3(), far)
 }
 
-/// Ray-marches `light` in an empty scene and returns the scatter target, divided by the exposure.
+/// Ray-marches `light` in an empty scene and returns the scatter target, divided by the exposure; the light is
+/// marked as held by the only fog volume where it is, as the renderer marks it.
 pub fn raymarch_image(
     gpu: &GpuContext,
     light: &Light,
     map: Option<&IlluminationMap>,
     params: &FrameParams,
     steps: u32,
+    camera: &FrameCamera,
+    size: (u32, u32),
+) -> Vec<[f32; 4]> {
+    let held_by_only_fog_volume = light.position().is_some_and(|p| params.medium.volumes.only_one_holds(p.as_dvec3()));
+    let light_params = LightParams { raymarch_steps: steps, held_by_only_fog_volume, ..LightParams::default() };
+    raymarch_image_with(gpu, light, map, params, &light_params, camera, size)
+}
+
+/// [`raymarch_image`] with the light's `light_params` as given.
+pub fn raymarch_image_with(
+    gpu: &GpuContext,
+    light: &Light,
+    map: Option<&IlluminationMap>,
+    params: &FrameParams,
+    light_params: &LightParams,
     camera: &FrameCamera,
     (width, height): (u32, u32),
 ) -> Vec<[f32; 4]> {
@@ -59,7 +75,7 @@ pub fn raymarch_image(
     let frame = FrameBinding::new(device, &layouts);
     frame.write(&gpu.queue, &FrameUniform::new(camera, params, width, height));
     let light_binding = LightBinding::new(device, &gpu.queue, &layouts, map, light.as_spot().is_some());
-    light_binding.write(&gpu.queue, light, &LightParams { raymarch_steps: steps, ..LightParams::default() });
+    light_binding.write(&gpu.queue, light, light_params);
     let mut shadow_map = shadow.create_map(device, &gpu.queue, light, ShadowSettings { resolution: 1, pcf_radius: 0 });
     let plan = shadow.prepare(device, &gpu.queue, &mut shadow_map, light, &[], &[]);
     assert!(plan.no_casters);
