@@ -91,14 +91,19 @@ impl InstanceUniform {
     }
 }
 
+/// The PCF radii (0, 1, …) whose surface pipelines have the radius as a constant, so that the filter's loops unroll
+/// (`PCF_RADIUS` in the visibility WGSL); a larger radius is read from the map.
+pub const FIXED_PCF_RADII: usize = 4;
+
 /// Draws lit surfaces into [`FrameTargets::surface`] and [`FrameTargets::depth`].
 #[derive(Debug)]
 pub struct SurfacePass {
     /// Depth only: the nearest surface's depth, before any light is shaded.
     depth_pipeline: wgpu::RenderPipeline,
-    /// Indexed by 4 × (a spot 0, a point light 1, a directional light 2) + 2 × (first light) + (map bound),
-    /// each compiled on first use; the spot's and the directional light's know their map has one layer.
-    pipelines: [std::sync::OnceLock<wgpu::RenderPipeline>; 12],
+    /// Indexed by 4 × (a spot 0, a point light 1, a directional light 2) + 2 × (first light) + (map bound), then
+    /// by the shadow map's PCF radius up to [`FIXED_PCF_RADII`] − 1 (the last slot for any larger, read from the
+    /// map); each compiled on first use. The spot's and the directional light's know their map has one layer.
+    pipelines: [[std::sync::OnceLock<wgpu::RenderPipeline>; FIXED_PCF_RADII + 1]; 12],
     device: wgpu::Device,
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
@@ -179,13 +184,17 @@ impl SurfacePass {
         }
     }
 
-    /// The light pass's pipeline of `index` (see [`Self::pipelines`]), compiled on first use.
-    fn pipeline(&self, index: usize) -> &wgpu::RenderPipeline {
-        self.pipelines[index].get_or_init(|| {
+    /// The light pass's pipeline of `index` and PCF radius `pcf_radius` (see [`Self::pipelines`]), compiled on first
+    /// use.
+    fn pipeline(&self, index: usize, pcf_radius: u32) -> &wgpu::RenderPipeline {
+        let slot = (pcf_radius as usize).min(FIXED_PCF_RADII);
+        self.pipelines[index][slot].get_or_init(|| {
             let (kind, first, use_map) = (index / 4, index % 4 >= 2, index % 2 == 1);
+            let fixed_radius = if slot < FIXED_PCF_RADII { slot as f64 } else { -1.0 };
             let constants = [
                 ("DIRECTIONAL", f64::from(u8::from(kind == 2))),
                 ("SHADOW_ONE_LAYER", f64::from(u8::from(kind != 1))),
+                ("PCF_RADIUS", fixed_radius),
                 ("USE_MAP", f64::from(u8::from(use_map))),
                 self.map_filtering,
                 ("FIRST_LIGHT", f64::from(u8::from(first))),
@@ -367,7 +376,7 @@ impl SurfacePass {
             };
             let kind = if light.is_directional() { 2 } else { usize::from(shadow.layers() != 1) };
             let index = 4 * kind + 2 * usize::from(first) + usize::from(light.has_map());
-            pass.set_pipeline(self.pipeline(index));
+            pass.set_pipeline(self.pipeline(index, shadow.settings().pcf_radius));
             pass.set_bind_group(0, &frame.bind_group, &[]);
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);

@@ -35,6 +35,10 @@ fn shadow_cube_face(d: vec3<f32>) -> u32 {
 // is read from `shadow.light.w`, and a point's layer indexes the six view-projections per invocation, which
 // lavapipe does by gathering all sixteen entries of one (still fewer instructions than transforming by all six).
 override SHADOW_ONE_LAYER: bool = false;
+// The surfaces' PCF radius where a pipeline knows it (shafts_shadow::ShadowSettings::pcf_radius), so that the
+// filter's loops unroll (on lavapipe a loop costs more than its few taps); −1, the default, reads it from
+// `shadow.params.y`.
+override PCF_RADIUS: i32 = -1;
 
 // Where `world` falls in the map: uv in xy, reference depth in z, layer in w; w < 0 when outside (lit).
 fn shadow_lookup(world: vec3<f32>) -> vec4<f32> {
@@ -134,7 +138,10 @@ fn shadow_visibility(world: vec3<f32>) -> f32 {
     }
     let layer = u32(at.w);
     let depth = at.z;
-    let radius = max(i32(shadow.params.y), 0);
+    var radius = PCF_RADIUS;
+    if PCF_RADIUS < 0 {
+        radius = max(i32(shadow.params.y), 0);
+    }
     let texel = at.xy / shadow.params.x - 0.5;
     let first = floor(texel);
     let f = texel - first;

@@ -456,6 +456,10 @@ fn check_lookups(gpu: &GpuContext, pcf_radius: u32) {
         points.extend([0.6f32, 1.6, 2.5, 3.5].map(|t| position + d * t));
     }
     let got = run_probe(gpu, &pass, &map, LOOKUP_PROBE, &points, 11 * points.len());
+    // A pipeline with the radius as a constant (PCF_RADIUS, the surfaces') filters exactly as one that reads it.
+    let fixed = [("PCF_RADIUS", f64::from(pcf_radius))];
+    let got_fixed = run_probe_with(gpu, &pass, &map, LOOKUP_PROBE, &points, 11 * points.len(), &fixed);
+    assert_eq!(got, got_fixed, "radius {pcf_radius}: PCF_RADIUS changes a lookup");
     let layers: Vec<Vec<f32>> = (0..6)
         .map(|l| shafts_gpu::read_depth32_layer(&gpu.device, &gpu.queue, map.texture(), l).expect("the map reads back"))
         .collect();
