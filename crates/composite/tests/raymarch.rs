@@ -18,13 +18,7 @@ fn raymarch_converges_to_the_reference() {
     let phase = Phase::Nishita { k: 0.5 };
     let lit = LitMedium { light: &light, map: None, medium, phase };
     let settings = ReferenceSettings::default();
-    let mut want = Vec::new();
-    for y in 0..height {
-        for x in 0..width {
-            let ray = pixel_ray(&camera, x, y, width, height);
-            want.push(in_scattering_unshadowed(&ray, &lit, &settings).unwrap().value.x);
-        }
-    }
+    let want = reference_image(&camera, &lit, &settings, (width, height));
     assert!(want.iter().filter(|v| **v > 0.0).count() > 100, "the beam should cover the image");
     let mut errors = Vec::new();
     for steps in [8u32, 32, 128, 512] {
@@ -67,13 +61,7 @@ fn raymarch_of_a_light_inside_the_only_fog_volume_matches_the_slab_method_and_th
     for (name, light) in &lights {
         assert!(medium.volumes.only_one_holds(light.position().unwrap().as_dvec3()), "{name}");
         let lit = LitMedium { light, map: None, medium, phase };
-        let mut want = Vec::new();
-        for y in 0..height {
-            for x in 0..width {
-                let ray = pixel_ray(&camera, x, y, width, height);
-                want.push(in_scattering_unshadowed(&ray, &lit, &settings).unwrap().value.x);
-            }
-        }
+        let want = reference_image(&camera, &lit, &settings, (width, height));
         assert!(want.iter().filter(|v| **v > 0.0).count() > 100, "{name}: the volume should cover the image");
         let params = FrameParams { medium, phase, exposure: 4.0, ..FrameParams::default() };
         let image = raymarch_image(&gpu, light, None, &params, 512, &camera, (width, height));
@@ -127,13 +115,7 @@ fn raymarch_in_fog_volumes_converges_to_the_reference() {
     let settings = ReferenceSettings { rel_tol: 1e-7, ..ReferenceSettings::default() };
     for (name, light) in &lights {
         let lit = LitMedium { light, map: None, medium, phase };
-        let mut want = Vec::new();
-        for y in 0..height {
-            for x in 0..width {
-                let ray = pixel_ray(&camera, x, y, width, height);
-                want.push(in_scattering_unshadowed(&ray, &lit, &settings).unwrap().value.x);
-            }
-        }
+        let want = reference_image(&camera, &lit, &settings, (width, height));
         assert!(want.iter().filter(|v| **v > 0.0).count() > 100, "{name}: the volumes should cover the image");
         let params = FrameParams { medium, phase, exposure: 4.0, ..FrameParams::default() };
         let image = raymarch_image(&gpu, light, None, &params, 512, &camera, (width, height));
@@ -142,4 +124,21 @@ fn raymarch_in_fog_volumes_converges_to_the_reference() {
         eprintln!("{name}: 512 steps in two fog volumes, I_s relative RMSE {:.3}%", 100.0 * error);
         assert!(error < 0.005, "{name}: {error}");
     }
+}
+
+/// The unshadowed reference's I_s (red) through each pixel's centre.
+fn reference_image(
+    camera: &shafts_composite::uniforms::FrameCamera,
+    lit: &LitMedium<'_>,
+    settings: &ReferenceSettings,
+    (width, height): (u32, u32),
+) -> Vec<f64> {
+    let mut want = Vec::new();
+    for y in 0..height {
+        for x in 0..width {
+            let ray = pixel_ray(camera, x, y, width, height);
+            want.push(in_scattering_unshadowed(&ray, lit, settings).unwrap().value.x);
+        }
+    }
+    want
 }
