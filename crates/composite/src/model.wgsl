@@ -355,23 +355,21 @@ fn fog_is_bounded() -> bool {
 // [t_in, t_out] where origin + t dir is inside volume i (the slab method in the unit box); x > y when it misses
 // (shafts_model::FogVolume::line_interval).
 fn fog_interval(i: u32, origin: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
-    let o = fog_to_unit(i, origin - frame.volumes[i].center.xyz);
-    let d = fog_to_unit(i, dir);
-    var t_in = -3.4e38;
-    var t_out = 3.4e38;
-    for (var k = 0; k < 3; k++) {
-        if d[k] == 0.0 {
-            if abs(o[k]) > 1.0 {
-                return vec2<f32>(1.0, -1.0);
-            }
-        } else {
-            let a = (-1.0 - o[k]) / d[k];
-            let b = (1.0 - o[k]) / d[k];
-            t_in = max(t_in, min(a, b));
-            t_out = min(t_out, max(a, b));
-        }
-    }
-    return vec2<f32>(t_in, t_out);
+    return fog_unit_interval(fog_to_unit(i, origin - frame.volumes[i].center.xyz), fog_to_unit(i, dir));
+}
+
+// [t_in, t_out] where o + t d is inside the unit box [−1, 1]³, the three slabs at once and without a branch (on
+// lavapipe a loop over the axes with a branch per axis costs several times more); x > y when it misses. An axis
+// that d is parallel to bounds nothing where o lies between its faces and makes a miss elsewhere.
+fn fog_unit_interval(o: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
+    let parallel = d == vec3<f32>(0.0);
+    let safe = select(d, vec3<f32>(1.0), parallel);
+    let a = (vec3<f32>(-1.0) - o) / safe;
+    let b = (vec3<f32>(1.0) - o) / safe;
+    let near = select(min(a, b), vec3<f32>(-3.4e38), parallel);
+    let far = select(max(a, b), vec3<f32>(3.4e38), parallel);
+    let interval = vec2<f32>(max(near.x, max(near.y, near.z)), min(far.x, min(far.y, far.z)));
+    return select(interval, vec2<f32>(1.0, -1.0), any(parallel & (abs(o) > vec3<f32>(1.0))));
 }
 
 // An offset or direction in volume i's unit box (its rotation and half-extents undone).
@@ -384,21 +382,8 @@ fn fog_to_unit(i: u32, v: vec3<f32>) -> vec3<f32> {
 // limit 1, the fraction of the segment from o to o + d). Its twin is shafts_model::FogVolume::ray_extent, which
 // holds fog_to_unit to its twin too.
 fn fog_unit_extent(o: vec3<f32>, d: vec3<f32>, limit: f32) -> f32 {
-    var entry = 0.0;
-    var exit = limit;
-    for (var j = 0; j < 3; j++) {
-        if d[j] == 0.0 {
-            if abs(o[j]) > 1.0 {
-                exit = -1.0;
-            }
-        } else {
-            let a = (-1.0 - o[j]) / d[j];
-            let b = (1.0 - o[j]) / d[j];
-            entry = max(entry, min(a, b));
-            exit = min(exit, max(a, b));
-        }
-    }
-    return max(exit - entry, 0.0);
+    let s = fog_unit_interval(o, d);
+    return max(min(s.y, limit) - max(s.x, 0.0), 0.0);
 }
 
 // The density factor at p: 1 without volumes, else the summed density of the volumes holding it

@@ -100,10 +100,11 @@ pub const FIXED_PCF_RADII: usize = 4;
 pub struct SurfacePass {
     /// Depth only: the nearest surface's depth, before any light is shaded.
     depth_pipeline: wgpu::RenderPipeline,
-    /// Indexed by 4 × (a spot 0, a point light 1, a directional light 2) + 2 × (first light) + (map bound), then
-    /// by the shadow map's PCF radius up to [`FIXED_PCF_RADII`] − 1 (the last slot for any larger, read from the
-    /// map); each compiled on first use. The spot's and the directional light's know their map has one layer.
-    pipelines: [[std::sync::OnceLock<wgpu::RenderPipeline>; FIXED_PCF_RADII + 1]; 12],
+    /// Indexed by whether the draws may have textures (the untextured instances' sample none), then by 4 × (a spot
+    /// 0, a point light 1, a directional light 2) + 2 × (first light) + (map bound), then by the shadow map's PCF
+    /// radius up to [`FIXED_PCF_RADII`] − 1 (the last slot for any larger, read from the map); each compiled on
+    /// first use. The spot's and the directional light's know their map has one layer.
+    pipelines: [[[std::sync::OnceLock<wgpu::RenderPipeline>; FIXED_PCF_RADII + 1]; 12]; 2],
     device: wgpu::Device,
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
@@ -184,11 +185,11 @@ impl SurfacePass {
         }
     }
 
-    /// The light pass's pipeline of `index` and PCF radius `pcf_radius` (see [`Self::pipelines`]), compiled on first
-    /// use.
-    fn pipeline(&self, index: usize, pcf_radius: u32) -> &wgpu::RenderPipeline {
+    /// The light pass's pipeline of `index` and PCF radius `pcf_radius`, for textured draws or not (see
+    /// [`Self::pipelines`]), compiled on first use.
+    fn pipeline(&self, index: usize, pcf_radius: u32, textured: bool) -> &wgpu::RenderPipeline {
         let slot = (pcf_radius as usize).min(FIXED_PCF_RADII);
-        self.pipelines[index][slot].get_or_init(|| {
+        self.pipelines[usize::from(textured)][index][slot].get_or_init(|| {
             let (kind, first, use_map) = (index / 4, index % 4 >= 2, index % 2 == 1);
             let fixed_radius = if slot < FIXED_PCF_RADII { slot as f64 } else { -1.0 };
             let constants = [
@@ -198,6 +199,7 @@ impl SurfacePass {
                 ("USE_MAP", f64::from(u8::from(use_map))),
                 self.map_filtering,
                 ("FIRST_LIGHT", f64::from(u8::from(first))),
+                ("TEXTURED", f64::from(u8::from(textured))),
                 ("AMBIENT", f64::from(shafts_model::surface::AMBIENT)),
             ];
             crate::pipeline::render_pipeline(
@@ -350,7 +352,7 @@ impl SurfacePass {
             });
             pass.set_pipeline(&self.depth_pipeline);
             pass.set_bind_group(0, &frame.bind_group, &[]);
-            draws += self.draw_instances(&mut pass, meshes, instances);
+            draws += self.draw_instances(&mut pass, meshes, instances, None);
         }
         let passes = lights.len().max(1);
         let mut end = end;
@@ -376,17 +378,24 @@ impl SurfacePass {
             };
             let kind = if light.is_directional() { 2 } else { usize::from(shadow.layers() != 1) };
             let index = 4 * kind + 2 * usize::from(first) + usize::from(light.has_map());
-            pass.set_pipeline(self.pipeline(index, shadow.settings().pcf_radius));
             pass.set_bind_group(0, &frame.bind_group, &[]);
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);
-            draws += self.draw_instances(&mut pass, meshes, instances);
+            draws += self.draw_instances(&mut pass, meshes, instances, Some((index, shadow.settings().pcf_radius)));
         }
         draws
     }
 
-    /// Draws every instance into `pass`, its pipeline and groups 0–2 already set; returns the number of draws.
-    fn draw_instances(&self, pass: &mut wgpu::RenderPass<'_>, meshes: &[GpuMesh], instances: &SurfaceInstances) -> u32 {
+    /// Draws every instance into `pass`, groups 0–2 already set; returns the number of draws. `light`: a light
+    /// pass's pipeline index and PCF radius, whose pipeline is set with each instance group's textures, the
+    /// untextured group's sampling none; `None`: the pipeline is already set.
+    fn draw_instances(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        meshes: &[GpuMesh],
+        instances: &SurfaceInstances,
+        light: Option<(usize, u32)>,
+    ) -> u32 {
         let mut draws = 0;
         let mut bound = None;
         for &(mesh, group, index) in &instances.draws {
@@ -397,6 +406,12 @@ impl SurfacePass {
                 continue;
             }
             if bound != Some(group) {
+                let textured = group != 0;
+                if let Some((index, pcf_radius)) = light
+                    && bound.is_none_or(|b| (b != 0) != textured)
+                {
+                    pass.set_pipeline(self.pipeline(index, pcf_radius, textured));
+                }
                 pass.set_bind_group(3, bind_group, &[]);
                 bound = Some(group);
             }

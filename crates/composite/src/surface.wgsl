@@ -18,6 +18,8 @@ override FIRST_LIGHT: bool = false;
 // A directional light's pass, and a spot or point light's: each carries its own kind's code alone (on lavapipe a
 // branch costs where it is not taken).
 override DIRECTIONAL: bool = false;
+// Whether the draws may have textures: the untextured instances are drawn with a pipeline that samples none.
+override TEXTURED: bool = true;
 // shafts_model::surface::AMBIENT.
 override AMBIENT: f32 = 0.02;
 
@@ -61,8 +63,10 @@ fn vs_main(
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     var albedo = in.base_color.rgb;
-    if in.base_color.a != 0.0 {
-        albedo *= textureSample(base_texture, base_sampler, in.uv).rgb;
+    if TEXTURED {
+        if in.base_color.a != 0.0 {
+            albedo *= textureSample(base_texture, base_sampler, in.uv).rgb;
+        }
     }
     var n = normalize(in.normal);
     if !front {
@@ -79,8 +83,10 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     var radiance = vec3<f32>(0.0);
     if FIRST_LIGHT {
         var emission = in.emissive.rgb;
-        if in.surface.z != 0.0 {
-            emission *= textureSample(emissive_texture, base_sampler, in.uv).rgb;
+        if TEXTURED {
+            if in.surface.z != 0.0 {
+                emission *= textureSample(emissive_texture, base_sampler, in.uv).rgb;
+            }
         }
         radiance = albedo * AMBIENT + emission;
     }

@@ -392,7 +392,13 @@ fn the_fog_volume_functions_match_their_rust_twins() {
         illuminance: 5.0,
         color: Vec3::new(1.0, 0.9, 0.7),
     });
-    let inputs = inputs(&sun);
+    // Every fifth direction along an axis, parallel to two faces of the axis-aligned boxes: the slab method's
+    // zero case, inside those faces and outside them.
+    let mut inputs = inputs(&sun);
+    let axes = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z];
+    for (k, input) in inputs.iter_mut().enumerate().filter(|(k, _)| k % 5 == 0) {
+        input.dir = axes[(k / 5) % 6];
+    }
     let out = run_model_probe(&gpu, &sun, None, Phase::Isotropic, medium, Vec3::new(0.3, 1.2, 6.0), &inputs, true);
     let names = ["fog_density", "fog_optical_length", "fog_transmittance_from_infinity", "fog_transmittance_between"];
     let mut checks: Vec<Check> = names.map(Check::new).into_iter().collect();
@@ -401,6 +407,7 @@ fn the_fog_volume_functions_match_their_rust_twins() {
     let (mut inside, mut partly, mut outside) = (0, 0, 0);
     let mut intensity = Check::new("intensity_towards (directional)");
     let (mut hits, mut misses) = (0, 0);
+    let (mut parallel_through, mut parallel_past) = (0, 0);
     for (k, input) in inputs.iter().enumerate() {
         let o = &out[k * 9..k * 9 + 9];
         let d = input.dir.normalize();
@@ -422,6 +429,11 @@ fn the_fog_volume_functions_match_their_rust_twins() {
                 misses += 1;
             }
         }
+        if k % 5 == 0 {
+            let through = volumes.optical_length(p, dd, 0.0, r) > 0.0;
+            (parallel_through, parallel_past) =
+                (parallel_through + usize::from(through), parallel_past + usize::from(!through));
+        }
         let share = volumes.as_slice()[2].ray_extent(p, dd * r, 1.0);
         fraction.add(o[8][3], share as f32);
         inside += usize::from(share == 1.0);
@@ -430,6 +442,10 @@ fn the_fog_volume_functions_match_their_rust_twins() {
         intensity.add3(o[2], sun.intensity_towards(d, None));
     }
     assert!(hits > 50 && misses > 50, "the inputs cover both cases: {hits} hits, {misses} misses");
+    assert!(
+        parallel_through > 5 && parallel_past > 5,
+        "directions along an axis through the fog ({parallel_through}) and past it ({parallel_past})"
+    );
     assert!(
         inside > 0 && partly > 10 && outside > 10,
         "segments wholly ({inside}), partly ({partly}) and not ({outside}) in the rotated box"
