@@ -85,21 +85,39 @@ override GENERIC_LIGHT: bool = true;
 // writes for a spot with a map where the planes restore their weights per fragment or the ray march draws it.
 override EPIPOLAR_MAP: bool = false;
 
+// The light's kind where the pipeline knows it (0 a spot, 1 a point light, 2 a directional light), so that the
+// other kinds' code folds away (on lavapipe a branch costs where it is not taken); −1, the default, reads it from
+// the `Light` uniform.
+override LIGHT_KIND: i32 = -1;
+// The number of fog volumes where the pipeline knows it, so that the loops over them unroll and a medium that
+// fills space (0) carries none of their code; −1, the default, reads it from the frame (`Frame.fog.x`).
+override FOG_VOLUMES: i32 = -1;
+// The phase function's kind where the pipeline knows it (0 Nishita, 1 isotropic, 2 Henyey–Greenstein, as
+// `Frame.medium.z`); −1, the default, reads it from the frame.
+override PHASE_KIND: i32 = -1;
+
 const PI: f32 = 3.14159265358979;
 
 // The `Light` uniform's scalars by name (`uniforms::LightUniform` packs them into the vectors' spare lanes).
 
+fn light_kind() -> f32 {
+    if LIGHT_KIND >= 0 {
+        return f32(LIGHT_KIND);
+    }
+    return light.position.w;
+}
+
 fn light_is_point() -> bool {
-    return light.position.w == 1.0;
+    return light_kind() == 1.0;
 }
 
 fn light_is_directional() -> bool {
-    return light.position.w == 2.0;
+    return light_kind() == 2.0;
 }
 
 // Whether the light has a cone (a spot light).
 fn light_has_cone() -> bool {
-    return light.position.w == 0.0;
+    return light_kind() == 0.0;
 }
 
 // The world direction a light's local −Z points: a spot's axis, a directional light's direction of travel.
@@ -172,7 +190,10 @@ const MIN_DISTANCE_SQUARED: f32 = 1e-12;
 // F(α) from cos α, clamped (shafts_model::Phase::eval).
 fn phase(cos_alpha: f32) -> f32 {
     let c = clamp(cos_alpha, -1.0, 1.0);
-    let kind = frame.medium.z;
+    var kind = frame.medium.z;
+    if PHASE_KIND >= 0 {
+        kind = f32(PHASE_KIND);
+    }
     let p = frame.medium.w;
     if kind == 0.0 {
         let x = max((1.0 + c) * 0.5, 0.0);
@@ -348,8 +369,15 @@ fn texels_between(uv0: vec3<f32>, uv1: vec3<f32>) -> f32 {
 
 // The fog volumes (shafts_model::volume). Without volumes the medium fills space.
 
+fn fog_volume_count() -> u32 {
+    if FOG_VOLUMES >= 0 {
+        return u32(FOG_VOLUMES);
+    }
+    return u32(frame.fog.x);
+}
+
 fn fog_is_bounded() -> bool {
-    return frame.fog.x > 0.0;
+    return fog_volume_count() > 0u;
 }
 
 // [t_in, t_out] where origin + t dir is inside volume i (the slab method in the unit box); x > y when it misses
@@ -393,7 +421,7 @@ fn fog_density(p: vec3<f32>) -> f32 {
         return 1.0;
     }
     var sum = 0.0;
-    for (var i = 0u; i < u32(frame.fog.x); i++) {
+    for (var i = 0u; i < fog_volume_count(); i++) {
         let v = frame.volumes[i];
         let rel = p - v.center.xyz;
         let q = vec3<f32>(dot(v.to_unit_x.xyz, rel), dot(v.to_unit_y.xyz, rel), dot(v.to_unit_z.xyz, rel));
@@ -414,7 +442,7 @@ fn fog_optical_length(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) -> f3
         return t1 - t0;
     }
     var sum = 0.0;
-    for (var i = 0u; i < u32(frame.fog.x); i++) {
+    for (var i = 0u; i < fog_volume_count(); i++) {
         let s = fog_interval(i, origin, dir);
         let a = max(s.x, t0);
         let b = min(s.y, t1);
@@ -432,7 +460,7 @@ fn fog_span(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) -> vec2<f32> {
         return vec2<f32>(t0, t1);
     }
     var span = vec2<f32>(t1, t0);
-    for (var i = 0u; i < u32(frame.fog.x); i++) {
+    for (var i = 0u; i < fog_volume_count(); i++) {
         if !(frame.volumes[i].center.w > 0.0) {
             continue;
         }

@@ -40,9 +40,10 @@ pub fn source() -> String {
 /// Adds each light's ray-marched in-scattering into a [`ScatterOutput`]: the scatter target, or a reduced one.
 #[derive(Debug)]
 pub struct RaymarchPass {
-    /// Indexed by [`Kind`], map (without, with) and refinement (every pixel, the refine mask's); each compiled on
-    /// first use.
-    pipelines: [[[std::sync::OnceLock<wgpu::RenderPipeline>; 2]; 3]; Kind::COUNT],
+    /// Indexed by [`Kind`], map lookup ([`MapLookup`]), refinement (every pixel, the refine mask's) and the frame's
+    /// phase function kind ([`FrameBinding::phase_kind`]), which the pipeline has as constants (`LIGHT_KIND`,
+    /// `PHASE_KIND`) with the rest; each compiled on first use.
+    pipelines: [[[[std::sync::OnceLock<wgpu::RenderPipeline>; 3]; 2]; 3]; Kind::COUNT],
     device: wgpu::Device,
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
@@ -52,34 +53,62 @@ pub struct RaymarchPass {
 }
 
 /// The shader variants by light: a spot light (one-layer map) or a point light (six layers), each in a medium that
-/// fills space, in one bounded by fog volumes, or in one fog volume that holds the light, and a directional light.
-/// A branch between the spot's and the point's lookups would cost both on every step on lavapipe, so each is a
-/// pipeline of its own.
+/// fills space, in one fog volume, in several, or in one fog volume that holds the light, and a directional light
+/// in one fog volume or any number. A branch between the spot's and the point's lookups would cost both on every step
+/// on lavapipe, so each is a pipeline of its own.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kind {
-    Spot { medium: Medium },
-    Point { medium: Medium },
-    Directional,
+    Spot {
+        medium: Medium,
+    },
+    Point {
+        medium: Medium,
+    },
+    /// `single_volume`: the medium is one fog volume (`FOG_VOLUMES` 1), which each step sums without a loop.
+    Directional {
+        single_volume: bool,
+    },
 }
 
-/// Where a spot or point light's medium is, as its march sees it.
+/// Where a spot or point light's medium is, as its march sees it; each but `Volumes` knows how many fog volumes
+/// there are (`FOG_VOLUMES`), so that its loops over them unroll.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Medium {
     Everywhere = 0,
+    /// Two fog volumes or more.
     Volumes = 1,
+    OneVolume = 3,
     /// One fog volume, the light inside it (`LIGHT_IN_ONLY_VOLUME`): the way to the light from every point with
     /// density lies in it, so the march takes τ towards the light as the density times the distance.
     OneVolumeHoldingLight = 2,
 }
 
 impl Kind {
-    const COUNT: usize = 7;
+    const COUNT: usize = 10;
 
     fn index(self) -> usize {
         match self {
             Self::Spot { medium } => medium as usize,
-            Self::Point { medium } => 3 + medium as usize,
-            Self::Directional => 6,
+            Self::Point { medium } => 4 + medium as usize,
+            Self::Directional { single_volume } => 8 + usize::from(single_volume),
+        }
+    }
+
+    /// `FOG_VOLUMES`: the number of fog volumes where the kind knows it, else −1.
+    fn fog_volumes(self) -> f64 {
+        match self {
+            Self::Spot { medium } | Self::Point { medium } => match medium {
+                Medium::Everywhere => 0.0,
+                Medium::Volumes => -1.0,
+                Medium::OneVolume | Medium::OneVolumeHoldingLight => 1.0,
+            },
+            Self::Directional { single_volume } => {
+                if single_volume {
+                    1.0
+                } else {
+                    -1.0
+                }
+            }
         }
     }
 }
@@ -99,21 +128,23 @@ impl RaymarchPass {
             ],
             immediate_size: 0,
         });
-        let pipelines = std::array::from_fn(|_| std::array::from_fn(|_| std::array::from_fn(|_| Default::default())));
+        let pipelines = Default::default();
         let map_filtering = layouts.map_filtering_constant();
         Self { pipelines, device: device.clone(), module, layout, hdr, map_filtering }
     }
 
     /// The pipeline of `kind`, with or without a map, for every pixel or for those of the refine mask, compiled on
     /// first use.
-    fn pipeline(&self, kind: Kind, map: MapLookup, refine: bool) -> &wgpu::RenderPipeline {
-        self.pipelines[kind.index()][map as usize][usize::from(refine)].get_or_init(|| {
+    fn pipeline(&self, kind: Kind, map: MapLookup, refine: bool, phase: u8) -> &wgpu::RenderPipeline {
+        let phase = usize::from(phase).min(2);
+        self.pipelines[kind.index()][map as usize][usize::from(refine)][phase].get_or_init(|| {
             let (use_map, epipolar) = (map != MapLookup::None, map == MapLookup::Table);
-            let (fragment, medium, cube) = match kind {
-                Kind::Spot { medium } => ("fs_raymarch", medium, false),
-                Kind::Point { medium } => ("fs_raymarch", medium, true),
-                Kind::Directional => ("fs_raymarch_directional", Medium::Everywhere, false),
+            let (fragment, medium, light_kind) = match kind {
+                Kind::Spot { medium } => ("fs_raymarch", medium, 0),
+                Kind::Point { medium } => ("fs_raymarch", medium, 1),
+                Kind::Directional { .. } => ("fs_raymarch_directional", Medium::Everywhere, 2),
             };
+            let cube = light_kind == 1;
             let constants = [
                 ("USE_MAP", f64::from(u8::from(use_map))),
                 ("EPIPOLAR_MAP", f64::from(u8::from(epipolar))),
@@ -124,6 +155,9 @@ impl RaymarchPass {
                 ("LIGHT_IN_ONLY_VOLUME", f64::from(u8::from(medium == Medium::OneVolumeHoldingLight))),
                 ("CUBE_SHADOWS", f64::from(u8::from(cube))),
                 ("FOOTPRINT_MEAN", f64::from(u8::from(cube && use_map && !epipolar))),
+                ("LIGHT_KIND", f64::from(light_kind)),
+                ("FOG_VOLUMES", kind.fog_volumes()),
+                ("PHASE_KIND", phase as f64),
             ];
             crate::pipeline::render_pipeline(
                 &self.device,
@@ -181,15 +215,17 @@ impl RaymarchPass {
         });
         pass.set_bind_group(0, &frame.bind_group, &[]);
         pass.set_bind_group(3, depth, &[]);
-        let bounded = frame.is_bounded();
+        let volumes = frame.fog_volume_count();
+        let single_volume = volumes == 1;
         for (light, shadow) in lights {
-            let medium = match (bounded, light.is_held_by_only_fog_volume()) {
-                (false, _) => Medium::Everywhere,
-                (true, false) => Medium::Volumes,
-                (true, true) => Medium::OneVolumeHoldingLight,
+            let medium = match (volumes, light.is_held_by_only_fog_volume()) {
+                (0, _) => Medium::Everywhere,
+                (1, true) => Medium::OneVolumeHoldingLight,
+                (1, false) => Medium::OneVolume,
+                _ => Medium::Volumes,
             };
             let kind = if light.is_directional() {
-                Kind::Directional
+                Kind::Directional { single_volume }
             } else if shadow.view_projections().len() == 6 {
                 Kind::Point { medium }
             } else {
@@ -201,7 +237,7 @@ impl RaymarchPass {
                 (true, true) if matches!(kind, Kind::Spot { .. }) => MapLookup::Table,
                 (true, _) => MapLookup::Texels,
             };
-            pass.set_pipeline(self.pipeline(kind, map, refine_mask.is_some()));
+            pass.set_pipeline(self.pipeline(kind, map, refine_mask.is_some(), frame.phase_kind()));
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);
             pass.draw(0..3, 0..1);

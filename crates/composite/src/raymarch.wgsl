@@ -225,7 +225,7 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
     var first_volume: MarchVolume;
     var more_volumes: array<MarchVolume, 7>;
     if BOUNDED_MEDIUM {
-        count = u32(frame.fog.x);
+        count = fog_volume_count();
         first_volume = march_volume(0u, camera, dir);
         for (var k = 1u; k < count; k++) {
             more_volumes[k - 1u] = march_volume(k, camera, dir);
@@ -271,13 +271,17 @@ fn fs_raymarch(in: FullscreenOut) -> @location(0) vec4<f32> {
         if r > 0.0 && t > 0.0 {
             cos_alpha = -along / r;
         }
-        var attenuation = exp(-sigma_t * (t + r));
+        var attenuation: f32;
         if BOUNDED_MEDIUM {
+            // On lavapipe a loop costs each step even where it makes no trips: with one volume, FOG_VOLUMES makes
+            // this one's count a constant.
             var medium = march_volume_at(first_volume, t, r);
             for (var k = 1u; k < count; k++) {
                 medium += march_volume_at(more_volumes[k - 1u], t, r);
             }
             attenuation = medium.x * exp(-sigma_t * medium.y);
+        } else {
+            attenuation = exp(-sigma_t * (t + r));
         }
         let density = frame.medium.y * phase(cos_alpha) * attenuation * range_window(r)
             / max(r2 + light_radius_squared(), MIN_DISTANCE_SQUARED);
@@ -377,11 +381,13 @@ fn sun_step(t: f32, clip_origin: vec4<f32>, clip_step: vec4<f32>, shadows: bool)
         out.at = shadow_lookup_clip(clip_origin + t * clip_step, 0u);
         out.h = shadow_tap_at(out.at);
     }
-    let count = u32(frame.fog.x);
+    let count = fog_volume_count();
     var medium = vec2<f32>(0.0);
     if count > 0u {
         medium = sun_volume_at(sun_first_volume, t);
     }
+    // With one volume FOG_VOLUMES makes this loop's count a constant: on lavapipe a loop costs each step even
+    // where it makes no trips.
     for (var k = 1u; k < count; k++) {
         medium += sun_volume_at(sun_more_volumes[k - 1u], t);
     }
@@ -420,7 +426,7 @@ fn march_directional(pixel: vec2<f32>, camera: vec3<f32>, dir: vec3<f32>, t0: f3
     // fewer: one level of the depth range pyramid serves them all (with a margin for rounding).
     let stride = abs(0.5 * dt * clip_step.xy) * (1.0 / shadow.params.x);
     let range_level = shadow_range_level(1.001 * max(stride.x, stride.y) + 2.0);
-    for (var k = 0u; k < u32(frame.fog.x); k++) {
+    for (var k = 0u; k < fog_volume_count(); k++) {
         let v = sun_volume(k, camera, dir, travel);
         if k == 0u {
             sun_first_volume = v;

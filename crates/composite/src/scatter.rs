@@ -111,14 +111,15 @@ fn pipeline_index(fragment_weights: bool, geometry: u32, use_map: bool) -> usize
 /// The shader variants: indexed by [`pipeline_index`], the first eight without the fog-volume and directional
 /// terms (`GENERIC_LIGHT`), the next eight with them; then the same sixteen for quads inside a spot's inner cone,
 /// without the cone-edge integration (`CONE_EDGES` false); then those thirty-two again for a map looked up by its
-/// epipolar table (`EPIPOLAR_MAP`).
-const VARIANTS: usize = 64;
+/// epipolar table (`EPIPOLAR_MAP`); these sixty-four for a frame without fog volumes, with one and with more
+/// (`FOG_VOLUMES` 0, 1 and read from the frame, so that the loops over them unroll).
+const VARIANTS: usize = 192;
 
 /// Draws sampling planes into a [`ScatterOutput`]: the scatter target, or a reduced one.
 #[derive(Debug)]
 pub struct ScatterPass {
     /// Indexed by [`pipeline_index`] (+ 8 for `GENERIC_LIGHT`, + 16 without cone edges, + 32 with the epipolar
-    /// table): (geometry 0, 1, 2) ×
+    /// table, + 64 × the fog volumes up to two): (geometry 0, 1, 2) ×
     /// (map or not) for vertex weights, then the two fragment-weight variants; each compiled on first use.
     pipelines: Vec<std::sync::OnceLock<wgpu::RenderPipeline>>,
     device: wgpu::Device,
@@ -153,7 +154,8 @@ impl ScatterPass {
     /// The pipeline of variant `index` ([`VARIANTS`]), compiled on first use.
     fn pipeline(&self, index: usize) -> &wgpu::RenderPipeline {
         self.pipelines[index].get_or_init(|| {
-            let epipolar = index >= 32;
+            let fog = index / 64;
+            let epipolar = index % 64 >= 32;
             let cone_edges = index % 32 < 16;
             let generic = index % 16 >= 8;
             let base = index % 8;
@@ -167,6 +169,7 @@ impl ScatterPass {
                 ("GENERIC_LIGHT", f64::from(u8::from(generic))),
                 ("CONE_EDGES", f64::from(u8::from(cone_edges))),
                 ("EPIPOLAR_MAP", f64::from(u8::from(epipolar))),
+                ("FOG_VOLUMES", if fog < 2 { fog as f64 } else { -1.0 }),
             ];
             crate::pipeline::render_pipeline(
                 &self.device,
@@ -223,6 +226,7 @@ impl ScatterPass {
         pass.set_bind_group(0, &frame.bind_group, &[]);
         pass.set_bind_group(3, depth, &[]);
         let mut count = 0;
+        let fog = 64 * (frame.fog_volume_count() as usize).min(2);
         for draw in draws {
             let (Some(vertices), Some(indices)) = (&draw.planes.vertices, &draw.planes.indices) else {
                 continue;
@@ -233,7 +237,7 @@ impl ScatterPass {
             let (fragment, geometry) = variant(&draw.stage);
             let generic = if draw.stage.needs_volumes() { 8 } else { 0 };
             let epipolar = if draw.light.has_epipolar() { 32 } else { 0 };
-            let index = epipolar + generic + pipeline_index(fragment, geometry, draw.light.has_map());
+            let index = fog + epipolar + generic + pipeline_index(fragment, geometry, draw.light.has_map());
             pass.set_bind_group(1, &draw.light.bind_group, &[]);
             pass.set_bind_group(2, draw.shadow.bind_group(), &[]);
             pass.set_vertex_buffer(0, vertices.slice(..));

@@ -394,7 +394,7 @@ fn fog_slab_geometry(d: vec3<f32>, t0: f32, t1: f32) -> f32 {
         return slab_geometry_of_light(d, t0, t1);
     }
     var sum = 0.0;
-    for (var i = 0u; i < u32(frame.fog.x); i++) {
+    for (var i = 0u; i < fog_volume_count(); i++) {
         let s = fog_interval(i, frame.camera.xyz, d);
         let a = max(s.x, t0);
         let b = min(s.y, t1);

@@ -224,11 +224,7 @@ impl LightUniform {
             ),
             Light::Point(_) | Light::Directional(_) => (0.0, 2.0, 0.0),
         };
-        let kind = match light {
-            Light::Spot(_) => 0.0,
-            Light::Point(_) => 1.0,
-            Light::Directional(_) => 2.0,
-        };
+        let kind = f32::from(light_kind(light));
         Self {
             position: [p.x, p.y, p.z, kind],
             to_local_x: row(0, params.edge_piece_texels),
@@ -353,12 +349,23 @@ impl SharedLayouts {
     }
 }
 
+/// A light's kind as `Light.position.w` holds it: 0 a spot, 1 a point light, 2 a directional light.
+fn light_kind(light: &Light) -> u8 {
+    match light {
+        Light::Spot(_) => 0,
+        Light::Point(_) => 1,
+        Light::Directional(_) => 2,
+    }
+}
+
 /// The frame uniform's buffer and bind group.
 #[derive(Debug)]
 pub struct FrameBinding {
     buffer: wgpu::Buffer,
-    /// Whether the last frame written has fog volumes.
-    bounded: std::sync::atomic::AtomicBool,
+    /// The last frame's fog volumes (none: the medium fills space).
+    fog_volumes: std::sync::atomic::AtomicU32,
+    /// The last frame's phase function kind (`Frame.medium.z`: 0 Nishita, 1 isotropic, 2 Henyey–Greenstein).
+    phase: std::sync::atomic::AtomicU8,
     /// Group 0.
     pub bind_group: wgpu::BindGroup,
 }
@@ -377,18 +384,30 @@ impl FrameBinding {
             layout: &layouts.frame,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
         });
-        Self { buffer, bounded: std::sync::atomic::AtomicBool::new(false), bind_group }
+        Self { buffer, fog_volumes: 0.into(), phase: 0.into(), bind_group }
     }
 
     /// Uploads this frame's values.
     pub fn write(&self, queue: &wgpu::Queue, uniform: &FrameUniform) {
-        self.bounded.store(uniform.fog[0] > 0.0, std::sync::atomic::Ordering::Relaxed);
+        self.fog_volumes.store(uniform.fog[0] as u32, std::sync::atomic::Ordering::Relaxed);
+        self.phase.store(uniform.medium[2] as u8, std::sync::atomic::Ordering::Relaxed);
         queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(uniform));
     }
 
     /// Whether the frame last written has its medium bounded by fog volumes.
     pub fn is_bounded(&self) -> bool {
-        self.bounded.load(std::sync::atomic::Ordering::Relaxed)
+        self.fog_volume_count() > 0
+    }
+
+    /// The fog volumes of the frame last written.
+    pub fn fog_volume_count(&self) -> u32 {
+        self.fog_volumes.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// The phase function kind of the frame last written (`PHASE_KIND` in `model.wgsl`): 0 Nishita, 1 isotropic,
+    /// 2 Henyey–Greenstein.
+    pub fn phase_kind(&self) -> u8 {
+        self.phase.load(std::sync::atomic::Ordering::Relaxed)
     }
 }
 
@@ -404,7 +423,8 @@ pub struct LightBinding {
     epipolar: wgpu::Texture,
     has_map: bool,
     has_epipolar: std::sync::atomic::AtomicBool,
-    directional: std::sync::atomic::AtomicBool,
+    /// The light last written: 0 a spot, 1 a point light, 2 a directional light (`Light.position.w`).
+    kind: std::sync::atomic::AtomicU8,
     held_by_only_fog_volume: std::sync::atomic::AtomicBool,
     /// Group 1.
     pub bind_group: wgpu::BindGroup,
@@ -510,7 +530,7 @@ impl LightBinding {
             epipolar,
             has_map: map.is_some(),
             has_epipolar,
-            directional: false.into(),
+            kind: 0.into(),
             held_by_only_fog_volume: false.into(),
             bind_group,
         }
@@ -528,7 +548,13 @@ impl LightBinding {
 
     /// Whether the light last written ([`Self::write`]) is a directional one.
     pub fn is_directional(&self) -> bool {
-        self.directional.load(std::sync::atomic::Ordering::Relaxed)
+        self.kind() == 2
+    }
+
+    /// The kind of the light last written: 0 a spot, 1 a point light, 2 a directional light (`LIGHT_KIND` in
+    /// `model.wgsl`).
+    pub fn kind(&self) -> u8 {
+        self.kind.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Whether the light last written is inside the only fog volume ([`LightParams::held_by_only_fog_volume`]).
@@ -538,7 +564,7 @@ impl LightBinding {
 
     /// Uploads the light's values.
     pub fn write(&self, queue: &wgpu::Queue, light: &Light, params: &LightParams) {
-        self.directional.store(light.is_directional(), std::sync::atomic::Ordering::Relaxed);
+        self.kind.store(light_kind(light), std::sync::atomic::Ordering::Relaxed);
         self.held_by_only_fog_volume.store(params.held_by_only_fog_volume, std::sync::atomic::Ordering::Relaxed);
         queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(&LightUniform::new(light, params, self.has_map)));
     }
