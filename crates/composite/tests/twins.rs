@@ -147,6 +147,7 @@ fn run_model_probe(
     camera: Vec3,
     inputs: &[Input],
     filtered_maps: bool,
+    specialised: bool,
 ) -> Vec<[f32; 4]> {
     let (device, queue) = (&gpu.device, &gpu.queue);
     let layouts = SharedLayouts::with_map_filtering(device, filtered_maps);
@@ -208,7 +209,27 @@ fn run_model_probe(
         bind_group_layouts: &[Some(&layouts.frame), Some(&layouts.light), Some(&probe_layout)],
         immediate_size: 0,
     });
-    let constants = [("USE_MAP", f64::from(u8::from(map.is_some()))), layouts.map_filtering_constant()];
+    let mut constants = vec![("USE_MAP", f64::from(u8::from(map.is_some()))), layouts.map_filtering_constant()];
+    if specialised {
+        // What the renderer's pipelines know as constants: the light's kind, the phase function's and the number of
+        // fog volumes (none or one; more are read from the frame).
+        let light_kind = match light {
+            Light::Spot(_) => 0.0,
+            Light::Point(_) => 1.0,
+            Light::Directional(_) => 2.0,
+        };
+        let phase_kind = match phase {
+            Phase::Nishita { .. } => 0.0,
+            Phase::Isotropic => 1.0,
+            Phase::HenyeyGreenstein { .. } => 2.0,
+        };
+        let volumes = medium.volumes.as_slice().len();
+        constants.extend([
+            ("LIGHT_KIND", light_kind),
+            ("PHASE_KIND", phase_kind),
+            ("FOG_VOLUMES", if volumes < 2 { volumes as f64 } else { -1.0 }),
+        ]);
+    }
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("model probe"),
         layout: Some(&layout),
@@ -296,10 +317,13 @@ fn every_model_function_matches_its_rust_twin() {
     for (light_name, light, map) in &lights {
         let inputs = inputs(light);
         let filterings: &[bool] = if map.is_some() { &[true, false] } else { &[true] };
-        for (phase, filtered) in phases.into_iter().flat_map(|phase| filterings.iter().map(move |f| (phase, *f))) {
-            let out = run_model_probe(&gpu, light, *map, phase, medium, camera, &inputs, filtered);
+        let cases = phases.into_iter().flat_map(|phase| filterings.iter().map(move |f| (phase, *f)));
+        // Each with the kinds read from the uniforms and with the pipeline's constants for them.
+        for ((phase, filtered), specialised) in cases.flat_map(|c| [(c, false), (c, true)]) {
+            let out = run_model_probe(&gpu, light, *map, phase, medium, camera, &inputs, filtered, specialised);
             let lookups = if filtered && filtered_maps { "sampler" } else { "loads" };
-            let tag = |f: &str| format!("{f} ({light_name}, {phase:?}, map by {lookups})");
+            let known = if specialised { ", kinds as constants" } else { "" };
+            let tag = |f: &str| format!("{f} ({light_name}, {phase:?}, map by {lookups}{known})");
             let mut checks: Vec<Check> = [
                 "phase",
                 "range_window",
@@ -399,7 +423,8 @@ fn the_fog_volume_functions_match_their_rust_twins() {
     for (k, input) in inputs.iter_mut().enumerate().filter(|(k, _)| k % 5 == 0) {
         input.dir = axes[(k / 5) % 6];
     }
-    let out = run_model_probe(&gpu, &sun, None, Phase::Isotropic, medium, Vec3::new(0.3, 1.2, 6.0), &inputs, true);
+    let camera = Vec3::new(0.3, 1.2, 6.0);
+    let out = run_model_probe(&gpu, &sun, None, Phase::Isotropic, medium, camera, &inputs, true, false);
     let names = ["fog_density", "fog_optical_length", "fog_transmittance_from_infinity", "fog_transmittance_between"];
     let mut checks: Vec<Check> = names.map(Check::new).into_iter().collect();
     let mut span = Check::new("fog_span");
@@ -456,6 +481,65 @@ fn the_fog_volume_functions_match_their_rust_twins() {
     }
     span.assert_within(2e-5);
     intensity.assert_within(2e-5);
+}
+
+/// The fog-volume functions in a medium of one rotated box with the pipeline's constant for it (`FOG_VOLUMES` 1,
+/// as the renderer's pipelines set it), and a spot light's kind as a constant, against their twins.
+#[test]
+fn the_fog_volume_functions_of_one_volume_match_their_rust_twins_with_the_count_a_constant() {
+    use shafts_model::{FogVolume, FogVolumes};
+    let gpu = common::gpu();
+    let volumes = FogVolumes::new(&[FogVolume {
+        center: Vec3::new(-0.5, 2.0, 0.5),
+        orientation: Quat::from_rotation_y(0.6) * Quat::from_rotation_x(0.3),
+        half_extents: Vec3::new(3.0, 2.0, 3.5),
+        density: 1.5,
+    }])
+    .unwrap();
+    let medium = Medium { extinction: 0.3, scattering: 0.2, volumes };
+    let spot = Light::Spot(SpotLight {
+        position: Vec3::new(0.0, 3.0, 0.0),
+        orientation: shafts_model::light::orientation_towards(Vec3::new(0.2, -1.0, 0.1)),
+        inner_angle: 0.3,
+        outer_angle: 0.5,
+        intensity: 20.0,
+        color: Vec3::ONE,
+        range: None,
+        radius: 0.0,
+    });
+    let inputs = inputs(&spot);
+    let camera = Vec3::new(0.3, 1.2, 6.0);
+    let out = run_model_probe(&gpu, &spot, None, Phase::Isotropic, medium, camera, &inputs, true, true);
+    let names = ["fog_density", "fog_optical_length", "fog_transmittance_from_infinity", "fog_transmittance_between"];
+    let mut checks: Vec<Check> = names.map(|n| Check::new(format!("{n} (one volume, FOG_VOLUMES 1)"))).into();
+    let mut span = Check::new("fog_span (one volume, FOG_VOLUMES 1)");
+    let (mut hits, mut misses) = (0, 0);
+    for (k, input) in inputs.iter().enumerate() {
+        let o = &out[k * 9..k * 9 + 9];
+        let d = input.dir.normalize();
+        let (p, dd, r) = (input.point.as_dvec3(), d.as_dvec3(), f64::from(input.r));
+        checks[0].add(o[7][0], medium.volumes.density_at(p) as f32);
+        checks[1].add(o[7][1], medium.volumes.optical_length(p, dd, 0.0, r) as f32);
+        checks[2].add(o[7][2], medium.transmittance_from_infinity(p, dd) as f32);
+        checks[3].add(o[7][3], medium.transmittance_between(p, p + dd * r) as f32);
+        match medium.volumes.span(p, dd, 0.0, r) {
+            Some([a, b]) => {
+                assert_eq!(o[8][2], 1.0, "fog_span: the GPU misses a span the CPU finds at input {k}");
+                span.add(o[8][0], a as f32);
+                span.add(o[8][1], b as f32);
+                hits += 1;
+            }
+            None => {
+                assert!(o[8][2] == 0.0 || o[8][1] - o[8][0] < 1e-4, "fog_span: a span the CPU does not find");
+                misses += 1;
+            }
+        }
+    }
+    assert!(hits > 50 && misses > 20, "the inputs cover both cases: {hits} hits, {misses} misses");
+    for check in &checks {
+        check.assert_within(2e-5);
+    }
+    span.assert_within(2e-5);
 }
 
 #[test]
