@@ -100,13 +100,13 @@ pub const FIXED_PCF_RADII: usize = 4;
 pub struct SurfacePass {
     /// Depth only: the nearest surface's depth, before any light is shaded.
     depth_pipeline: wgpu::RenderPipeline,
-    /// Indexed by the frame's fog volumes (none, one, more: `FOG_VOLUMES` 0, 1 and read from the frame), then by
-    /// whether the draws may have textures (the untextured instances' sample none), then by 4 × (a spot 0, a point
-    /// light 1, a directional light 2) + 2 × (first light) + (map bound), then by the shadow map's PCF radius up to
-    /// [`FIXED_PCF_RADII`] − 1 (the last slot for any larger, read from the map); each compiled on first use. The
-    /// spot's and the directional light's know their map has one layer.
-    #[allow(clippy::type_complexity)]
-    pipelines: [[[[std::sync::OnceLock<wgpu::RenderPipeline>; FIXED_PCF_RADII + 1]; 12]; 2]; 3],
+    /// Indexed by whether the draws may have textures (the untextured instances' sample none), then by 4 × (a spot
+    /// 0, a point light 1, a directional light 2) + 2 × (first light) + (map bound), then by the shadow map's PCF
+    /// radius up to [`FIXED_PCF_RADII`] − 1 (the last slot for any larger, read from the map); each compiled on
+    /// first use. The spot's and the directional light's know their map has one layer. The number of fog volumes
+    /// stays a uniform here: as a constant (`FOG_VOLUMES`) it made these passes slower on lavapipe, though their
+    /// instructions were fewer (`docs/benchmarks.md`, "Observations").
+    pipelines: [[[std::sync::OnceLock<wgpu::RenderPipeline>; FIXED_PCF_RADII + 1]; 12]; 2],
     device: wgpu::Device,
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
@@ -187,18 +187,16 @@ impl SurfacePass {
         }
     }
 
-    /// The light pass's pipeline of `index` and PCF radius `pcf_radius`, for textured draws or not, in a frame with
-    /// `fog_volumes` fog volumes (see [`Self::pipelines`]), compiled on first use.
-    fn pipeline(&self, index: usize, pcf_radius: u32, textured: bool, fog_volumes: u32) -> &wgpu::RenderPipeline {
+    /// The light pass's pipeline of `index` and PCF radius `pcf_radius`, for textured draws or not (see
+    /// [`Self::pipelines`]), compiled on first use.
+    fn pipeline(&self, index: usize, pcf_radius: u32, textured: bool) -> &wgpu::RenderPipeline {
         let slot = (pcf_radius as usize).min(FIXED_PCF_RADII);
-        let fog = (fog_volumes as usize).min(2);
-        self.pipelines[fog][usize::from(textured)][index][slot].get_or_init(|| {
+        self.pipelines[usize::from(textured)][index][slot].get_or_init(|| {
             let (kind, first, use_map) = (index / 4, index % 4 >= 2, index % 2 == 1);
             let fixed_radius = if slot < FIXED_PCF_RADII { slot as f64 } else { -1.0 };
             let constants = [
                 ("DIRECTIONAL", f64::from(u8::from(kind == 2))),
                 ("LIGHT_KIND", kind as f64),
-                ("FOG_VOLUMES", if fog < 2 { fog as f64 } else { -1.0 }),
                 ("SHADOW_ONE_LAYER", f64::from(u8::from(kind != 1))),
                 ("PCF_RADIUS", fixed_radius),
                 ("USE_MAP", f64::from(u8::from(use_map))),
@@ -386,21 +384,20 @@ impl SurfacePass {
             pass.set_bind_group(0, &frame.bind_group, &[]);
             pass.set_bind_group(1, &light.bind_group, &[]);
             pass.set_bind_group(2, shadow.bind_group(), &[]);
-            let light_pass = (index, shadow.settings().pcf_radius, frame.fog_volume_count());
-            draws += self.draw_instances(&mut pass, meshes, instances, Some(light_pass));
+            draws += self.draw_instances(&mut pass, meshes, instances, Some((index, shadow.settings().pcf_radius)));
         }
         draws
     }
 
     /// Draws every instance into `pass`, groups 0–2 already set; returns the number of draws. `light`: a light
-    /// pass's pipeline index, PCF radius and fog volumes, whose pipeline is set with each instance group's
-    /// textures, the untextured group's sampling none; `None`: the pipeline is already set.
+    /// pass's pipeline index and PCF radius, whose pipeline is set with each instance group's textures, the
+    /// untextured group's sampling none; `None`: the pipeline is already set.
     fn draw_instances(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         meshes: &[GpuMesh],
         instances: &SurfaceInstances,
-        light: Option<(usize, u32, u32)>,
+        light: Option<(usize, u32)>,
     ) -> u32 {
         let mut draws = 0;
         let mut bound = None;
@@ -413,10 +410,10 @@ impl SurfacePass {
             }
             if bound != Some(group) {
                 let textured = group != 0;
-                if let Some((index, pcf_radius, fog_volumes)) = light
+                if let Some((index, pcf_radius)) = light
                     && bound.is_none_or(|b| (b != 0) != textured)
                 {
-                    pass.set_pipeline(self.pipeline(index, pcf_radius, textured, fog_volumes));
+                    pass.set_pipeline(self.pipeline(index, pcf_radius, textured));
                 }
                 pass.set_bind_group(3, bind_group, &[]);
                 bound = Some(group);
