@@ -425,35 +425,16 @@ fn the_fog_volume_functions_match_their_rust_twins() {
     }
     let camera = Vec3::new(0.3, 1.2, 6.0);
     let out = run_model_probe(&gpu, &sun, None, Phase::Isotropic, medium, camera, &inputs, true, false);
-    let names = ["fog_density", "fog_optical_length", "fog_transmittance_from_infinity", "fog_transmittance_between"];
-    let mut checks: Vec<Check> = names.map(Check::new).into_iter().collect();
-    let mut span = Check::new("fog_span");
+    let mut fog = FogChecks::new("");
     let mut fraction = Check::new("fog_unit_extent");
     let (mut inside, mut partly, mut outside) = (0, 0, 0);
     let mut intensity = Check::new("intensity_towards (directional)");
-    let (mut hits, mut misses) = (0, 0);
     let (mut parallel_through, mut parallel_past) = (0, 0);
     for (k, input) in inputs.iter().enumerate() {
         let o = &out[k * 9..k * 9 + 9];
         let d = input.dir.normalize();
         let (p, dd, r) = (input.point.as_dvec3(), d.as_dvec3(), f64::from(input.r));
-        checks[0].add(o[7][0], volumes.density_at(p) as f32);
-        checks[1].add(o[7][1], volumes.optical_length(p, dd, 0.0, r) as f32);
-        checks[2].add(o[7][2], medium.transmittance_from_infinity(p, dd) as f32);
-        checks[3].add(o[7][3], medium.transmittance_between(p, p + dd * r) as f32);
-        match volumes.span(p, dd, 0.0, r) {
-            Some([a, b]) => {
-                assert_eq!(o[8][2], 1.0, "fog_span: the GPU misses a span the CPU finds at input {k}");
-                span.add(o[8][0], a as f32);
-                span.add(o[8][1], b as f32);
-                hits += 1;
-            }
-            None => {
-                // A span the CPU finds empty may be a sliver in f32.
-                assert!(o[8][2] == 0.0 || o[8][1] - o[8][0] < 1e-4, "fog_span: a span the CPU does not find");
-                misses += 1;
-            }
-        }
+        fog.add(k, o, input, &medium);
         if k % 5 == 0 {
             let through = volumes.optical_length(p, dd, 0.0, r) > 0.0;
             (parallel_through, parallel_past) =
@@ -466,7 +447,7 @@ fn the_fog_volume_functions_match_their_rust_twins() {
         outside += usize::from(share == 0.0);
         intensity.add3(o[2], sun.intensity_towards(d, None));
     }
-    assert!(hits > 50 && misses > 50, "the inputs cover both cases: {hits} hits, {misses} misses");
+    assert!(fog.hits > 50 && fog.misses > 50, "the inputs cover both cases: {} hits, {} misses", fog.hits, fog.misses);
     assert!(
         parallel_through > 5 && parallel_past > 5,
         "directions along an axis through the fog ({parallel_through}) and past it ({parallel_past})"
@@ -476,11 +457,61 @@ fn the_fog_volume_functions_match_their_rust_twins() {
         "segments wholly ({inside}), partly ({partly}) and not ({outside}) in the rotated box"
     );
     fraction.assert_within(2e-5);
-    for check in &checks {
-        check.assert_within(2e-5);
-    }
-    span.assert_within(2e-5);
+    fog.assert_within(2e-5);
     intensity.assert_within(2e-5);
+}
+
+/// The fog functions' outputs of the model probe (`fog_density`, `fog_optical_length`,
+/// `fog_transmittance_from_infinity`, `fog_transmittance_between` and `fog_span`) against their twins, and how
+/// many inputs' segments meet the fog (a span) and how many miss it.
+struct FogChecks {
+    functions: Vec<Check>,
+    span: Check,
+    hits: usize,
+    misses: usize,
+}
+
+impl FogChecks {
+    /// The checks, their names followed by `tag`.
+    fn new(tag: &str) -> Self {
+        let names =
+            ["fog_density", "fog_optical_length", "fog_transmittance_from_infinity", "fog_transmittance_between"];
+        Self {
+            functions: names.map(|n| Check::new(format!("{n}{tag}"))).into(),
+            span: Check::new(format!("fog_span{tag}")),
+            hits: 0,
+            misses: 0,
+        }
+    }
+
+    /// Input `k`'s outputs `o` in `medium`.
+    fn add(&mut self, k: usize, o: &[[f32; 4]], input: &Input, medium: &Medium) {
+        let (p, dd, r) = (input.point.as_dvec3(), input.dir.normalize().as_dvec3(), f64::from(input.r));
+        self.functions[0].add(o[7][0], medium.volumes.density_at(p) as f32);
+        self.functions[1].add(o[7][1], medium.volumes.optical_length(p, dd, 0.0, r) as f32);
+        self.functions[2].add(o[7][2], medium.transmittance_from_infinity(p, dd) as f32);
+        self.functions[3].add(o[7][3], medium.transmittance_between(p, p + dd * r) as f32);
+        match medium.volumes.span(p, dd, 0.0, r) {
+            Some([a, b]) => {
+                assert_eq!(o[8][2], 1.0, "fog_span: the GPU misses a span the CPU finds at input {k}");
+                self.span.add(o[8][0], a as f32);
+                self.span.add(o[8][1], b as f32);
+                self.hits += 1;
+            }
+            None => {
+                // A span the CPU finds empty may be a sliver in f32.
+                assert!(o[8][2] == 0.0 || o[8][1] - o[8][0] < 1e-4, "fog_span: a span the CPU does not find");
+                self.misses += 1;
+            }
+        }
+    }
+
+    fn assert_within(&self, bound: f32) {
+        for check in &self.functions {
+            check.assert_within(bound);
+        }
+        self.span.assert_within(bound);
+    }
 }
 
 /// The fog-volume functions in a medium of one rotated box with the pipeline's constant for it (`FOG_VOLUMES` 1,
@@ -510,36 +541,12 @@ fn the_fog_volume_functions_of_one_volume_match_their_rust_twins_with_the_count_
     let inputs = inputs(&spot);
     let camera = Vec3::new(0.3, 1.2, 6.0);
     let out = run_model_probe(&gpu, &spot, None, Phase::Isotropic, medium, camera, &inputs, true, true);
-    let names = ["fog_density", "fog_optical_length", "fog_transmittance_from_infinity", "fog_transmittance_between"];
-    let mut checks: Vec<Check> = names.map(|n| Check::new(format!("{n} (one volume, FOG_VOLUMES 1)"))).into();
-    let mut span = Check::new("fog_span (one volume, FOG_VOLUMES 1)");
-    let (mut hits, mut misses) = (0, 0);
+    let mut fog = FogChecks::new(" (one volume, FOG_VOLUMES 1)");
     for (k, input) in inputs.iter().enumerate() {
-        let o = &out[k * 9..k * 9 + 9];
-        let d = input.dir.normalize();
-        let (p, dd, r) = (input.point.as_dvec3(), d.as_dvec3(), f64::from(input.r));
-        checks[0].add(o[7][0], medium.volumes.density_at(p) as f32);
-        checks[1].add(o[7][1], medium.volumes.optical_length(p, dd, 0.0, r) as f32);
-        checks[2].add(o[7][2], medium.transmittance_from_infinity(p, dd) as f32);
-        checks[3].add(o[7][3], medium.transmittance_between(p, p + dd * r) as f32);
-        match medium.volumes.span(p, dd, 0.0, r) {
-            Some([a, b]) => {
-                assert_eq!(o[8][2], 1.0, "fog_span: the GPU misses a span the CPU finds at input {k}");
-                span.add(o[8][0], a as f32);
-                span.add(o[8][1], b as f32);
-                hits += 1;
-            }
-            None => {
-                assert!(o[8][2] == 0.0 || o[8][1] - o[8][0] < 1e-4, "fog_span: a span the CPU does not find");
-                misses += 1;
-            }
-        }
+        fog.add(k, &out[k * 9..k * 9 + 9], input, &medium);
     }
-    assert!(hits > 50 && misses > 20, "the inputs cover both cases: {hits} hits, {misses} misses");
-    for check in &checks {
-        check.assert_within(2e-5);
-    }
-    span.assert_within(2e-5);
+    assert!(fog.hits > 50 && fog.misses > 20, "the inputs cover both cases: {} hits, {} misses", fog.hits, fog.misses);
+    fog.assert_within(2e-5);
 }
 
 #[test]
