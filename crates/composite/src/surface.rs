@@ -117,6 +117,21 @@ pub struct SurfacePass {
     white: wgpu::TextureView,
 }
 
+/// The blend of every light's pass after the first: it adds the light's colour times the target's alpha, which the
+/// first light's pass set to the surface's β(T) (surface.wgsl), and keeps that alpha.
+const LATER_LIGHT_BLEND: wgpu::BlendState = wgpu::BlendState {
+    color: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::DstAlpha,
+        dst_factor: wgpu::BlendFactor::One,
+        operation: wgpu::BlendOperation::Add,
+    },
+    alpha: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::Zero,
+        dst_factor: wgpu::BlendFactor::One,
+        operation: wgpu::BlendOperation::Add,
+    },
+};
+
 impl SurfacePass {
     /// The pipelines (for the first light or a later one; a spot, a point light or a directional light; with and
     /// without an illumination map) for `hdr` targets.
@@ -224,7 +239,7 @@ impl SurfacePass {
                         bias: Default::default(),
                     }),
                     format: self.hdr,
-                    blend: (!first).then_some(crate::ADDITIVE),
+                    blend: (!first).then_some(LATER_LIGHT_BLEND),
                     constants: &constants,
                 },
             )

@@ -13,7 +13,9 @@ struct Instance {
     emissive: vec4<f32>,
 }
 
-// The pass of the first light adds what belongs to no light: the ambient term and emission.
+// The pass of the first light adds what belongs to no light, the ambient term and emission, and keeps β(T) in the
+// target's alpha; the later lights' passes leave β(T) to their blend, which multiplies their colour by that alpha
+// (surface::LATER_LIGHT_BLEND), so that the fog towards the camera is traced once a pixel.
 override FIRST_LIGHT: bool = false;
 // A directional light's pass, and a spot or point light's: each carries its own kind's code alone (on lavapipe a
 // branch costs where it is not taken).
@@ -112,9 +114,12 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         let visibility = shadow_visibility(in.world + offset);
         radiance += surface_reflectance(albedo, in.surface.x, in.surface.y, n, l, v) * irradiance * visibility;
     }
+    if !FIRST_LIGHT {
+        return vec4<f32>(radiance * frame_exposure(), 0.0);
+    }
     var view_transmittance = exp(-frame.medium.x * distance(frame.camera.xyz, in.world));
     if fog_is_bounded() {
         view_transmittance = fog_transmittance_between(frame.camera.xyz, in.world);
     }
-    return vec4<f32>(radiance * view_transmittance * frame_exposure(), 1.0);
+    return vec4<f32>(radiance * view_transmittance * frame_exposure(), view_transmittance);
 }
