@@ -50,7 +50,8 @@ pub enum ScatterInput {
 pub struct TonemapPass {
     /// Indexed by [`variant`]: one per place I_s is in and with or without bloom, each compiled on first use. A
     /// variant does not carry the code it does not run, which on lavapipe costs even where a branch is not taken
-    /// (at 512², 2–4 ms a frame for the refinement's test and about 1 ms for the rest: `docs/benchmarks.md`).
+    /// (at 512², 2–4 ms a frame for the refinement's test when it was computed here, and about 1 ms for the rest:
+    /// `docs/benchmarks.md`); the refined variant reads the refinement mask instead.
     pipelines: [std::sync::OnceLock<wgpu::RenderPipeline>; 8],
     device: wgpu::Device,
     module: wgpu::ShaderModule,
@@ -91,6 +92,7 @@ impl TonemapPass {
                 depth(5),
                 depth(6),
                 texture(7),
+                depth(8),
             ],
         });
         let module = crate::pipeline::module(device, "tonemap", source());
@@ -166,6 +168,7 @@ impl TonemapPass {
         // Without reduced targets the shader reads none of these: any views of the right kinds will do.
         let (reduced_depth, reduced_color) =
             reduced.map_or((&targets.depth.view, &targets.surface.view), |r| (&r.depth.view, &r.color.view));
+        let refine_mask = reduced.and_then(|r| r.refine_mask.as_ref()).map_or(&targets.depth.view, |m| &m.view);
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("tonemap"),
             layout: &self.layout,
@@ -184,6 +187,7 @@ impl TonemapPass {
                 wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&targets.depth.view) },
                 wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(reduced_depth) },
                 wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(reduced_color) },
+                wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::TextureView(refine_mask) },
             ],
         })
     }

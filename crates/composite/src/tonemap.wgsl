@@ -17,13 +17,15 @@ struct TonemapParams {
 @group(0) @binding(5) var full_depth: texture_depth_2d;
 @group(0) @binding(6) var reduced_depth: texture_depth_2d;
 @group(0) @binding(7) var reduced_color: texture_2d<f32>;
+// The refinement mask (refine.wgsl): 0 where a pixel was drawn again at full resolution.
+@group(0) @binding(8) var refine_mask: texture_depth_2d;
 
 // The variants (tonemap::variant). Where I_s is: added to the surfaces by the scattering passes (none of the
 // first three); kept apart in its own target; at a reduced resolution, upsampled here (nearest_depth.wgsl); and
 // so with the pixels whose upsample is unsure left out, as they were drawn again at full resolution into the
-// surfaces (upsample_needs_refinement). Then bloom mixed in, and sRGB encoded here for a target format that does
-// not encode it. A variant does not carry the code of the others (it slows llvmpipe's shader even where a branch
-// is not taken).
+// surfaces (upsample_needs_refinement, read from the refinement mask). Then bloom mixed in, and sRGB encoded here
+// for a target format that does not encode it. A variant does not carry the code of the others (it slows
+// llvmpipe's shader even where a branch is not taken).
 override SEPARATE_SCATTER: bool = false;
 override INLINE_UPSAMPLE: bool = false;
 override REFINED_UPSAMPLE: bool = false;
@@ -52,8 +54,7 @@ fn fs_tonemap(in: FullscreenOut) -> @location(0) vec4<f32> {
     if SEPARATE_SCATTER {
         hdr += textureLoad(scatter_color, pixel, 0).rgb;
     } else if INLINE_UPSAMPLE {
-        let refined = REFINED_UPSAMPLE
-            && upsample_needs_refinement(pixel, vec2<i32>(textureDimensions(full_depth)), reduced_color);
+        let refined = REFINED_UPSAMPLE && textureLoad(refine_mask, pixel, 0) == 0.0;
         if !refined {
             hdr += nearest_depth_upsample(pixel, full_depth, reduced_depth, reduced_color, edge_sampler, params.depth.xyz);
         }
