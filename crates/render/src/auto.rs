@@ -225,7 +225,11 @@ pub fn plan(
         let r = resolution_index(resolution);
         let in_view: Vec<bool> = (0..lights.len())
             .map(|l| {
-                scene.lights.get(l).is_some_and(|s| base.kept_at_full(&s.light, camera, [width, height], resolution))
+                // A refined frame's reduced lights are all ray-marched (below), so it refines.
+                scene
+                    .lights
+                    .get(l)
+                    .is_some_and(|s| base.kept_at_full(&s.light, camera, [width, height], resolution, refined))
             })
             .collect();
         // The refine mask, from the lights that may be drawn reduced, each by its most accurate march.
@@ -403,10 +407,9 @@ pub fn predict(scene: &LoadedScene, camera: &Camera, width: u32, height: u32, op
     let finest = candidates()[MASK_CANDIDATE];
     let lights = evaluate_lights(scene, camera, options, &pilot, &hits, |i| vec![options.light_quality(i), finest], 1);
     let reduced = options.scatter_resolution.divisor() > 1;
+    let scene_lights: Vec<&Light> = scene.lights.iter().map(|l| &l.light).collect();
     let at_full: Vec<bool> = (0..lights.len())
-        .map(|i| {
-            scene.lights.get(i).is_none_or(|l| options.drawn_at_full_resolution(i, &l.light, camera, [width, height]))
-        })
+        .map(|i| options.drawn_at_full_resolution(i, &scene_lights, camera, [width, height]))
         .collect();
     let level = |i: usize| {
         if reduced && !at_full[i] {

@@ -710,9 +710,10 @@ impl Renderer {
         // resolution into the reduced target, then upsampled onto the full-resolution one (here, when I_s is kept
         // apart; else inline by the tone mapping); the lights drawn at full resolution add to the full-resolution
         // target. Without anything to draw, the full-resolution target is only cleared (when it is separate).
-        let at_full: Vec<bool> = (scene.lights.iter().enumerate())
-            .map(|(i, l)| {
-                sized.reduced.is_none() || options.drawn_at_full_resolution(i, &l.light, camera, [width, height])
+        let scene_lights: Vec<&Light> = scene.lights.iter().map(|l| &l.light).collect();
+        let at_full: Vec<bool> = (0..scene_lights.len())
+            .map(|i| {
+                sized.reduced.is_none() || options.drawn_at_full_resolution(i, &scene_lights, camera, [width, height])
             })
             .collect();
         let reduced = sized.reduced.as_ref().filter(|_| active.iter().zip(&at_full).any(|(a, f)| *a && !*f));
@@ -951,16 +952,30 @@ impl Renderer {
 /// peak, where the upsample's error is large.
 pub const IN_VIEW_MARGIN_TEXELS: f32 = 8.0;
 
+/// [`IN_VIEW_MARGIN_TEXELS`] in a frame that refines its edges ([`FrameOptions::refine_edges`]): beside a peak
+/// outside the image the four reduced texels around a pixel spread by more than the refinement's 1/32 wherever
+/// the upsample would blur it, and those pixels are marched again at full resolution. A peak inside the image
+/// is another matter: the reduced texels may straddle it, a spot's cone narrower than a texel next to its apex.
+pub const REFINED_IN_VIEW_MARGIN_TEXELS: f32 = 2.0;
+
 /// Whether a spot or point light's I_s peak reaches into the `width`×`height` image of `camera` rendered at
 /// 1/`divisor` of its size: the light is in front of the camera and projects into the image or less than
-/// [`IN_VIEW_MARGIN_TEXELS`] reduced texels outside it. I_s grows like 1 / distance towards the light's
-/// projection, which an upsample from a reduced resolution blurs ([`FrameOptions::lights_in_view_at_full`]).
-pub fn light_peak_in_image(light: &Light, camera: &Camera, [width, height]: [u32; 2], divisor: u32) -> bool {
+/// [`IN_VIEW_MARGIN_TEXELS`] reduced texels outside it ([`REFINED_IN_VIEW_MARGIN_TEXELS`] when the frame
+/// `refines` its edges). I_s grows like 1 / distance towards the light's projection, which an upsample from a
+/// reduced resolution blurs ([`FrameOptions::lights_in_view_at_full`]).
+pub fn light_peak_in_image(
+    light: &Light,
+    camera: &Camera,
+    [width, height]: [u32; 2],
+    divisor: u32,
+    refines: bool,
+) -> bool {
     let Some(position) = light.position() else {
         return false;
     };
     let clip = camera.view_projection() * position.extend(1.0);
-    let texels = IN_VIEW_MARGIN_TEXELS * divisor as f32;
+    let margin_texels = if refines { REFINED_IN_VIEW_MARGIN_TEXELS } else { IN_VIEW_MARGIN_TEXELS };
+    let texels = margin_texels * divisor as f32;
     let margin = [2.0 * texels / width.max(1) as f32, 2.0 * texels / height.max(1) as f32];
     clip.z >= 0.0
         && clip.w > 0.0

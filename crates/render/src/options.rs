@@ -119,29 +119,52 @@ impl FrameOptions {
         }
     }
 
-    /// Whether light `index`, `light` seen by `camera` in a `size` image, is drawn at full resolution when the
-    /// frame's in-scattering is reduced: its [`LightQuality::full_resolution`], or [`Self::lights_in_view_at_full`]
-    /// for a light in view.
+    /// Whether light `index` of the frame's `lights`, seen by `camera` in a `size` image, is drawn at full
+    /// resolution when the frame's in-scattering is reduced: its [`LightQuality::full_resolution`], or
+    /// [`Self::lights_in_view_at_full`] for a light in view.
     pub fn drawn_at_full_resolution(
+        &self,
+        index: usize,
+        lights: &[&shafts_model::Light],
+        camera: &Camera,
+        size: [u32; 2],
+    ) -> bool {
+        let refines = self.refines_edges(lights, camera, size);
+        lights.get(index).is_none_or(|light| self.drawn_at_full(index, light, camera, size, refines))
+    }
+
+    /// Whether a reduced frame of `lights` refines its edges: it asks to ([`Self::refine_edges`]) and every light
+    /// it draws reduced, with the in-view margin of a refined frame, is ray-marched.
+    pub fn refines_edges(&self, lights: &[&shafts_model::Light], camera: &Camera, size: [u32; 2]) -> bool {
+        self.refine_edges
+            && (lights.iter().enumerate()).all(|(i, light)| {
+                self.light_quality(i).method == Method::Raymarch || self.drawn_at_full(i, light, camera, size, true)
+            })
+    }
+
+    fn drawn_at_full(
         &self,
         index: usize,
         light: &shafts_model::Light,
         camera: &Camera,
         size: [u32; 2],
+        refines: bool,
     ) -> bool {
-        self.light_quality(index).full_resolution || self.kept_at_full(light, camera, size, self.scatter_resolution)
+        self.light_quality(index).full_resolution
+            || self.kept_at_full(light, camera, size, self.scatter_resolution, refines)
     }
 
     /// Whether [`Self::lights_in_view_at_full`] keeps `light` at full resolution in a frame whose in-scattering is
-    /// drawn at `resolution`.
+    /// drawn at `resolution`, refining its edges or not (`refines`, [`crate::light_peak_in_image`]).
     pub fn kept_at_full(
         &self,
         light: &shafts_model::Light,
         camera: &Camera,
         size: [u32; 2],
         resolution: ScatterResolution,
+        refines: bool,
     ) -> bool {
-        self.lights_in_view_at_full && crate::light_peak_in_image(light, camera, size, resolution.divisor())
+        self.lights_in_view_at_full && crate::light_peak_in_image(light, camera, size, resolution.divisor(), refines)
     }
 
     /// How light `index` is drawn.

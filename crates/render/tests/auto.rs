@@ -309,10 +309,11 @@ fn a_reduced_plan_draws_the_lights_in_view_at_full_resolution() {
     let plan = shafts_render::auto::plan(&scene, &camera, size, size, &options(&scene), 0.03);
     assert_ne!(plan.options.scatter_resolution, shafts_render::ScatterResolution::Full, "{}", plan.summary());
     let divisor = plan.options.scatter_resolution.divisor();
+    let refines = plan.options.refine_edges;
     let in_view: Vec<bool> = scene
         .lights
         .iter()
-        .map(|l| shafts_render::light_peak_in_image(&l.light, &camera, [size, size], divisor))
+        .map(|l| shafts_render::light_peak_in_image(&l.light, &camera, [size, size], divisor, refines))
         .collect();
     assert!(in_view.iter().any(|v| *v), "the spot should be in view");
     for (l, (light, seen)) in plan.lights.iter().zip(&in_view).enumerate() {

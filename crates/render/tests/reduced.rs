@@ -155,7 +155,7 @@ fn lights_drawn_at_full_resolution_add_to_the_upsampled_reduced_ones() {
     let camera = scene.camera.for_image(WIDTH, HEIGHT);
     assert!(scene.lights[0].light.is_directional(), "light 0 should be the sun");
     assert!(
-        shafts_render::light_peak_in_image(&scene.lights[1].light, &camera, [WIDTH, HEIGHT], 2),
+        shafts_render::light_peak_in_image(&scene.lights[1].light, &camera, [WIDTH, HEIGHT], 2, false),
         "the spot should be in view"
     );
     let quality = |full_resolution| LightQuality {
@@ -212,10 +212,11 @@ fn a_light_is_in_view_where_its_peak_reaches_into_the_image() {
     let scene = load("sun-through-windows");
     let size = [WIDTH, HEIGHT];
     let camera = scene.camera.for_image(WIDTH, HEIGHT);
-    let in_view = |position: glam::Vec3, divisor: u32| {
+    let in_view_refined = |position: glam::Vec3, divisor: u32, refines: bool| {
         let light = shafts_model::Light::Point(shafts_model::PointLight { position, ..Default::default() });
-        shafts_render::light_peak_in_image(&light, &camera, size, divisor)
+        shafts_render::light_peak_in_image(&light, &camera, size, divisor, refines)
     };
+    let in_view = |position: glam::Vec3, divisor: u32| in_view_refined(position, divisor, false);
     let ahead = camera.position + camera.forward() * 3.0;
     assert!(in_view(ahead, 2));
     assert!(!in_view(camera.position - camera.forward() * 3.0, 2), "behind the camera");
@@ -231,8 +232,15 @@ fn a_light_is_in_view_where_its_peak_reaches_into_the_image() {
     assert!(in_view(edge(0.5 * 2.0 * margin), 2), "inside the margin");
     assert!(!in_view(edge(1.5 * 2.0 * margin), 2), "beyond the margin of half resolution");
     assert!(in_view(edge(1.5 * 2.0 * margin), 4), "but within a quarter resolution's");
+    // A frame that refines its edges keeps the narrower margin.
+    let refined = shafts_render::REFINED_IN_VIEW_MARGIN_TEXELS;
+    assert!(refined < margin);
+    assert!(in_view_refined(ahead, 4, true), "in the image");
+    assert!(in_view_refined(edge(0.5 * 4.0 * refined), 4, true), "inside the refined margin");
+    assert!(!in_view_refined(edge(1.5 * 4.0 * refined), 4, true), "beyond the refined margin");
+    assert!(in_view(edge(1.5 * 4.0 * refined), 4), "which is inside the unrefined one");
     assert!(
-        !shafts_render::light_peak_in_image(&scene.lights[0].light, &camera, size, 2),
+        !shafts_render::light_peak_in_image(&scene.lights[0].light, &camera, size, 2, false),
         "a directional light has no position"
     );
 }

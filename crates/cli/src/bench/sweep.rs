@@ -217,13 +217,14 @@ pub fn scene_configs(
     // At a reduced resolution the lights in view are drawn at full resolution (FrameOptions::lights_in_view_at_full):
     // the label says so.
     for c in configs.iter_mut().filter(|c| c.options.scatter_resolution != ScatterResolution::Full) {
-        let divisor = c.options.scatter_resolution.divisor();
-        let in_view = scene
-            .lights
-            .iter()
-            .filter(|l| shafts_render::light_peak_in_image(&l.light, camera, [width, height], divisor))
+        let lights: Vec<&shafts_model::Light> = scene.lights.iter().map(|l| &l.light).collect();
+        let in_view = (0..lights.len())
+            .filter(|&i| {
+                c.options.drawn_at_full_resolution(i, &lights, camera, [width, height])
+                    && !c.options.light_quality(i).full_resolution
+            })
             .count();
-        if in_view > 0 && c.options.lights_in_view_at_full {
+        if in_view > 0 {
             let lights = if in_view == 1 { "light" } else { "lights" };
             c.label = format!("{} ({lights} in view at full)", c.label);
         }
