@@ -246,6 +246,56 @@ fn a_light_is_in_view_where_its_peak_reaches_into_the_image() {
 }
 
 #[test]
+fn a_frame_that_refines_its_edges_reduces_a_light_just_outside_the_image() {
+    // The sun-through-windows room at 512²: its point light projects 24 pixels right of the image, 6 texels of a
+    // quarter resolution. Unrefined it is drawn at full resolution (within 8 texels); refined, with every light
+    // ray-marched, at the quarter (beyond 2). A light drawn by the planes keeps the frame from refining, and the
+    // point light at full. The spot, in the image, is at full resolution either way.
+    let scene = load("sun-through-windows");
+    let size = 512;
+    let camera = scene.camera.for_image(size, size);
+    let lights: Vec<&shafts_model::Light> = scene.lights.iter().map(|l| &l.light).collect();
+    assert!(
+        matches!(lights[1], shafts_model::Light::Spot(_)) && matches!(lights[2], shafts_model::Light::Point(_)),
+        "light 1 should be the spot and 2 the point light"
+    );
+    let base = FrameOptions {
+        method: Method::Raymarch,
+        scatter_resolution: ScatterResolution::Quarter,
+        refine_edges: false,
+        ..options(&scene)
+    };
+    let at_full = |options: &FrameOptions| -> Vec<bool> {
+        (0..lights.len()).map(|i| options.drawn_at_full_resolution(i, &lights, &camera, [size, size])).collect()
+    };
+    assert!(!base.refines_edges(&lights, &camera, [size, size]));
+    assert_eq!(at_full(&base), [false, true, true]);
+    let refined = FrameOptions { refine_edges: true, ..base.clone() };
+    assert!(refined.refines_edges(&lights, &camera, [size, size]));
+    assert_eq!(at_full(&refined), [false, true, false]);
+    let quality = |method| LightQuality {
+        method,
+        plane_count: 20,
+        raymarch_steps: 16,
+        piece_angle: None,
+        full_resolution: false,
+    };
+    let sun_by_planes = FrameOptions {
+        lights: vec![quality(Method::Planes), quality(Method::Raymarch), quality(Method::Raymarch)],
+        ..refined.clone()
+    };
+    assert!(!sun_by_planes.refines_edges(&lights, &camera, [size, size]), "a reduced light drawn by the planes");
+    assert_eq!(at_full(&sun_by_planes), [false, true, true]);
+    // The spot drawn by the planes is at full resolution, so the reduced lights are all marched: the frame refines.
+    let spot_by_planes = FrameOptions {
+        lights: vec![quality(Method::Raymarch), quality(Method::Planes), quality(Method::Raymarch)],
+        ..refined
+    };
+    assert!(spot_by_planes.refines_edges(&lights, &camera, [size, size]));
+    assert_eq!(at_full(&spot_by_planes), [false, true, false]);
+}
+
+#[test]
 fn refined_pixels_take_the_full_resolution_march_and_the_others_the_upsample() {
     // The sun-through-windows room, every light reduced to half resolution and ray-marched. With refine_edges the
     // pixels that shafts_composite::refine::needs_refinement picks (by the CPU twin, from the frame's reduced
