@@ -408,11 +408,9 @@ pub fn predict(scene: &LoadedScene, camera: &Camera, width: u32, height: u32, op
     let lights = evaluate_lights(scene, camera, options, &pilot, &hits, |i| vec![options.light_quality(i), finest], 1);
     let reduced = options.scatter_resolution.divisor() > 1;
     let scene_lights: Vec<&Light> = scene.lights.iter().map(|l| &l.light).collect();
-    let at_full: Vec<bool> = (0..lights.len())
-        .map(|i| options.drawn_at_full_resolution(i, &scene_lights, camera, [width, height]))
-        .collect();
+    let at_full = options.lights_at_full_resolution(&scene_lights, camera, [width, height]);
     let level = |i: usize| {
-        if reduced && !at_full[i] {
+        if reduced && !at_full.get(i).copied().unwrap_or(true) {
             (resolution_index(options.scatter_resolution), ERROR_MARGIN * REDUCED_MARGIN)
         } else {
             (0, ERROR_MARGIN)
@@ -421,7 +419,8 @@ pub fn predict(scene: &LoadedScene, camera: &Camera, width: u32, height: u32, op
     // The renderer refines only where every light drawn reduced is ray-marched.
     let refines = reduced
         && options.refine_edges
-        && (0..lights.len()).all(|i| at_full[i] || options.light_quality(i).method == Method::Raymarch);
+        && (0..lights.len())
+            .all(|i| at_full.get(i).is_none_or(|f| *f) || options.light_quality(i).method == Method::Raymarch);
     let mask = refines.then(|| {
         pilot.refine_mask(resolution_index(options.scatter_resolution), |t| {
             let sum =

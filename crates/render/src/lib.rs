@@ -711,11 +711,10 @@ impl Renderer {
         // apart; else inline by the tone mapping); the lights drawn at full resolution add to the full-resolution
         // target. Without anything to draw, the full-resolution target is only cleared (when it is separate).
         let scene_lights: Vec<&Light> = scene.lights.iter().map(|l| &l.light).collect();
-        let at_full: Vec<bool> = (0..scene_lights.len())
-            .map(|i| {
-                sized.reduced.is_none() || options.drawn_at_full_resolution(i, &scene_lights, camera, [width, height])
-            })
-            .collect();
+        let at_full = match sized.reduced {
+            None => vec![true; scene_lights.len()],
+            Some(_) => options.lights_at_full_resolution(&scene_lights, camera, [width, height]),
+        };
         let reduced = sized.reduced.as_ref().filter(|_| active.iter().zip(&at_full).any(|(a, f)| *a && !*f));
         if let Some(r) = reduced {
             let ts = timer.as_mut().and_then(|t| t.pass("downsample"));

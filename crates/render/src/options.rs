@@ -119,22 +119,24 @@ impl FrameOptions {
         }
     }
 
-    /// Whether light `index` of the frame's `lights`, seen by `camera` in a `size` image, is drawn at full
-    /// resolution when the frame's in-scattering is reduced: its [`LightQuality::full_resolution`], or
-    /// [`Self::lights_in_view_at_full`] for a light in view.
-    pub fn drawn_at_full_resolution(
+    /// Whether each of the frame's `lights`, seen by `camera` in a `size` image, is drawn at full resolution when
+    /// the frame's in-scattering is reduced: its [`LightQuality::full_resolution`], or
+    /// [`Self::lights_in_view_at_full`] for a light in view, with the margin of a frame that refines its edges
+    /// or not ([`Self::refines_edges`]).
+    pub fn lights_at_full_resolution(
         &self,
-        index: usize,
         lights: &[&shafts_model::Light],
         camera: &Camera,
         size: [u32; 2],
-    ) -> bool {
+    ) -> Vec<bool> {
         let refines = self.refines_edges(lights, camera, size);
-        lights.get(index).is_none_or(|light| self.drawn_at_full(index, light, camera, size, refines))
+        (lights.iter().enumerate()).map(|(i, light)| self.drawn_at_full(i, light, camera, size, refines)).collect()
     }
 
-    /// Whether a reduced frame of `lights` refines its edges: it asks to ([`Self::refine_edges`]) and every light
-    /// it draws reduced, with the in-view margin of a refined frame, is ray-marched.
+    /// Whether a reduced frame of `lights` takes the in-view margin of a frame that refines its edges
+    /// ([`crate::REFINED_IN_VIEW_MARGIN_TEXELS`]): it asks to refine ([`Self::refine_edges`]) and every light it
+    /// draws reduced with that margin is ray-marched, so that it does refine. Otherwise the wider margin applies
+    /// (and the frame still refines if the lights it then draws reduced are all ray-marched).
     pub fn refines_edges(&self, lights: &[&shafts_model::Light], camera: &Camera, size: [u32; 2]) -> bool {
         self.refine_edges
             && (lights.iter().enumerate()).all(|(i, light)| {

@@ -265,9 +265,7 @@ fn a_frame_that_refines_its_edges_reduces_a_light_just_outside_the_image() {
         refine_edges: false,
         ..options(&scene)
     };
-    let at_full = |options: &FrameOptions| -> Vec<bool> {
-        (0..lights.len()).map(|i| options.drawn_at_full_resolution(i, &lights, &camera, [size, size])).collect()
-    };
+    let at_full = |options: &FrameOptions| options.lights_at_full_resolution(&lights, &camera, [size, size]);
     assert!(!base.refines_edges(&lights, &camera, [size, size]));
     assert_eq!(at_full(&base), [false, true, true]);
     let refined = FrameOptions { refine_edges: true, ..base.clone() };

@@ -218,11 +218,9 @@ pub fn scene_configs(
     // the label says so.
     for c in configs.iter_mut().filter(|c| c.options.scatter_resolution != ScatterResolution::Full) {
         let lights: Vec<&shafts_model::Light> = scene.lights.iter().map(|l| &l.light).collect();
-        let in_view = (0..lights.len())
-            .filter(|&i| {
-                c.options.drawn_at_full_resolution(i, &lights, camera, [width, height])
-                    && !c.options.light_quality(i).full_resolution
-            })
+        let at_full = c.options.lights_at_full_resolution(&lights, camera, [width, height]);
+        let in_view = (at_full.iter().enumerate())
+            .filter(|&(i, full)| *full && !c.options.light_quality(i).full_resolution)
             .count();
         if in_view > 0 {
             let lights = if in_view == 1 { "light" } else { "lights" };
